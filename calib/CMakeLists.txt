@@ -1,0 +1,36 @@
+# lscal_calib: the calibration core. A pure library: Eigen, Ceres, OpenCV (core, calib3d) and
+# YAML/JSON readers only; nothing of hardware, daemons or systemd.
+add_library(lscal_calib
+  src/calibrate.cc
+  src/calibration_problem.cc
+  src/calibration_result.cc
+  src/closed_form.cc
+  src/correspondences.cc
+  src/expected.cc
+  src/experiments.cc
+  src/frame_camera.cc
+  src/line_camera.cc
+  src/mle_refinement.cc
+  src/model_selection.cc
+  src/nelder_mead.cc
+  src/observations.cc
+  src/paper_refinement.cc
+  src/pattern.cc
+  src/pose_estimation.cc
+  src/rigid.cc
+  src/serialization.cc
+  src/simulation.cc
+  src/uncertainty.cc
+  src/yaml_fields.cc
+)
+add_library(lscal::calib ALIAS lscal_calib)
+target_include_directories(lscal_calib PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE src)
+target_link_libraries(lscal_calib
+  PUBLIC Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json
+  PRIVATE opencv_core opencv_calib3d yaml-cpp lscal::compile_options)
+target_compile_definitions(lscal_calib PUBLIC _USE_MATH_DEFINES)
+
+add_subdirectory(cli)

@@ -1,0 +1,10 @@
+# The `lscal` command-line tool: thin subcommands over the calibration core.
+add_executable(lscal
+  main.cc
+  args.cc
+  simulate_command.cc
+  svg_plot.cc
+)
+target_include_directories(lscal PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(lscal PRIVATE lscal::calib lscal::compile_options)
+install(TARGETS lscal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

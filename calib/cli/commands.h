@@ -1,0 +1,14 @@
+// The lscal subcommands. Each lives in <name>_command.cc and returns an exit code (exit_codes.h).
+// To add one: declare its run function here and add a row to kCommands in main.cc.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace lscal::cli {
+
+using Argv = std::vector<std::string>;
+
+int run_simulate(const Argv& args);
+
+}  // namespace lscal::cli

@@ -1,0 +1,48 @@
+// lscal: line-scan camera calibration tools. `lscal help` lists the subcommands.
+#include <cstring>
+#include <exception>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "commands.h"
+#include "exit_codes.h"
+
+namespace {
+
+struct Command {
+  const char* name;
+  const char* summary;
+  int (*run)(const lscal::cli::Argv&);
+};
+
+const Command kCommands[] = {
+    {"simulate", "run the paper's simulation experiments (Figs 7-9) for closed, paper and mle", lscal::cli::run_simulate},
+};
+
+void usage(std::ostream& os) {
+  os << "usage: lscal <command> [options]   (lscal <command> --help for its options)\n\ncommands:\n";
+  for (const Command& c : kCommands) os << "  " << c.name << std::string(16 - std::strlen(c.name), ' ') << c.summary << "\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2 || std::strcmp(argv[1], "help") == 0 || std::strcmp(argv[1], "--help") == 0) {
+    usage(argc < 2 ? std::cerr : std::cout);
+    return argc < 2 ? lscal::cli::kExitBadInput : lscal::cli::kExitOk;
+  }
+  const lscal::cli::Argv args(argv + 2, argv + argc);
+  for (const Command& c : kCommands) {
+    if (std::strcmp(argv[1], c.name) != 0) continue;
+    try {
+      return c.run(args);
+    } catch (const std::exception& e) {
+      std::cerr << "lscal " << c.name << ": internal error: " << e.what() << "\n";
+      return lscal::cli::kExitInternal;
+    }
+  }
+  std::cerr << "lscal: unknown command '" << argv[1] << "'\n";
+  usage(std::cerr);
+  return lscal::cli::kExitBadInput;
+}

@@ -1,0 +1,143 @@
+// lscal simulate: the paper's simulation experiments, one CSV row per setting and estimator and an
+// SVG figure per experiment.
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+
+#include "args.h"
+#include "commands.h"
+#include "exit_codes.h"
+#include "lscal/calib/experiments.h"
+#include "svg_plot.h"
+
+namespace lscal::cli {
+
+namespace {
+
+const char* kHelp = R"(usage: lscal simulate [options]
+
+Runs the simulation experiments of Li, Wen & Qiu (2016), Sec. 4.1, on the paper's rig (Table 4)
+and poses M1..M10 (docs/method.md), for the estimators closed, paper-nm, paper-lm, mle, mle-auto
+(and mle-prior in the intrinsics experiment). Writes <out>/<experiment>.csv and <experiment>.svg.
+
+options:
+  --out DIR            output directory (default out/simulation)
+  --experiment NAME    noise, poses, intrinsics, marker-noise or all (default all)
+  --runs N             Monte-Carlo runs per setting (default 100)
+  --seed N             base seed (default 1); the same seed gives the same numbers
+  --quiet              no progress on stderr
+)";
+
+Status write_file(const std::filesystem::path& path, const std::string& text) {
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) return Error(ErrorCode::kIo, tmp.string() + ": cannot open for writing");
+    out << text;
+    if (!out.flush()) return Error(ErrorCode::kIo, tmp.string() + ": write failed (disk full?)");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) return Error(ErrorCode::kIo, path.string() + ": " + ec.message());
+  return Status::ok();
+}
+
+const char* xlabel(const std::string& experiment) {
+  if (experiment == "poses") return "number of poses";
+  if (experiment == "intrinsics") return "frame intrinsics noise sigma (px)";
+  return "noise sigma (px)";
+}
+
+std::string figure(const std::string& experiment, const std::vector<ExperimentRow>& rows) {
+  std::vector<std::string> order;
+  std::map<std::string, PlotSeries> f, v0;
+  PlotSeries crlb_f{"CRLB, k estimated", {}, {}, true}, crlb_v{"CRLB, k estimated", {}, {}, true};
+  PlotSeries crlb_f0{"CRLB, k fixed", {}, {}, true}, crlb_v0{"CRLB, k fixed", {}, {}, true};
+  for (const auto& r : rows) {
+    if (!f.count(r.estimator)) {
+      order.push_back(r.estimator);
+      f[r.estimator].name = v0[r.estimator].name = r.estimator;
+    }
+    f[r.estimator].x.push_back(r.x);
+    f[r.estimator].y.push_back(r.f.mean_abs);
+    v0[r.estimator].x.push_back(r.x);
+    v0[r.estimator].y.push_back(r.v0.mean_abs);
+    if (r.estimator == rows.front().estimator) {
+      crlb_f.x.push_back(r.x), crlb_f.y.push_back(r.crlb_mae_f_k);
+      crlb_v.x.push_back(r.x), crlb_v.y.push_back(r.crlb_mae_v0_k);
+      crlb_f0.x.push_back(r.x), crlb_f0.y.push_back(r.crlb_mae_f_nok);
+      crlb_v0.x.push_back(r.x), crlb_v0.y.push_back(r.crlb_mae_v0_nok);
+    }
+  }
+  PlotPanel pf{"f", xlabel(experiment), "mean absolute error (px)", true, {}};
+  PlotPanel pv{"v0", xlabel(experiment), "mean absolute error (px)", true, {}};
+  for (const auto& name : order) {
+    pf.series.push_back(f[name]);
+    pv.series.push_back(v0[name]);
+  }
+  pf.series.push_back(crlb_f);
+  pf.series.push_back(crlb_f0);
+  pv.series.push_back(crlb_v);
+  pv.series.push_back(crlb_v0);
+  return svg_plot("lscal simulate: experiment '" + experiment + "' (" + std::to_string(rows.front().runs) +
+                      " runs per point)",
+                  {pf, pv});
+}
+
+}  // namespace
+
+int run_simulate(const Argv& argv) {
+  auto args = Args::parse(argv, {"help", "quiet"}, {"out", "experiment", "runs", "seed"});
+  if (!args) return report_error("simulate", args.error());
+  if (args->flag("help")) {
+    std::cout << kHelp;
+    return kExitOk;
+  }
+  if (!args->positional().empty())
+    return report_error("simulate", Error(ErrorCode::kInvalidArgument, "unexpected argument '" + args->positional()[0] + "'"));
+  auto runs = args->integer("runs", 100);
+  if (!runs) return report_error("simulate", runs.error());
+  if (*runs < 1) return report_error("simulate", Error(ErrorCode::kInvalidArgument, "--runs: must be at least 1"));
+  auto seed = args->integer("seed", 1);
+  if (!seed) return report_error("simulate", seed.error());
+  const std::string which = args->get_or("experiment", "all");
+  std::vector<std::string> experiments = which == "all" ? experiment_names() : std::vector<std::string>{which};
+  const std::filesystem::path out = args->get_or("out", "out/simulation");
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) return report_error("simulate", Error(ErrorCode::kIo, out.string() + ": " + ec.message()));
+
+  const SimulatedRig rig = paper_rig();
+  for (const std::string& name : experiments) {
+    auto settings = experiment_settings(name);
+    if (!settings) return report_error("simulate", settings.error());
+    const auto estimators = standard_estimators(name);
+    std::string csv = experiment_csv_header() + "\n";
+    std::vector<ExperimentRow> all;
+    for (size_t i = 0; i < settings->size(); ++i) {
+      const ExperimentSetting& s = (*settings)[i];
+      ProgressFn progress;
+      if (!args->flag("quiet")) {
+        progress = [&](int done, int total) {
+          if (done % 10 == 0 || done == total)
+            std::cerr << "\r" << name << ": setting " << i + 1 << "/" << settings->size() << " (x = " << s.x << "), run "
+                      << done << "/" << total << "   " << std::flush;
+        };
+      }
+      auto rows = run_experiment_setting(rig, s, estimators, *runs, static_cast<uint64_t>(*seed) * 1000 + i, progress);
+      if (!rows) return report_error("simulate", rows.error());
+      for (const auto& r : *rows) {
+        csv += to_csv(r) + "\n";
+        all.push_back(r);
+      }
+    }
+    if (!args->flag("quiet")) std::cerr << "\n";
+    if (Status st = write_file(out / (name + ".csv"), csv); !st) return report_error("simulate", st.error());
+    if (Status st = write_file(out / (name + ".svg"), figure(name, all)); !st) return report_error("simulate", st.error());
+    std::cout << "wrote " << (out / (name + ".csv")).string() << " and " << (out / (name + ".svg")).string() << "\n";
+  }
+  return kExitOk;
+}
+
+}  // namespace lscal::cli

@@ -1,0 +1,1 @@
+# firmware_host/: the lscald daemon and lscalctl. Filled by the daemon work.

@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds lscal with warnings as errors, and runs the whole test suite,
+# then builds and runs it again under AddressSanitizer + UndefinedBehaviorSanitizer.
+set -euo pipefail
+cd "$(dirname "$0")"
+.ci/deps.sh
+jobs=$(nproc)
+common=(-G Ninja -DLSCAL_WERROR=ON)
+
+echo "== release build" >&2
+cmake -S . -B build/release "${common[@]}" -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build build/release -j "$jobs"
+ctest --test-dir build/release --output-on-failure -j "$jobs"
+
+echo "== AddressSanitizer + UBSan build" >&2
+cmake -S . -B build/asan "${common[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DLSCAL_SANITIZE=address,undefined -DLSCAL_BUILD_BENCH=OFF >/dev/null
+cmake --build build/asan -j "$jobs"
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build/asan --output-on-failure -j "$jobs"

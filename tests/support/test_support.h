@@ -1,0 +1,25 @@
+// Shared helpers for lscal tests: the paper's simulated rig and comparisons against truth.
+#pragma once
+
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "lscal/calib/calibration_result.h"
+#include "lscal/calib/simulation.h"
+
+namespace lscal::testing {
+
+// Observations of the paper's rig for poses M_j (1-based), with the given noise and seed
+// (seed 0: noise-free).
+CalibrationInput paper_input(const SimulatedRig& rig, const std::vector<int>& poses, const NoiseModel& noise,
+                             uint64_t seed);
+
+// |a - b| <= tol * max(|b|, scale): relative where the value is large, absolute at `scale` near 0.
+::testing::AssertionResult near_relative(double a, double b, double tol, double scale);
+
+// Compares f, v0, k and line_from_frame of `got` with `truth`.
+void expect_camera_near(const LineScanCamera& got, const LineScanCamera& truth, double tol);
+
+}  // namespace lscal::testing

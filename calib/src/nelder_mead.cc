@@ -50,7 +50,7 @@ NelderMeadSummary nelder_mead(const std::function<double(const Eigen::VectorXd&)
       const int lo = order[0], hi = order[n], nh = order[n - 1];
       double size = 0.0;
       for (int i = 0; i <= n; ++i) size = std::max(size, (S.x[i] - S.x[lo]).cwiseAbs().maxCoeff());
-      if (size < options.tolerance && S.f[hi] - S.f[lo] <= options.value_tolerance + 1e-300) {
+      if (size < options.tolerance && (options.value_tolerance <= 0 || S.f[hi] - S.f[lo] <= options.value_tolerance)) {
         s.converged = true;
         break;
       }

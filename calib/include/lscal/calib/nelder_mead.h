@@ -10,7 +10,7 @@ namespace lscal {
 
 struct NelderMeadOptions {
   double tolerance = 1e-10;  // stop when every vertex is this close to the best (in step units) ...
-  double value_tolerance = 0.0;  // ... and the values differ by at most this
+  double value_tolerance = 0.0;  // ... and, if > 0, the values differ by at most this
   int max_evaluations = 40000;
   int restarts = 1;  // re-initialise the simplex at the optimum to guard against false convergence
 };

@@ -16,6 +16,7 @@ add_executable(lscal_calib_tests
   calib/serialization_test.cc
 )
 target_link_libraries(lscal_calib_tests PRIVATE lscal_test_support GTest::gtest_main lscal::compile_options)
-target_compile_definitions(lscal_calib_tests PRIVATE LSCAL_CLI_PATH="$<TARGET_FILE:lscal>")
+target_compile_definitions(lscal_calib_tests PRIVATE LSCAL_CLI_PATH="$<TARGET_FILE:lscal>"
+  LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(lscal_calib_tests lscal)
 gtest_discover_tests(lscal_calib_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

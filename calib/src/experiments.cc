@@ -95,6 +95,9 @@ ErrorStats stats(const std::vector<double>& err) {
   double var = 0.0;
   for (double x : a) var += (x - s.mean_abs) * (x - s.mean_abs);
   s.mean_abs_se = a.size() > 1 ? std::sqrt(var / (n - 1) / n) : 0.0;
+  double ss = 0.0;
+  for (double e : err) ss += e * e;
+  s.rms = std::sqrt(ss / n);
   std::sort(a.begin(), a.end());
   const size_t m = a.size() / 2;
   s.median_abs = a.size() % 2 ? a[m] : 0.5 * (a[m - 1] + a[m]);
@@ -188,6 +191,8 @@ Expected<std::vector<ExperimentRow>> run_experiment_setting(const SimulatedRig& 
     const auto& own = k ? with_k : (estimators[e].frame_prior ? prior_nok : without_k);
     row.crlb_mae_f = own.first;
     row.crlb_mae_v0 = own.second;
+    row.crlb_sd_f = own.first / std::sqrt(2.0 / M_PI);
+    row.crlb_sd_v0 = own.second / std::sqrt(2.0 / M_PI);
     row.mean_seconds = seconds[e] / runs;
     rows.push_back(row);
   }
@@ -197,16 +202,18 @@ Expected<std::vector<ExperimentRow>> run_experiment_setting(const SimulatedRig& 
 std::string experiment_csv_header() {
   return "experiment,x,estimator,runs,failures,"
          "f_mae,f_mae_se,f_median,f_bias,v0_mae,v0_mae_se,v0_median,v0_bias,"
-         "crlb_mae_f,crlb_mae_v0,crlb_mae_f_k,crlb_mae_v0_k,crlb_mae_f_nok,crlb_mae_v0_nok,mean_seconds";
+         "crlb_mae_f,crlb_mae_v0,crlb_mae_f_k,crlb_mae_v0_k,crlb_mae_f_nok,crlb_mae_v0_nok,mean_seconds,"
+         "f_rms,v0_rms,crlb_sd_f,crlb_sd_v0";
 }
 
 std::string to_csv(const ExperimentRow& r) {
   char buf[1024];
   std::snprintf(buf, sizeof buf,
-                "%s,%g,%s,%d,%d,%.6g,%.3g,%.6g,%.6g,%.6g,%.3g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g",
+                "%s,%g,%s,%d,%d,%.6g,%.3g,%.6g,%.6g,%.6g,%.3g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.6g,%.4g,%.6g,%.6g,%.6g,%.6g",
                 r.experiment.c_str(), r.x, r.estimator.c_str(), r.runs, r.failures, r.f.mean_abs, r.f.mean_abs_se,
                 r.f.median_abs, r.f.bias, r.v0.mean_abs, r.v0.mean_abs_se, r.v0.median_abs, r.v0.bias, r.crlb_mae_f,
-                r.crlb_mae_v0, r.crlb_mae_f_k, r.crlb_mae_v0_k, r.crlb_mae_f_nok, r.crlb_mae_v0_nok, r.mean_seconds);
+                r.crlb_mae_v0, r.crlb_mae_f_k, r.crlb_mae_v0_k, r.crlb_mae_f_nok, r.crlb_mae_v0_nok, r.mean_seconds,
+                r.f.rms, r.v0.rms, r.crlb_sd_f, r.crlb_sd_v0);
   return buf;
 }
 

@@ -49,7 +49,7 @@ Expected<CalibrationResult> refine_mle(const CalibrationInput& input, const Cali
   detail::CalibrationProblem problem(input, initial, config);
 
   ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
+  so.linear_solver_type = ceres::DENSE_SCHUR;
   so.max_num_iterations = options.max_iterations;
   so.function_tolerance = options.function_tolerance;
   so.gradient_tolerance = options.gradient_tolerance;

@@ -130,5 +130,14 @@ TEST(PatternYaml, RoundTrip) {
   }
 }
 
+TEST(PatternYaml, ShippedPatternFilesLoad) {
+  for (const char* name : {"li2016-real", "li2016-simulation"}) {
+    auto p = load_pattern(std::string(LSCAL_SOURCE_DIR) + "/config/patterns/" + name + ".yaml");
+    ASSERT_TRUE(p) << p.error().message;
+    EXPECT_EQ(p->name, name);
+    EXPECT_EQ(p->num_triangles, 3);
+  }
+}
+
 }  // namespace
 }  // namespace lscal

@@ -158,5 +158,44 @@ TEST(Refinement, RobustLossSurvivesAGrossEdgeOutlier) {
   EXPECT_GT(std::abs(b->views[2].edge_px[3]), 2.5);
 }
 
+// Frame intrinsics that are off by a few pixels bias the line-scan calibration; refining them from
+// the frame camera's own calibration views (a 9 x 6 chessboard) jointly removes the bias.
+TEST(Refinement, RefinesFrameIntrinsicsFromCalibrationViews) {
+  const SimulatedRig rig = paper_rig();
+  CalibrationInput input = testing::paper_input(rig, {1, 2, 3, 4, 5, 6, 7, 8, 9, 10}, {0.1, 0.1}, 21);
+  std::mt19937_64 rng(22);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  const double tilts[][2] = {{0.3, 0.0}, {-0.3, 0.2}, {0.0, -0.35}, {0.2, 0.3}, {-0.25, -0.2}};
+  for (int v = 0; v < 5; ++v) {
+    FrameCalibrationView view;
+    view.id = "board" + std::to_string(v);
+    view.sigma = 0.1;
+    const Rigid3d board = Rigid3d::from_rotation_vector(Eigen::Vector3d(tilts[v][0], tilts[v][1], 0.1 * v),
+                                                        Eigen::Vector3d(-0.15, -0.1, 0.8 + 0.05 * v));
+    for (int y = 0; y < 6; ++y)
+      for (int x = 0; x < 9; ++x) {
+        const Eigen::Vector3d X(0.04 * x, 0.04 * y, 0.0);
+        view.object_points.push_back(X);
+        view.pixels.push_back(rig.frame_camera.project(board * X) + Eigen::Vector2d(noise(rng), noise(rng)));
+      }
+    input.frame_calibration_views.push_back(view);
+  }
+  input.frame_camera.params[FrameCamera::kFx] += 15;
+  input.frame_camera.params[FrameCamera::kCy] -= 10;
+
+  CalibrationOptions fixed;
+  fixed.select_distortion = false;
+  CalibrationOptions refined = fixed;
+  refined.mle.refine_frame_intrinsics = true;
+  auto a = calibrate(input, fixed);
+  auto b = calibrate(input, refined);
+  ASSERT_TRUE(a) << a.error().message;
+  ASSERT_TRUE(b) << b.error().message;
+  EXPECT_NEAR(b->state.frame_camera.fx(), 3000, 4 * b->parameters.stddev("frame.fx"));
+  EXPECT_NEAR(b->state.frame_camera.cy(), 600, 4 * b->parameters.stddev("frame.cy"));
+  EXPECT_NEAR(b->state.camera.intrinsics.f, 5000, 4 * b->parameters.stddev("f"));
+  EXPECT_LT(std::abs(b->state.camera.intrinsics.f - 5000), std::abs(a->state.camera.intrinsics.f - 5000));
+}
+
 }  // namespace
 }  // namespace lscal

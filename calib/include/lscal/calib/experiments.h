@@ -43,6 +43,7 @@ struct ErrorStats {
   double median_abs = 0.0;
   double bias = 0.0;
   double mean_abs_se = 0.0;  // Monte-Carlo standard error of mean_abs
+  double rms = 0.0;          // root mean square error: compare with sqrt(CRLB), the bound on it
 };
 
 struct ExperimentRow {
@@ -56,6 +57,9 @@ struct ExperimentRow {
   double crlb_mae_f = 0.0, crlb_mae_v0 = 0.0;
   double crlb_mae_f_k = 0.0, crlb_mae_v0_k = 0.0;
   double crlb_mae_f_nok = 0.0, crlb_mae_v0_nok = 0.0;
+  // sqrt(CRLB) for the estimator's model: the bound on the RMS error of any unbiased estimator.
+  // (The mean absolute error of a non-Gaussian or biased estimator can fall below sqrt(2/pi) sqrt(CRLB).)
+  double crlb_sd_f = 0.0, crlb_sd_v0 = 0.0;
   double mean_seconds = 0.0;
 };
 

@@ -23,7 +23,9 @@ struct MleOptions {
   // cy k1 k2 p1 p2 are free).
   bool refine_frame_intrinsics = false;
   bool compute_covariance = true;
-  int max_iterations = 200;
+  // Weakly observed distortion makes a curved valley (k against v0 and the poses) that LM follows
+  // slowly from a poor start: 100-200 iterations are not rare, so allow plenty.
+  int max_iterations = 1000;
   double function_tolerance = 1e-12;
   double gradient_tolerance = 1e-14;
   double parameter_tolerance = 1e-12;

@@ -1,0 +1,5 @@
+# Benchmarks: speed and accuracy targets are measured here and printed, never asserted by timed tests.
+find_package(benchmark REQUIRED)
+
+add_executable(lscal_calib_bench calib_bench.cc)
+target_link_libraries(lscal_calib_bench PRIVATE lscal::calib benchmark::benchmark lscal::compile_options)

@@ -13,7 +13,9 @@ cmake --build build/release -j "$jobs"
 ctest --test-dir build/release --output-on-failure -j "$jobs"
 
 echo "== AddressSanitizer + UBSan build" >&2
-cmake -S . -B build/asan "${common[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+# -O1 without debug info keeps the (template-heavy) sanitized build affordable on 2 cores;
+# assertions stay enabled (no NDEBUG).
+cmake -S . -B build/asan "${common[@]}" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 \
   -DLSCAL_SANITIZE=address,undefined -DLSCAL_BUILD_BENCH=OFF >/dev/null
 cmake --build build/asan -j "$jobs"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \

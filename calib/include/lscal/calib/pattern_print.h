@@ -1,0 +1,25 @@
+// The printable pattern: an exact 1:1 sheet (SVG and single-page vector PDF) for a laser printer,
+// with a scale bar and the pattern's name and dimensions printed so that an operator can check
+// the print with a ruler. Sheet coordinates: millimetres from the top-left corner of the sheet;
+// pattern coordinates (metres, Y up) sit at Pattern::sheet_origin measured from the bottom-left.
+#pragma once
+
+#include <string>
+
+#include "lscal/calib/expected.h"
+#include "lscal/calib/pattern.h"
+
+namespace lscal {
+
+struct PrintOptions {
+  double scale_bar_mm = 100.0;  // length of the printed scale bar
+  bool annotate = true;         // name, dimensions and a print-at-100% note
+
+  Status check() const;
+};
+
+// Fails when the pattern (triangles, markers, scale bar) does not fit on its sheet.
+Expected<std::string> pattern_svg(const Pattern& pattern, const PrintOptions& options = {});
+Expected<std::string> pattern_pdf(const Pattern& pattern, const PrintOptions& options = {});
+
+}  // namespace lscal

@@ -22,6 +22,13 @@ add_library(lscal_calib
   src/simulation.cc
   src/uncertainty.cc
   src/yaml_fields.cc
+  # image measurement (issue 3)
+  src/frame_calibration.cc
+  src/frame_measurement.cc
+  src/image_io.cc
+  src/line_measurement.cc
+  src/pattern_print.cc
+  src/render.cc
 )
 add_library(lscal::calib ALIAS lscal_calib)
 target_include_directories(lscal_calib PUBLIC
@@ -31,6 +38,8 @@ target_include_directories(lscal_calib PUBLIC
 target_link_libraries(lscal_calib
   PUBLIC Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json
   PRIVATE opencv_core opencv_calib3d yaml-cpp lscal::compile_options)
+# The image-measurement headers expose cv::Mat.
+target_link_libraries(lscal_calib PUBLIC opencv_core PRIVATE opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(lscal_calib PUBLIC _USE_MATH_DEFINES)
 
 add_subdirectory(cli)

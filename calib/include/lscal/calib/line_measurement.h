@@ -6,9 +6,9 @@
 // 2. Edges are the extrema of the Gaussian derivative of the profile; the runs between them are
 //    classified dark / bright, and the 2n pattern edges are the n dark runs with bright paper on
 //    both sides (the sheet border and the background beyond are not).
-// 3. Each edge is fitted on the averaged profile with an edge-spread function
-//    a + c (v - e) + b Phi((v - e) / s) (Phi: normal CDF; s absorbs blur and pixel width; c the
-//    local slope of the light) by Gauss-Newton; sigma(e) from (J^T J)^-1 and the residual variance.
+// 3. Each edge is fitted on the averaged profile with an edge-spread function: a step blurred by
+//    a Gaussian (s) and integrated over the pixel, a + c (v - e) + b (Phi_s * box)(v - e) (c: the
+//    local slope of the light), by Gauss-Newton; sigma(e) from (J^T J)^-1 and the residual variance.
 //
 // The profile alone cannot tell P1 from P2n (the pattern reads the same both ways); the rig's
 // geometry does: EdgeDetectionOptions::order says which end of the sensor sees L1.

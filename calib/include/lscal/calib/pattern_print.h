@@ -1,7 +1,9 @@
 // The printable pattern: an exact 1:1 sheet (SVG and single-page vector PDF) for a laser printer,
 // with a scale bar and the pattern's name and dimensions printed so that an operator can check
-// the print with a ruler. Sheet coordinates: millimetres from the top-left corner of the sheet;
-// pattern coordinates (metres, Y up) sit at Pattern::sheet_origin measured from the bottom-left.
+// the print with a ruler. Pattern coordinates are printed with X to the right and Y down the page,
+// origin at Pattern::sheet_origin from the sheet's top-left corner: Z = X x Y then points into the
+// paper, and a front view of the sheet has frame_from_pattern ~ identity, as the paper's poses.
+// The annotations sit above and below the pattern, away from the view plane's crossing of it.
 #pragma once
 
 #include <string>

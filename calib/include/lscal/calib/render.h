@@ -3,8 +3,8 @@
 // with every image.
 //
 // Image formation, in order: reflectance of the printed sheet (black / white, a background outside
-// the sheet) -> illumination gradient -> area integration over each pixel (supersampling, the
-// anti-aliasing of a real sensor) -> Gaussian optical blur -> vignetting -> shot noise (Poisson in
+// the sheet) -> illumination gradient -> exact area integration over each pixel (the anti-aliasing
+// of a real sensor) -> Gaussian optical blur -> vignetting -> shot noise (Poisson in
 // electrons) and read noise -> quantisation to the output bit depth.
 // Pixel centres are at integer coordinates (OpenCV); pixel i covers [i - 0.5, i + 0.5].
 #pragma once
@@ -36,7 +36,10 @@ struct RenderOptions {
   double illumination_gradient = 0.0;  // relative change of the light across the image (along u for
                                        // frames, along v for line captures)
   double vignetting = 0.0;             // relative fall-off at the corners (cos^4-like, quadratic in r)
-  int supersampling = 8;               // samples per pixel axis for the area integration
+  // Area integration: frame pixels whose corners and centre differ in shade get the exact area of
+  // their footprint covered by each shape (polygon clipping); a line pixel is split into
+  // `supersampling` sub-intervals, each transition inside located by bisection.
+  int supersampling = 8;
   uint64_t seed = 1;                   // noise seed: the same seed gives the same image
 
   Status check() const;
@@ -56,7 +59,8 @@ struct RenderedFrame {
 
 // The line-scan capture of a static pattern: `lines` repetitions of the sensor line, each with its
 // own noise. line_from_pattern = camera.line_from_frame * frame_from_pattern. Needs
-// camera.intrinsics.sensor_pixels > 0. Fails when the view plane does not cut all 2n feature lines.
+// camera.intrinsics.sensor_pixels > 0. Fails when the view plane does not cut all 2n feature lines
+// or one of their edges falls outside the sensor.
 Expected<RenderedLineCapture> render_line_capture(const LineScanCamera& camera, const Pattern& pattern,
                                                   const Rigid3d& frame_from_pattern, int lines,
                                                   const RenderOptions& options = {});

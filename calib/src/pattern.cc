@@ -37,7 +37,7 @@ Pattern Pattern::paper_simulation() {
   p.markers = six_markers(p.triangle_width, p.height(), 0.03, 0.03);
   p.sheet_width = 0.420;  // A3 landscape: the 0.36 m x 0.24 m layout does not fit A4
   p.sheet_height = 0.297;
-  p.sheet_origin = Eigen::Vector2d(0.09, 0.0285);
+  p.sheet_origin = Eigen::Vector2d(0.09, 0.0585);  // markers (squares to 0.05 m beyond the triangles) on the sheet
   return p;
 }
 

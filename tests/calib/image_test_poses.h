@@ -32,7 +32,7 @@ inline Rigid3d handheld_pose(const Pattern& p, std::mt19937_64& rng) {
   const double deg = M_PI / 180.0;
   // Centred between the two cameras (the line camera sits 0.1 m below the frame camera, +Y).
   return pattern_pose(p, 1.05 + 0.2 * u(rng), 8 * deg * u(rng), 40 * deg * u(rng), 90 * deg * u(rng),
-                      Eigen::Vector2d(0.03 * u(rng), 0.05 + 0.02 * u(rng)));
+                      Eigen::Vector2d(0.03 * u(rng), 0.03 + 0.02 * u(rng)));
 }
 
 // Whether every pattern marker square and triangle corner projects inside the image with a margin.

@@ -34,3 +34,12 @@ target_link_libraries(lscal_calib
 target_compile_definitions(lscal_calib PUBLIC _USE_MATH_DEFINES)
 
 add_subdirectory(cli)
+
+# Sessions, rig files, results, report and guidance (docs/session-format.md). Kept as a separate
+# block so that the source list above stays untouched by this work.
+target_sources(lscal_calib PRIVATE
+  src/session.cc
+  src/rig_file.cc
+)
+target_link_libraries(lscal_calib PUBLIC opencv_core PRIVATE opencv_imgcodecs)
+set_property(SOURCE src/session.cc APPEND PROPERTY COMPILE_DEFINITIONS LSCAL_SOFTWARE_VERSION="${PROJECT_VERSION}")

@@ -17,3 +17,12 @@ add_executable(lscal_calib_tests
 )
 target_link_libraries(lscal_calib_tests PRIVATE lscal_test_support GTest::gtest_main lscal::compile_options)
 gtest_discover_tests(lscal_calib_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# Sessions, rig files, results, report, guidance and `lscal calibrate` (issue 4).
+add_executable(lscal_session_tests
+  support/session_support.cc
+  calib/session_test.cc
+  calib/rig_file_test.cc
+)
+target_link_libraries(lscal_session_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgcodecs lscal::compile_options)
+gtest_discover_tests(lscal_session_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

@@ -40,6 +40,8 @@ add_subdirectory(cli)
 target_sources(lscal_calib PRIVATE
   src/session.cc
   src/rig_file.cc
+  src/view_rejection.cc
+  src/guidance.cc
 )
 target_link_libraries(lscal_calib PUBLIC opencv_core PRIVATE opencv_imgcodecs)
 set_property(SOURCE src/session.cc APPEND PROPERTY COMPILE_DEFINITIONS LSCAL_SOFTWARE_VERSION="${PROJECT_VERSION}")

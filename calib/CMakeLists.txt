@@ -42,6 +42,8 @@ target_sources(lscal_calib PRIVATE
   src/rig_file.cc
   src/view_rejection.cc
   src/guidance.cc
+  src/result_io.cc
+  src/report.cc
 )
 target_link_libraries(lscal_calib PUBLIC opencv_core PRIVATE opencv_imgcodecs)
 set_property(SOURCE src/session.cc APPEND PROPERTY COMPILE_DEFINITIONS LSCAL_SOFTWARE_VERSION="${PROJECT_VERSION}")

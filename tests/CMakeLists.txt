@@ -25,6 +25,7 @@ add_executable(lscal_session_tests
   support/session_support.cc
   calib/session_test.cc
   calib/rig_file_test.cc
+  calib/view_rejection_test.cc
 )
 target_link_libraries(lscal_session_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgcodecs lscal::compile_options)
 gtest_discover_tests(lscal_session_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

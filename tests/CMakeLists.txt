@@ -26,6 +26,8 @@ add_executable(lscal_session_tests
   calib/session_test.cc
   calib/rig_file_test.cc
   calib/view_rejection_test.cc
+  calib/result_io_test.cc
+  calib/report_test.cc
 )
-target_link_libraries(lscal_session_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgcodecs lscal::compile_options)
+target_link_libraries(lscal_session_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgcodecs opencv_imgproc lscal::compile_options)
 gtest_discover_tests(lscal_session_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

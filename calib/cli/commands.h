@@ -10,5 +10,6 @@ namespace lscal::cli {
 using Argv = std::vector<std::string>;
 
 int run_simulate(const Argv& args);
+int run_calibrate(const Argv& args);
 
 }  // namespace lscal::cli

@@ -18,6 +18,7 @@ struct Command {
 
 const Command kCommands[] = {
     {"simulate", "run the paper's simulation experiments (Figs 7-9) for closed, paper and mle", lscal::cli::run_simulate},
+    {"calibrate", "calibrate a recorded session: result.yaml, result.json, report.html (--advise: next pose)", lscal::cli::run_calibrate},
 };
 
 void usage(std::ostream& os) {

@@ -61,6 +61,7 @@ class Plot {
   double X(double x) const { return kLeft + (x - x0_) / (x1_ - x0_) * (w_ - kLeft - kRight); }
   double Y(double y) const { return h_ - kBottom - (y - y0_) / (y1_ - y0_) * (h_ - kTop - kBottom); }
   void add(const std::string& element) { body_ += element + "\n"; }
+  void hide_x_ticks() { x_ticks_ = false; }
   void line(double xa, double ya, double xb, double yb, const char* style) {
     add(strprintf("<line x1='%.1f' y1='%.1f' x2='%.1f' y2='%.1f' style='%s'/>", X(xa), Y(ya), X(xb), Y(yb), style));
   }
@@ -78,7 +79,7 @@ class Plot {
       << "' font-family='sans-serif'>\n";
     o << strprintf("<rect x='%d' y='%d' width='%d' height='%d' fill='#fbfbfb' stroke='#999'/>\n", kLeft, kTop,
                    w_ - kLeft - kRight, h_ - kTop - kBottom);
-    for (double t : ticks(x0_, x1_))
+    for (double t : x_ticks_ ? ticks(x0_, x1_) : std::vector<double>{})
       o << strprintf("<line x1='%.1f' y1='%d' x2='%.1f' y2='%d' stroke='#999'/><text x='%.1f' y='%d' font-size='10' "
                      "text-anchor='middle'>%s</text>\n", X(t), h_ - kBottom, X(t), h_ - kBottom + 4, X(t), h_ - kBottom + 15,
                      num(t, 4).c_str());
@@ -98,6 +99,7 @@ class Plot {
   int w_, h_;
   double x0_ = 0, x1_ = 1, y0_ = 0, y1_ = 1;
   std::string xlabel_, ylabel_, body_;
+  bool x_ticks_ = true;
 };
 
 std::string parameter_table(const CalibrationResult& r) {
@@ -141,6 +143,7 @@ std::string view_bars_svg(const RobustCalibration& c) {
   const double n = static_cast<double>(c.tests.size());
   Plot p(std::max(420, 60 * static_cast<int>(c.tests.size()) + 80), 300, 0, n, 0, ymax * 1.1, "view",
          "chi-square per residual");
+  p.hide_x_ticks();
   for (size_t i = 0; i < c.tests.size(); ++i) {
     const ViewTest& t = c.tests[i];
     const double x = static_cast<double>(i), per = t.chi2 / std::max(1, t.residuals), thr = t.threshold / std::max(1, t.residuals);
@@ -148,7 +151,8 @@ std::string view_bars_svg(const RobustCalibration& c) {
                     p.X(x + 0.15), p.Y(per), p.X(x + 0.85) - p.X(x + 0.15), p.Y(0) - p.Y(per),
                     t.rejected ? "#d62728" : "#1f77b4", esc(t.view_id).c_str(), t.chi2, t.residuals, t.threshold));
     p.line(x + 0.05, thr, x + 0.95, thr, "stroke:#000;stroke-width:2;stroke-dasharray:5,3");
-    p.text(x + 0.5, 0, t.view_id + (t.rejected ? " (rejected)" : ""), "text-anchor='middle' dy='-3' fill='#fff' font-weight='bold'");
+    p.text(x + 0.5, 0, t.view_id + (t.rejected ? " (rejected)" : ""),
+           t.rejected ? "text-anchor='middle' dy='14' fill='#d62728' font-weight='bold'" : "text-anchor='middle' dy='14'");
   }
   return p.svg() + "<p class='legend'>Bars: each view's chi-square divided by its number of residuals (1 = residuals as "
                    "large as the stated noise). Dashed line: the view's rejection threshold. Red: rejected.</p>\n";

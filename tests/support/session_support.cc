@@ -2,6 +2,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <algorithm>
 #include <stdexcept>
 
 namespace lscal::testing {
@@ -43,6 +44,51 @@ RigFile rig_file_of(const SimulatedRig& sim, const std::string& rig_id) {
 std::string read_file(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), {}};
+}
+
+}  // namespace lscal::testing
+
+#include <cmath>
+#include <random>
+
+namespace lscal::testing {
+
+SimulatedSessionResult simulated_session_result(bool with_bad_pose) {
+  SimulatedSessionResult out;
+  const SimulatedRig rig = paper_rig();
+  std::mt19937_64 rng(42);
+  auto input = simulate_observations(rig, paper_poses(rig.pattern, {1, 2, 3, 4, 5, 6, 7, 8}), {0.1, 0.05, 1e-4}, &rng);
+  if (!input) throw std::runtime_error(input.error().message);
+  out.input = *input;
+  if (with_bad_pose)
+    for (auto& e : out.input.views[3].edges) e.v += 1.5;
+  auto robust = calibrate_rejecting_bad_views(out.input);
+  if (!robust) throw std::runtime_error(robust.error().message);
+  SessionResult& s = out.result;
+  s.session = "simulated-session";
+  s.rig_id = "paper-rig";
+  s.software_version = "test";
+  s.created_utc = "2026-12-13T12:00:00Z";
+  s.num_poses = static_cast<int>(out.input.views.size());
+  s.calibration = *robust;
+  s.geometry = pose_geometry(out.input, s.calibration);
+  s.quality = check_quality(s.calibration, QualityOptions{});
+  s.quality_passed = std::all_of(s.quality.begin(), s.quality.end(), [](const QualityCheck& q) { return q.passed; });
+  s.warnings = plain_language_warnings(s.calibration, s.geometry);
+  for (const auto& v : out.input.views) {
+    ReportPose p;
+    p.id = v.id;
+    p.edges = v.edges;
+    p.profile.assign(2048, 200.0);
+    for (size_t i = 0; i < p.profile.size(); ++i) {
+      int dark = 0;  // the pattern is dark between edge pairs (L1-L2, L3-L4, L5-L6)
+      for (size_t e = 0; e + 1 < v.edges.size(); e += 2)
+        if (i > std::min(v.edges[e].v, v.edges[e + 1].v) && i < std::max(v.edges[e].v, v.edges[e + 1].v)) dark = 1;
+      p.profile[i] = dark ? 30.0 : 200.0;
+    }
+    out.poses.push_back(p);
+  }
+  return out;
 }
 
 }  // namespace lscal::testing

@@ -30,3 +30,19 @@ RigFile rig_file_of(const SimulatedRig& rig, const std::string& rig_id);
 std::string read_file(const std::filesystem::path& path);
 
 }  // namespace lscal::testing
+
+#include "lscal/calib/report.h"
+#include "lscal/calib/result_io.h"
+
+namespace lscal::testing {
+
+// A complete SessionResult of the paper's rig (poses M1..M8, edge sigma 0.05, marker sigma 0.1),
+// with pose M4's edges shifted 1.5 px when `with_bad_pose`, and report poses with synthetic profiles.
+struct SimulatedSessionResult {
+  CalibrationInput input;
+  SessionResult result;
+  std::vector<ReportPose> poses;
+};
+SimulatedSessionResult simulated_session_result(bool with_bad_pose);
+
+}  // namespace lscal::testing

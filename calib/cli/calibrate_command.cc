@@ -1,0 +1,200 @@
+// lscal calibrate: a recorded session -> result.yaml, result.json, report.html in the session.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <iostream>
+
+#include "args.h"
+#include "commands.h"
+#include "exit_codes.h"
+#include "lscal/calib/guidance.h"
+#include "lscal/calib/report.h"
+#include "lscal/calib/result_io.h"
+#include "lscal/calib/session.h"
+#include "lscal/calib/view_rejection.h"
+#include "pose_measurement.h"
+
+namespace lscal::cli {
+
+namespace {
+
+const char* kHelp = R"(usage: lscal calibrate SESSION [options]
+
+Measures every pose of a recorded session (docs/session-format.md), caches the detections in
+SESSION/cache/ (a re-run with other calibration options does not detect again), drops bad views
+(robust fit + per-view chi-square test; each one is listed with its reason), calibrates, and writes
+SESSION/result.yaml (OpenCV FileStorage), SESSION/result.json and SESSION/report.html.
+
+options:
+  --estimator NAME       mle (default: joint maximum likelihood, distortion model selected) or paper
+  --advise               also predict sigma(f), sigma(v0) and suggest the next pose to record
+  --target-f-rel X       guidance: sigma(f)/f at which the session is enough (default 2e-4)
+  --target-v0 PX         guidance: sigma(v0) at which the session is enough (default 0.5 px)
+  --alpha P              per-view rejection test level (default 1e-4)
+  --min-views N          quality: fewest views a calibration may use (default 3)
+  --max-sigma-f-rel X    quality: largest acceptable sigma(f)/f (default 0.01)
+  --max-sigma-v0 PX      quality: largest acceptable sigma(v0) (default 25 px)
+  --l1-at-high-v         the sensor's high-v end sees feature line L1 (default: low-v end)
+  --redetect             ignore cached detections
+  --quiet                print only errors
+
+exit codes: 0 calibrated and passed its quality checks; 2 bad input (unreadable or invalid
+session, bad options); 3 the calibration failed its quality checks or could not be computed
+(results are still written when it ran); 1 internal error.
+)";
+
+struct Counts {
+  int cached = 0, measured = 0, failed = 0;
+};
+
+}  // namespace
+
+int run_calibrate(const Argv& argv) {
+  auto args = Args::parse(argv, {"advise", "redetect", "quiet", "help", "l1-at-high-v"},
+                          {"estimator", "target-f-rel", "target-v0", "alpha", "min-views", "max-sigma-f-rel", "max-sigma-v0"});
+  if (!args) return report_error("calibrate", args.error());
+  if (args->flag("help")) {
+    std::cout << kHelp;
+    return kExitOk;
+  }
+  if (args->positional().size() != 1) {
+    std::cerr << kHelp;
+    return kExitBadInput;
+  }
+  const bool quiet = args->flag("quiet");
+  CalibrationOptions options;
+  auto estimator = parse_estimator(args->get_or("estimator", "mle"));
+  if (!estimator || *estimator == Estimator::kClosedForm)
+    return report_error("calibrate", Error(ErrorCode::kInvalidArgument, "--estimator: must be mle or paper"));
+  options.estimator = *estimator;
+  ViewRejectionOptions rejection;
+  QualityOptions quality;
+  GuidanceOptions guidance;
+  auto alpha = args->number("alpha", rejection.alpha);
+  auto min_views = args->integer("min-views", quality.min_accepted_views);
+  auto max_f = args->number("max-sigma-f-rel", quality.max_sigma_f_relative);
+  auto max_v0 = args->number("max-sigma-v0", quality.max_sigma_v0_px);
+  auto target_f = args->number("target-f-rel", guidance.target_f_relative);
+  auto target_v0 = args->number("target-v0", guidance.target_v0_px);
+  for (const auto* e : {&alpha, &max_f, &max_v0, &target_f, &target_v0})
+    if (!*e) return report_error("calibrate", e->error());
+  if (!min_views) return report_error("calibrate", min_views.error());
+  rejection.alpha = *alpha;
+  quality.min_accepted_views = *min_views;
+  rejection.min_views = std::max(2, *min_views);
+  quality.max_sigma_f_relative = *max_f;
+  quality.max_sigma_v0_px = *max_v0;
+  guidance.target_f_relative = *target_f;
+  guidance.target_v0_px = *target_v0;
+  for (const Status& s : {options.check(), rejection.check(), quality.check(), guidance.check()})
+    if (!s) return report_error("calibrate", s.error());
+
+  auto session = load_session(args->positional()[0]);
+  if (!session) return report_error("calibrate", session.error());
+  for (const auto& w : session->warnings) std::cerr << "lscal calibrate: warning: " << w << "\n";
+  if (session->poses.empty())
+    return report_error("calibrate", Error(ErrorCode::kInvalidArgument, session->directory.string() + ": the session has no poses"));
+
+  // Detections: from the cache, or measured and cached.
+  PoseMeasurementSettings measurement;
+  measurement.l1_at_high_v = args->flag("l1-at-high-v");
+  const std::string key = detector_key(measurement);
+  Counts counts;
+  std::vector<CachedDetections> detections;
+  for (const PoseRecord& pose : session->poses) {
+    std::optional<CachedDetections> d;
+    if (!args->flag("redetect")) d = load_cached_detections(*session, pose, key);
+    if (d) {
+      ++counts.cached;
+    } else {
+      auto m = measure_pose(*session, pose, measurement);
+      if (!m) return report_error("calibrate", m.error());
+      d = *m;
+      ++counts.measured;
+      if (Status s = store_cached_detections(*session, *d); !s) return report_error("calibrate", s.error());
+    }
+    if (!d->failure.empty()) ++counts.failed;
+    detections.push_back(*d);
+  }
+  if (!quiet)
+    std::printf("%s: %zu poses (%d detections from the cache, %d measured, %d failed detection)\n",
+                session->directory.string().c_str(), session->poses.size(), counts.cached, counts.measured, counts.failed);
+
+  CalibrationInput input;
+  input.pattern = session->pattern;
+  input.frame_camera = session->rig.frame_camera;
+  input.line_sensor_pixels = session->rig.line_sensor_pixels;
+  std::vector<RejectedView> measurement_rejections;
+  std::vector<ReportPose> report_poses;
+  for (const auto& d : detections) {
+    report_poses.push_back({d.pose_id, d.line_profile, d.edges, d.failure});
+    if (!d.failure.empty()) {
+      measurement_rejections.push_back({d.pose_id, "measurement", "detection failed: " + d.failure, 0.0, 0, 0.0});
+      continue;
+    }
+    input.views.push_back({d.pose_id, d.markers, d.edges});
+  }
+
+  SessionResult result;
+  result.session = session->directory.filename().string();
+  if (result.session.empty()) result.session = session->directory.parent_path().filename().string();
+  result.rig_id = session->manifest.rig_id;
+  result.software_version = software_version();
+  result.num_poses = static_cast<int>(session->poses.size());
+  {
+    const std::time_t t = std::time(nullptr);
+    std::tm tm{};
+    gmtime_r(&t, &tm);
+    char buf[32];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+    result.created_utc = buf;
+  }
+  auto robust = calibrate_rejecting_bad_views(input, options, rejection);
+  if (!robust) {
+    Error e = robust.error();
+    if (!measurement_rejections.empty()) e.message += " (" + std::to_string(measurement_rejections.size()) + " poses failed detection; first: " +
+                                                      measurement_rejections[0].view_id + ": " + measurement_rejections[0].reason + ")";
+    if (e.code == ErrorCode::kInvalidArgument || e.code == ErrorCode::kNotFound) e.code = ErrorCode::kDegenerate;
+    return report_error("calibrate", e);
+  }
+  result.calibration = *robust;
+  result.calibration.rejected.insert(result.calibration.rejected.begin(), measurement_rejections.begin(), measurement_rejections.end());
+  result.geometry = pose_geometry(input, result.calibration);
+  result.quality = check_quality(result.calibration, quality);
+  result.quality_passed = std::all_of(result.quality.begin(), result.quality.end(), [](const QualityCheck& q) { return q.passed; });
+  result.warnings = plain_language_warnings(result.calibration, result.geometry);
+
+  if (args->flag("advise")) {
+    CalibrationInput used = input;
+    used.views.clear();
+    for (const auto& v : input.views)
+      if (std::find(result.calibration.accepted.begin(), result.calibration.accepted.end(), v.id) != result.calibration.accepted.end())
+        used.views.push_back(v);
+    guidance.distortion = result.calibration.result.state.camera.intrinsics.distortion;
+    auto g = advise_next_pose(used, result.calibration.result.state, guidance);
+    if (!g) return report_error("calibrate", g.error().with_context("guidance"));
+    result.guidance = *g;
+  }
+
+  if (Status s = write_result_files(session->directory, result); !s) return report_error("calibrate", s.error());
+  if (Status s = write_file_atomically(session->directory / "report.html", render_report_html(result, report_poses)); !s)
+    return report_error("calibrate", s.error());
+
+  if (!quiet) {
+    const CalibrationResult& r = result.calibration.result;
+    std::printf("estimator %s, distortion %s: f = %.3f +- %.3f px, v0 = %.3f +- %.3f px; edge RMS %.4f px, marker RMS %.4f px\n",
+                r.estimator.c_str(), std::string(to_string(r.state.camera.intrinsics.distortion)).c_str(), r.state.camera.intrinsics.f,
+                r.parameters.stddev("f"), r.state.camera.intrinsics.v0, r.parameters.stddev("v0"), r.edges.rms, r.markers.rms);
+    std::printf("%zu views used, %zu rejected\n", result.calibration.accepted.size(), result.calibration.rejected.size());
+    for (const auto& rv : result.calibration.rejected) std::printf("  rejected %s (%s): %s\n", rv.view_id.c_str(), rv.stage.c_str(), rv.reason.c_str());
+    for (const auto& w : result.warnings) std::printf("warning: %s\n", w.c_str());
+    for (const auto& q : result.quality)
+      if (!q.passed) std::printf("quality check failed: %s: %s\n", q.name.c_str(), q.detail.c_str());
+    if (result.guidance) std::printf("guidance: %s\n", result.guidance->summary.c_str());
+    std::printf("wrote %s/{result.yaml,result.json,report.html}\n", session->directory.string().c_str());
+  }
+  return result.quality_passed ? kExitOk : kExitQualityFailed;
+}
+
+}  // namespace lscal::cli

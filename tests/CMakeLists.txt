@@ -28,6 +28,9 @@ add_executable(lscal_session_tests
   calib/view_rejection_test.cc
   calib/result_io_test.cc
   calib/report_test.cc
+  calib/calibrate_command_test.cc
 )
 target_link_libraries(lscal_session_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgcodecs opencv_imgproc lscal::compile_options)
 gtest_discover_tests(lscal_session_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+target_compile_definitions(lscal_session_tests PRIVATE LSCAL_BINARY="$<TARGET_FILE:lscal>")
+add_dependencies(lscal_session_tests lscal)

@@ -1,0 +1,150 @@
+// `lscal calibrate` end to end on sessions whose detections are in the session cache (simulated
+// detections of the paper's rig; the images are placeholders of the right size). Replay sessions
+// with rendered images, measured by the real detectors, are in replay_test.cc.
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "lscal/calib/session.h"
+#include "support/session_support.h"
+
+#ifndef LSCAL_BINARY
+#error "LSCAL_BINARY must name the lscal executable"
+#endif
+
+namespace lscal {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct LscalRun {
+  int exit_code = -1;
+  std::string out;
+};
+
+LscalRun run_lscal(const std::string& arguments, const fs::path& scratch) {
+  const fs::path out = scratch / "lscal.out";
+  const std::string cmd = std::string(LSCAL_BINARY) + " " + arguments + " > " + out.string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  LscalRun r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = testing::read_file(out);
+  return r;
+}
+
+// The detector key of this build's `lscal calibrate` (pose_measurement.cc), default settings.
+constexpr const char* kDetectorKey = "markers:v1,edges:v1,order:low";
+
+// A session of the paper's rig with poses M1..M8 whose detections are cached; `bad_pose` >= 0
+// shifts that pose's edges by 1.5 px (the pattern moved between the exposures).
+fs::path write_cached_session(const fs::path& dir, int bad_pose) {
+  const SimulatedRig rig = paper_rig();
+  std::mt19937_64 rng(7);
+  auto input = simulate_observations(rig, paper_poses(rig.pattern, {1, 2, 3, 4, 5, 6, 7, 8}), {0.1, 0.05, 1e-4}, &rng);
+  EXPECT_TRUE(input);
+  auto w = SessionWriter::create(dir, {}, testing::rig_file_of(rig, "paper-rig"), rig.pattern);
+  EXPECT_TRUE(w) << w.error().message;
+  const cv::Mat frame(rig.frame_camera.height, rig.frame_camera.width, CV_8UC1, cv::Scalar(128));
+  const cv::Mat line(4, rig.line_camera.intrinsics.sensor_pixels, CV_8UC1, cv::Scalar(128));
+  for (size_t j = 0; j < input->views.size(); ++j) {
+    PoseRecord p;
+    p.id = input->views[j].id;
+    p.trigger_sequence = j + 1;
+    EXPECT_TRUE(w->add_pose(p, frame, line));
+  }
+  auto s = load_session(dir);
+  EXPECT_TRUE(s) << s.error().message;
+  for (size_t j = 0; j < input->views.size(); ++j) {
+    const PoseRecord& p = s->poses[j];
+    CachedDetections d;
+    d.pose_id = p.id;
+    d.detector_key = kDetectorKey;
+    d.frame_image_digest = *file_digest(s->path_of(p.frame_image));
+    d.line_image_digest = *file_digest(s->path_of(p.line_image));
+    d.markers = input->views[j].markers;
+    d.edges = input->views[j].edges;
+    if (static_cast<int>(j) == bad_pose)
+      for (auto& e : d.edges) e.v += 1.5;
+    d.line_profile.assign(64, 100.0);
+    EXPECT_TRUE(store_cached_detections(*s, d));
+  }
+  return dir;
+}
+
+TEST(CalibrateCommand, CalibratesRejectsTheBadPoseAndWritesAllOutputs) {
+  testing::TempDir tmp;
+  const fs::path dir = write_cached_session(tmp.path() / "session", 3);
+  const LscalRun r = run_lscal("calibrate " + dir.string(), tmp.path());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("8 detections from the cache, 0 measured"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("rejected M4 (residual)"), std::string::npos) << r.out;
+  const json j = json::parse(testing::read_file(dir / "result.json"));
+  ASSERT_EQ(j.at("rejected_views").size(), 1u);
+  EXPECT_EQ(j.at("rejected_views")[0].at("id"), "M4");
+  EXPECT_TRUE(j.at("quality").at("passed").get<bool>());
+  const SimulatedRig rig = paper_rig();
+  EXPECT_NEAR(j.at("line_camera").at("f").get<double>(), rig.line_camera.intrinsics.f, 60.0);
+  EXPECT_NEAR(j.at("line_camera").at("v0").get<double>(), rig.line_camera.intrinsics.v0, 30.0);
+  const std::string report = testing::read_file(dir / "report.html");
+  EXPECT_NE(report.find("M4 (rejected)"), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir / "result.yaml"));
+  // No temporary file is left behind.
+  for (const auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename().string().find(".tmp"), std::string::npos) << e.path();
+}
+
+TEST(CalibrateCommand, ReRunWithOtherOptionsUsesTheCache) {
+  testing::TempDir tmp;
+  const fs::path dir = write_cached_session(tmp.path() / "session", -1);
+  const auto stamp = fs::last_write_time(dir / "cache" / "M1.detections.json");
+  // The paper's estimator always estimates k, which this geometry does not determine (method.md):
+  // sigma(v0) exceeds the quality limit, so the run is a quality failure (3), results written.
+  const LscalRun a = run_lscal("calibrate " + dir.string() + " --estimator paper", tmp.path());
+  ASSERT_EQ(a.exit_code, 3) << a.out;
+  EXPECT_NE(a.out.find("Distortion not observable: k ="), std::string::npos) << a.out;
+  EXPECT_NE(a.out.find("0 measured"), std::string::npos) << a.out;
+  EXPECT_NE(json::parse(testing::read_file(dir / "result.json")).at("estimator").get<std::string>().find("paper"), std::string::npos);
+  const LscalRun b = run_lscal("calibrate " + dir.string() + " --estimator mle --alpha 1e-3", tmp.path());
+  ASSERT_EQ(b.exit_code, 0) << b.out;
+  EXPECT_NE(b.out.find("0 measured"), std::string::npos) << b.out;
+  EXPECT_EQ(fs::last_write_time(dir / "cache" / "M1.detections.json"), stamp);
+}
+
+TEST(CalibrateCommand, AdvisePrintsTheNextPose) {
+  testing::TempDir tmp;
+  const fs::path dir = write_cached_session(tmp.path() / "session", -1);
+  const LscalRun r = run_lscal("calibrate " + dir.string() + " --advise --target-f-rel 1e-6 --target-v0 0.001", tmp.path());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("guidance: Predicted now"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("Next pose: Hold the pattern"), std::string::npos) << r.out;
+  const json g = json::parse(testing::read_file(dir / "result.json")).at("guidance");
+  EXPECT_FALSE(g.at("enough").get<bool>());
+  EXPECT_LT(g.at("next").at("predicted_sigma_f_px").get<double>(), g.at("sigma_f_px").get<double>());
+}
+
+TEST(CalibrateCommand, ExitCodesForBadInputAndFailedQuality) {
+  testing::TempDir tmp;
+  EXPECT_EQ(run_lscal("calibrate " + (tmp.path() / "nope").string(), tmp.path()).exit_code, 2);
+  EXPECT_EQ(run_lscal("calibrate", tmp.path()).exit_code, 2);
+  const fs::path dir = write_cached_session(tmp.path() / "session", -1);
+  EXPECT_EQ(run_lscal("calibrate " + dir.string() + " --estimator banana", tmp.path()).exit_code, 2);
+  EXPECT_EQ(run_lscal("calibrate " + dir.string() + " --frobnicate", tmp.path()).exit_code, 2);
+  const LscalRun q = run_lscal("calibrate " + dir.string() + " --max-sigma-v0 1e-6", tmp.path());
+  EXPECT_EQ(q.exit_code, 3) << q.out;
+  EXPECT_NE(q.out.find("quality check failed: v0_determined"), std::string::npos) << q.out;
+  EXPECT_FALSE(json::parse(testing::read_file(dir / "result.json")).at("quality").at("passed").get<bool>());
+  std::ofstream(dir / "session.json") << "{ broken";
+  const LscalRun bad = run_lscal("calibrate " + dir.string(), tmp.path());
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.out.find("session.json"), std::string::npos) << bad.out;
+}
+
+}  // namespace
+}  // namespace lscal

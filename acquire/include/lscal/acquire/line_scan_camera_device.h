@@ -1,0 +1,59 @@
+// The line-scan camera device kind: a GigE Vision line-scan camera (or a stand-in) whose
+// captures are `lines_per_capture` sensor lines, started by a software or hardware trigger.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "lscal/acquire/camera_device.h"
+#include "lscal/acquire/settings.h"
+
+namespace lscal::acquire {
+
+enum class LinePixelFormat { kMono8, kMono12, kMono16 };  // Mono12 arrives unpacked in 16 bits
+const char* to_string(LinePixelFormat format);
+Expected<LinePixelFormat> parse_line_pixel_format(const std::string& text);
+int bytes_per_pixel(LinePixelFormat format);
+
+enum class TriggerSource { kFreeRunning, kSoftware, kLine0, kLine1, kLine2 };
+const char* to_string(TriggerSource source);
+Expected<TriggerSource> parse_trigger_source(const std::string& text);
+
+struct LineScanConfig {
+  int width = 2048;              // sensor pixels read out (GenICam Width)
+  int lines_per_capture = 1;     // GenICam Height: lines in one capture
+  LinePixelFormat pixel_format = LinePixelFormat::kMono8;
+  std::optional<double> exposure_us;   // unset: keep the camera's value
+  std::optional<double> gain;          // GainRaw / Gain units of the camera; unset: keep
+  TriggerSource trigger = TriggerSource::kSoftware;  // one capture per trigger (FrameStart)
+  std::optional<double> line_rate_hz;  // AcquisitionLineRate, if the camera has it
+  double frame_rate_hz = 1000.0;       // AcquisitionFrameRate cap (free running, and the fake's timer)
+  int packet_size = 0;                 // GVSP packet size in bytes; 0 = camera/auto
+  int socket_buffer_bytes = 0;         // receive socket buffer; 0 = Aravis default
+  int stream_thread_priority = 0;      // SCHED_FIFO priority of the receive thread; 0 = normal
+  int buffer_count = 16;               // buffers in the pool
+
+  Status check() const;  // ranges; errors name the setting
+  static Expected<LineScanConfig> from_settings(const Settings& settings);
+};
+
+class LineScanCameraDevice : public CameraDevice {
+ public:
+  // Open or Configured (not streaming): applies `config`; a camera that refuses a feature gives
+  // an error naming the feature.
+  Status configure(const LineScanConfig& config);
+  // Streaming with trigger == kSoftware: requests one capture.
+  Status trigger();
+  const std::optional<LineScanConfig>& config() const { return config_; }
+
+ protected:
+  explicit LineScanCameraDevice(std::string name, size_t queue_capacity = 64)
+      : CameraDevice(std::move(name), queue_capacity) {}
+  virtual Status do_configure(const LineScanConfig& config) = 0;
+  virtual Status do_software_trigger() = 0;
+
+ private:
+  std::optional<LineScanConfig> config_;
+};
+
+}  // namespace lscal::acquire

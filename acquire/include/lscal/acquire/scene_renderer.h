@@ -1,0 +1,43 @@
+// What the simulated cameras see: an injected renderer (the physically based one of
+// lscal/calib/render.h plugs in through an adapter) and a simulated operator who holds the
+// pattern at one pose of a list and moves on when asked.
+#pragma once
+
+#include <cstddef>
+#include <mutex>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "lscal/calib/expected.h"
+#include "lscal/calib/rigid.h"
+
+namespace lscal::acquire {
+
+class SceneRenderer {
+ public:
+  virtual ~SceneRenderer() = default;
+  // A line-scan capture of `lines` identical lines (the pattern does not move during one
+  // capture): CV_8UC1 or CV_16UC1, `lines` rows.
+  virtual Expected<cv::Mat> render_line(const Rigid3d& frame_from_pattern, int lines) = 0;
+  virtual Expected<cv::Mat> render_frame(const Rigid3d& frame_from_pattern) = 0;
+};
+
+// Thread-safe: cameras read the pose from their delivery threads while the test or the daemon's
+// guidance advances it.
+class SimulatedOperator {
+ public:
+  explicit SimulatedOperator(std::vector<Rigid3d> frame_from_pattern);
+  Rigid3d pose() const;
+  size_t pose_index() const;
+  size_t pose_count() const { return poses_.size(); }
+  // Moves to the next pose; false (and stays) after the last one.
+  bool advance();
+
+ private:
+  const std::vector<Rigid3d> poses_;
+  mutable std::mutex mutex_;
+  size_t index_ = 0;
+};
+
+}  // namespace lscal::acquire

@@ -1,0 +1,309 @@
+#include "sim/sim_cameras.h"
+
+#include <algorithm>
+#include <sstream>
+
+namespace lscal::acquire::sim {
+
+namespace {
+
+Expected<std::set<uint64_t>> parse_list(const Settings& s, const std::string& key) {
+  std::set<uint64_t> out;
+  std::stringstream in(s.string_or(key, ""));
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    item.erase(0, item.find_first_not_of(' '));
+    if (item.empty()) continue;
+    Settings one(s.context(), {{key, item}});
+    auto v = one.integer_or(key, 0, 1, INT64_MAX);
+    if (!v) return v.error();
+    out.insert(static_cast<uint64_t>(*v));
+  }
+  return out;
+}
+
+// Brings a produced image to the configured size and depth; an image of another size is a
+// size-mismatch buffer, as a camera would report it.
+Capture conform(Expected<cv::Mat> produced, int rows, int cols, int depth) {
+  Capture c;
+  if (!produced) {
+    c.status = CaptureStatus::kFailed;
+    c.detail = produced.error().message;
+    return c;
+  }
+  cv::Mat img = std::move(*produced);
+  if (img.rows != rows || img.cols != cols || img.channels() != 1) {
+    c.status = CaptureStatus::kSizeMismatch;
+    c.detail = "produced " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + "x" +
+               std::to_string(img.channels()) + ", configured " + std::to_string(cols) + "x" + std::to_string(rows);
+    return c;
+  }
+  if (img.depth() != depth) {
+    const double scale = depth == CV_16U ? 257.0 : 1.0 / 257.0;
+    img.convertTo(img, depth, scale);
+  }
+  c.image = img.isContinuous() ? img : img.clone();
+  return c;
+}
+
+}  // namespace
+
+Expected<FaultPlan> FaultPlan::from_settings(const Settings& s) {
+  FaultPlan p;
+  auto latency = s.number_or("latency_ms", 2.0, 0.0, 60000.0);
+  if (!latency) return latency.error();
+  p.latency = std::chrono::microseconds(static_cast<int64_t>(*latency * 1000.0));
+  auto late = s.number_or("late_ms", 300.0, 0.0, 60000.0);
+  if (!late) return late.error();
+  p.late_by = std::chrono::microseconds(static_cast<int64_t>(*late * 1000.0));
+  for (auto [key, set] : {std::pair{"drop_triggers", &p.drop}, std::pair{"late_triggers", &p.late},
+                          std::pair{"fail_triggers", &p.fail}}) {
+    auto v = parse_list(s, key);
+    if (!v) return v.error();
+    *set = std::move(*v);
+  }
+  return p;
+}
+
+// --- TriggerScheduler ------------------------------------------------------------------------
+
+TriggerScheduler::TriggerScheduler(FaultPlan plan, ImageProducer produce, Completion complete)
+    : plan_(std::move(plan)), produce_(std::move(produce)), complete_(std::move(complete)) {}
+
+TriggerScheduler::~TriggerScheduler() { stop(); }
+
+void TriggerScheduler::start() {
+  std::lock_guard lock(mutex_);
+  if (running_) return;
+  running_ = true;
+  triggers_ = 0;
+  jobs_.clear();
+  thread_ = std::thread([this] { loop(); });
+}
+
+void TriggerScheduler::stop() {
+  {
+    std::lock_guard lock(mutex_);
+    if (!running_) return;
+    running_ = false;
+  }
+  wake_.notify_all();
+  thread_.join();
+  jobs_.clear();
+}
+
+uint64_t TriggerScheduler::trigger(int64_t trigger_time_ns) {
+  std::lock_guard lock(mutex_);
+  const uint64_t seq = ++triggers_;
+  if (!running_ || plan_.drop.count(seq) != 0) return seq;
+  int64_t due = trigger_time_ns + std::chrono::duration_cast<std::chrono::nanoseconds>(plan_.latency).count();
+  if (plan_.late.count(seq) != 0) due += std::chrono::duration_cast<std::chrono::nanoseconds>(plan_.late_by).count();
+  jobs_.push_back({due, seq, trigger_time_ns});
+  wake_.notify_all();
+  return seq;
+}
+
+void TriggerScheduler::loop() {
+  std::unique_lock lock(mutex_);
+  while (running_) {
+    if (jobs_.empty()) {
+      wake_.wait(lock);
+      continue;
+    }
+    auto next = std::min_element(jobs_.begin(), jobs_.end(), [](const Job& a, const Job& b) { return a.due_ns < b.due_ns; });
+    const int64_t now = monotonic_now_ns();
+    if (next->due_ns > now) {
+      wake_.wait_for(lock, std::chrono::nanoseconds(next->due_ns - now));
+      continue;
+    }
+    const Job job = *next;
+    jobs_.erase(next);
+    const bool fail = plan_.fail.count(job.trigger_sequence) != 0;
+    lock.unlock();
+    // Rendering and delivery run unlocked, so triggers can be queued meanwhile; stop() waits
+    // for this iteration through join().
+    Capture c;
+    if (fail) {
+      c.status = CaptureStatus::kMissingPackets;
+      c.detail = "simulated packet loss (fail_triggers)";
+    } else {
+      // The producer's failures surface as failed buffers.
+      Expected<cv::Mat> img = produce_(job.trigger_sequence);
+      if (img) c.image = std::move(*img);
+      else {
+        c.status = CaptureStatus::kFailed;
+        c.detail = img.error().message;
+      }
+    }
+    c.sequence = job.trigger_sequence;  // the camera numbers frames at exposure
+    c.trigger_sequence = job.trigger_sequence;
+    c.device_timestamp_ns = job.trigger_time_ns;
+    c.host_timestamp_ns = monotonic_now_ns();
+    complete_(std::move(c));
+    lock.lock();
+  }
+}
+
+// --- helpers ---------------------------------------------------------------------------------
+
+PeriodicTimer::PeriodicTimer(std::chrono::nanoseconds period, std::function<void()> tick) {
+  thread_ = std::thread([this, period, tick = std::move(tick)] {
+    auto next = std::chrono::steady_clock::now();
+    std::unique_lock lock(mutex_);
+    while (!stop_) {
+      lock.unlock();
+      tick();
+      lock.lock();
+      next += period;
+      wake_.wait_until(lock, next, [this] { return stop_; });
+    }
+  });
+}
+
+PeriodicTimer::~PeriodicTimer() {
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  thread_.join();
+}
+
+RisingEdgeSubscription::RisingEdgeSubscription(std::shared_ptr<InMemoryGpioLine> line,
+                                               std::function<void(int64_t)> on_rising)
+    : line_(std::move(line)) {
+  id_ = line_->add_listener([on_rising = std::move(on_rising)](const GpioEdge& e) {
+    if (e.level) on_rising(e.timestamp_ns);
+  });
+}
+
+RisingEdgeSubscription::~RisingEdgeSubscription() { line_->remove_listener(id_); }
+
+Status SimTriggerInput::check_wiring(Mode mode, const std::string& setting) const {
+  if (mode == Mode::kLine && !wiring_.gpio) {
+    return Error(ErrorCode::kInvalidArgument, "setting '" + setting +
+                                                  "': a hardware trigger needs the rig's in-memory GPIO "
+                                                  "(BackendContext::gpio) to wire the trigger line");
+  }
+  return Status::ok();
+}
+
+Status SimTriggerInput::start(Mode mode, std::chrono::nanoseconds free_period, ImageProducer produce,
+                              Completion complete) {
+  scheduler_ = std::make_unique<TriggerScheduler>(plan_, std::move(produce), std::move(complete));
+  scheduler_->start();
+  if (mode == Mode::kLine) {
+    edges_ = std::make_unique<RisingEdgeSubscription>(wiring_.gpio->line(wiring_.trigger_line),
+                                                      [this](int64_t t) { scheduler_->trigger(t); });
+  } else if (mode == Mode::kFree) {
+    timer_ = std::make_unique<PeriodicTimer>(free_period, [this] { scheduler_->trigger(monotonic_now_ns()); });
+  }
+  return Status::ok();
+}
+
+void SimTriggerInput::stop() {
+  // Sources first, so nothing triggers a stopped scheduler.
+  edges_.reset();
+  timer_.reset();
+  if (scheduler_) scheduler_->stop();
+  scheduler_.reset();
+}
+
+void SimTriggerInput::software_trigger() {
+  if (scheduler_) scheduler_->trigger(monotonic_now_ns());
+}
+
+namespace {
+SimTriggerInput::Mode mode_of(TriggerSource s) {
+  switch (s) {
+    case TriggerSource::kFreeRunning: return SimTriggerInput::Mode::kFree;
+    case TriggerSource::kSoftware: return SimTriggerInput::Mode::kSoftware;
+    default: return SimTriggerInput::Mode::kLine;
+  }
+}
+std::chrono::nanoseconds period_of(double rate_hz) {
+  return std::chrono::nanoseconds(static_cast<int64_t>(1e9 / rate_hz));
+}
+}  // namespace
+
+// --- SimLineScanCamera -----------------------------------------------------------------------
+
+SimLineScanCamera::SimLineScanCamera(std::string name, FaultPlan plan, LineProducer produce, SimWiring wiring)
+    : LineScanCameraDevice(std::move(name)), produce_(std::move(produce)), input_(std::move(plan), std::move(wiring)) {}
+
+SimLineScanCamera::~SimLineScanCamera() { (void)close(); }
+
+Status SimLineScanCamera::do_configure(const LineScanConfig& config) {
+  Status wired = input_.check_wiring(mode_of(config.trigger), "trigger");
+  if (!wired) return wired;
+  config_ = config;
+  return Status::ok();
+}
+
+Status SimLineScanCamera::do_start() {
+  const LineScanConfig c = config_;
+  return input_.start(
+      mode_of(c.trigger), period_of(c.frame_rate_hz),
+      [this, c](uint64_t seq) { return produce_(seq, c.lines_per_capture); },
+      [this, c](Capture raw) {
+        if (!raw.ok()) return deliver(std::move(raw));
+        Capture conformed = conform(std::move(raw.image), c.lines_per_capture, c.width,
+                                    c.pixel_format == LinePixelFormat::kMono8 ? CV_8U : CV_16U);
+        raw.status = conformed.status;
+        raw.detail = conformed.detail;
+        raw.image = conformed.image;
+        deliver(std::move(raw));
+      });
+}
+
+Status SimLineScanCamera::do_stop() {
+  input_.stop();
+  return Status::ok();
+}
+
+Status SimLineScanCamera::do_software_trigger() {
+  input_.software_trigger();
+  return Status::ok();
+}
+
+// --- SimFrameCamera --------------------------------------------------------------------------
+
+SimFrameCamera::SimFrameCamera(std::string name, FaultPlan plan, FrameProducer produce, SimWiring wiring)
+    : FrameCameraDevice(std::move(name)), produce_(std::move(produce)), input_(std::move(plan), std::move(wiring)) {}
+
+SimFrameCamera::~SimFrameCamera() { (void)close(); }
+
+Expected<FrameCameraConfig> SimFrameCamera::do_configure(const FrameCameraConfig& config) {
+  Status wired = input_.check_wiring(config.external_trigger ? SimTriggerInput::Mode::kLine
+                                                             : SimTriggerInput::Mode::kFree,
+                                     "external_trigger");
+  if (!wired) return wired.error();
+  config_ = config;
+  return config;
+}
+
+Status SimFrameCamera::do_start() {
+  const FrameCameraConfig c = config_;
+  return input_.start(
+      c.external_trigger ? SimTriggerInput::Mode::kLine : SimTriggerInput::Mode::kFree, period_of(c.frame_rate_hz),
+      [this](uint64_t seq) { return produce_(seq); },
+      [this, c](Capture raw) {
+        if (!c.external_trigger) raw.trigger_sequence.reset();  // free running: no trigger
+        if (!raw.ok()) return deliver(std::move(raw));
+        Capture conformed = conform(std::move(raw.image), c.height, c.width,
+                                    c.pixel_format == FramePixelFormat::kY16 ? CV_16U : CV_8U);
+        raw.status = conformed.status;
+        raw.detail = conformed.detail;
+        raw.image = conformed.image;
+        // Frame timestamps are exposure times (as V4L2 reports them), not delivery times.
+        raw.host_timestamp_ns = raw.device_timestamp_ns;
+        deliver(std::move(raw));
+      });
+}
+
+Status SimFrameCamera::do_stop() {
+  input_.stop();
+  return Status::ok();
+}
+
+}  // namespace lscal::acquire::sim

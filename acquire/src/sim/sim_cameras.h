@@ -1,0 +1,157 @@
+// Simulated and replay cameras (private to acquire/; built through factory.h).
+//
+// Both camera kinds share TriggerScheduler: a trigger (software, an in-memory GPIO edge, or the
+// free-running timer) becomes a job that completes on the scheduler's thread after a latency,
+// like a real camera's exposure + readout + transfer. A fault plan drops, delays or fails chosen
+// triggers so that the pairing logic can be tested against late and missing buffers.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <thread>
+#include <vector>
+
+#include "lscal/acquire/frame_camera_device.h"
+#include "lscal/acquire/in_memory_gpio.h"
+#include "lscal/acquire/line_scan_camera_device.h"
+#include "lscal/acquire/settings.h"
+
+namespace lscal::acquire::sim {
+
+struct FaultPlan {
+  std::chrono::microseconds latency{2000};   // trigger -> buffer complete
+  std::chrono::microseconds late_by{300000};  // extra delay of the `late` triggers
+  std::set<uint64_t> drop;  // triggers (1-based, since start) that produce nothing
+  std::set<uint64_t> late;  // triggers whose buffer comes late_by later
+  std::set<uint64_t> fail;  // triggers whose buffer fails (missing packets)
+
+  // latency_ms, late_ms, drop_triggers / late_triggers / fail_triggers: "3,7,9"
+  static Expected<FaultPlan> from_settings(const Settings& settings);
+};
+
+// Produces the image for a trigger (1-based sequence since start).
+using ImageProducer = std::function<Expected<cv::Mat>(uint64_t trigger_sequence)>;
+using Completion = std::function<void(Capture)>;
+
+class TriggerScheduler {
+ public:
+  TriggerScheduler(FaultPlan plan, ImageProducer produce, Completion complete);
+  ~TriggerScheduler();
+  void start();
+  void stop();  // discards pending jobs; no completion after it returns
+  // Returns the trigger sequence assigned.
+  uint64_t trigger(int64_t trigger_time_ns);
+
+ private:
+  struct Job {
+    int64_t due_ns;
+    uint64_t trigger_sequence;
+    int64_t trigger_time_ns;
+  };
+  void loop();
+
+  const FaultPlan plan_;
+  const ImageProducer produce_;
+  const Completion complete_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::vector<Job> jobs_;
+  uint64_t triggers_ = 0;
+  bool running_ = false;
+  std::thread thread_;
+};
+
+struct SimWiring {
+  std::shared_ptr<InMemoryGpioChip> gpio;  // for hardware triggers
+  std::string trigger_line = "trigger";    // in-memory line the cameras' Line0 input listens to
+};
+
+// Calls `tick` every `period` on its own thread until destroyed.
+class PeriodicTimer {
+ public:
+  PeriodicTimer(std::chrono::nanoseconds period, std::function<void()> tick);
+  ~PeriodicTimer();
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stop_ = false;
+  std::thread thread_;
+};
+
+// Calls `on_rising` for each rising edge of an in-memory line until destroyed.
+class RisingEdgeSubscription {
+ public:
+  RisingEdgeSubscription(std::shared_ptr<InMemoryGpioLine> line, std::function<void(int64_t)> on_rising);
+  ~RisingEdgeSubscription();
+
+ private:
+  std::shared_ptr<InMemoryGpioLine> line_;
+  int id_ = 0;
+};
+
+// The trigger plumbing both simulated camera kinds share: started on start(), stopped on stop().
+class SimTriggerInput {
+ public:
+  SimTriggerInput(FaultPlan plan, SimWiring wiring) : plan_(std::move(plan)), wiring_(std::move(wiring)) {}
+  // kFree: `free_period` > 0; kLine: subscribes to wiring.trigger_line; kSoftware: trigger() only.
+  enum class Mode { kSoftware, kLine, kFree };
+  Status start(Mode mode, std::chrono::nanoseconds free_period, ImageProducer produce, Completion complete);
+  void stop();
+  void software_trigger();
+  Status check_wiring(Mode mode, const std::string& setting) const;
+
+ private:
+  const FaultPlan plan_;
+  const SimWiring wiring_;
+  std::unique_ptr<TriggerScheduler> scheduler_;
+  std::unique_ptr<RisingEdgeSubscription> edges_;
+  std::unique_ptr<PeriodicTimer> timer_;
+};
+
+class SimLineScanCamera final : public LineScanCameraDevice {
+ public:
+  // `produce(lines)` returns the capture for the current scene with `lines` rows.
+  using LineProducer = std::function<Expected<cv::Mat>(uint64_t trigger_sequence, int lines)>;
+  SimLineScanCamera(std::string name, FaultPlan plan, LineProducer produce, SimWiring wiring);
+  ~SimLineScanCamera() override;
+
+ protected:
+  Status do_open() override { return Status::ok(); }
+  Status do_configure(const LineScanConfig& config) override;
+  Status do_start() override;
+  Status do_stop() override;
+  Status do_close() override { return Status::ok(); }
+  Status do_software_trigger() override;
+
+ private:
+  const LineProducer produce_;
+  SimTriggerInput input_;
+  LineScanConfig config_;
+};
+
+class SimFrameCamera final : public FrameCameraDevice {
+ public:
+  using FrameProducer = std::function<Expected<cv::Mat>(uint64_t trigger_sequence)>;
+  SimFrameCamera(std::string name, FaultPlan plan, FrameProducer produce, SimWiring wiring);
+  ~SimFrameCamera() override;
+
+ protected:
+  Status do_open() override { return Status::ok(); }
+  Expected<FrameCameraConfig> do_configure(const FrameCameraConfig& config) override;
+  Status do_start() override;
+  Status do_stop() override;
+  Status do_close() override { return Status::ok(); }
+
+ private:
+  const FrameProducer produce_;
+  SimTriggerInput input_;
+  FrameCameraConfig config_;
+};
+
+}  // namespace lscal::acquire::sim

@@ -1,0 +1,2 @@
+# Benchmarks (Google Benchmark): speed figures live here, not in timed unit tests.
+find_package(benchmark REQUIRED)

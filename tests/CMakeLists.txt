@@ -17,3 +17,17 @@ add_executable(lscal_calib_tests
 )
 target_link_libraries(lscal_calib_tests PRIVATE lscal_test_support GTest::gtest_main lscal::compile_options)
 gtest_discover_tests(lscal_calib_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.
+add_executable(lscal_acquire_tests
+  acquire/config_test.cc
+  acquire/device_state_test.cc
+  acquire/gpio_test.cc
+  acquire/sim_camera_test.cc
+  acquire/stereo_capture_test.cc
+)
+target_link_libraries(lscal_acquire_tests PRIVATE lscal::acquire opencv_imgcodecs GTest::gtest_main lscal::compile_options)
+if(LSCAL_WITH_ARAVIS)
+  target_compile_definitions(lscal_acquire_tests PRIVATE LSCAL_WITH_ARAVIS)
+endif()
+gtest_discover_tests(lscal_acquire_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

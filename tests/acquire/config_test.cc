@@ -1,0 +1,133 @@
+// Bad configuration gives a clear error naming the device and the setting.
+#include <gtest/gtest.h>
+
+#include "lscal/acquire/gpio_line.h"
+#include "rig_fixture.h"
+
+namespace lscal::acquire {
+namespace {
+
+using testing::spec;
+
+void expect_mentions(const Error& e, std::initializer_list<const char*> words) {
+  for (const char* w : words) EXPECT_NE(e.message.find(w), std::string::npos) << "'" << w << "' not in: " << e.message;
+}
+
+const char* kRig = R"(
+line_camera:  { backend: simulated, width: 256, lines_per_capture: 4, pixel_format: Mono16, trigger: Line0 }
+frame_camera: { backend: simulated, width: 32, height: 24, pixel_format: GREY, external_trigger: true }
+trigger:      { backend: in_memory, pulse_width_us: 50 }
+button:       { backend: in_memory, debounce_ms: 15 }
+status_led:   { backend: in_memory }
+)";
+
+TEST(RigConfig, ParsesEveryBlockAndBuildsTheRig) {
+  auto config = parse_rig_config(kRig, "rig.yaml");
+  ASSERT_TRUE(config) << config.error().message;
+  EXPECT_EQ(config->line_camera.backend, "simulated");
+  auto line_config = LineScanConfig::from_settings(config->line_camera.settings);
+  ASSERT_TRUE(line_config) << line_config.error().message;
+  EXPECT_EQ(line_config->pixel_format, LinePixelFormat::kMono16);
+  EXPECT_EQ(line_config->lines_per_capture, 4);
+  EXPECT_EQ(line_config->trigger, TriggerSource::kLine0);
+  auto frame_config = FrameCameraConfig::from_settings(config->frame_camera.settings);
+  ASSERT_TRUE(frame_config);
+  EXPECT_TRUE(frame_config->external_trigger);
+  testing::SimRig rig;
+  EXPECT_TRUE(make_line_scan_camera(config->line_camera, rig.context));
+  EXPECT_TRUE(make_frame_camera(config->frame_camera, rig.context));
+  auto trig = make_trigger_output(config->trigger, rig.context);
+  ASSERT_TRUE(trig);
+  EXPECT_EQ((*trig)->pulse_width().count(), 50);
+  auto button = make_button_input(config->button, rig.context);
+  ASSERT_TRUE(button);
+  EXPECT_EQ((*button)->debounce().count(), 15000);
+  EXPECT_TRUE(make_status_led(config->status_led, rig.context));
+}
+
+TEST(RigConfig, StructuralErrorsNameTheFileAndBlock) {
+  auto missing = parse_rig_config("line_camera: { backend: simulated }", "rig.yaml");
+  ASSERT_FALSE(missing);
+  expect_mentions(missing.error(), {"rig.yaml", "frame_camera"});
+  auto no_backend = parse_rig_config(std::string(kRig) + "\nextra: {}\n", "rig.yaml");
+  ASSERT_FALSE(no_backend);
+  expect_mentions(no_backend.error(), {"rig.yaml", "extra"});
+  auto broken = parse_rig_config("line_camera: [", "rig.yaml");
+  ASSERT_FALSE(broken);
+  EXPECT_EQ(broken.error().code, ErrorCode::kParse);
+  auto absent = load_rig_config("/nonexistent/rig.yaml");
+  ASSERT_FALSE(absent);
+  expect_mentions(absent.error(), {"/nonexistent/rig.yaml"});
+}
+
+TEST(BadConfig, UnknownPixelFormatNamesDeviceAndSetting) {
+  auto c = LineScanConfig::from_settings(Settings("line_camera (aravis 10.0.0.2)", {{"pixel_format", "Mono10p"}}));
+  ASSERT_FALSE(c);
+  expect_mentions(c.error(), {"line_camera (aravis 10.0.0.2)", "pixel_format", "Mono10p", "Mono8"});
+  auto f = FrameCameraConfig::from_settings(Settings("frame_camera (v4l2 /dev/video0)", {{"pixel_format", "NV12"}}));
+  ASSERT_FALSE(f);
+  expect_mentions(f.error(), {"frame_camera (v4l2 /dev/video0)", "pixel_format", "NV12"});
+}
+
+TEST(BadConfig, OutOfRangeAndMalformedValues) {
+  auto lines = LineScanConfig::from_settings(Settings("line_camera (x)", {{"lines_per_capture", "0"}}));
+  ASSERT_FALSE(lines);
+  expect_mentions(lines.error(), {"line_camera (x)", "lines_per_capture", "out of range"});
+  auto packet = LineScanConfig::from_settings(Settings("line_camera (x)", {{"packet_size", "100"}}));
+  ASSERT_FALSE(packet);
+  expect_mentions(packet.error(), {"line_camera (x)", "packet_size"});
+  auto word = LineScanConfig::from_settings(Settings("line_camera (x)", {{"width", "wide"}}));
+  ASSERT_FALSE(word);
+  expect_mentions(word.error(), {"width", "'wide' is not an integer"});
+  auto trig = LineScanConfig::from_settings(Settings("line_camera (x)", {{"trigger", "Line7"}}));
+  ASSERT_FALSE(trig);
+  expect_mentions(trig.error(), {"trigger", "Line7"});
+}
+
+TEST(BadConfig, GpioLineSpecErrors) {
+  auto offset = GpioLineSpec::from_settings(Settings("trigger (gpiod)", {{"chip", "gpiochip0"}, {"offset", "-1"}}));
+  ASSERT_FALSE(offset);
+  expect_mentions(offset.error(), {"trigger (gpiod)", "offset"});
+  auto neither = GpioLineSpec::from_settings(Settings("button (gpiod)", {}));
+  ASSERT_FALSE(neither);
+  expect_mentions(neither.error(), {"button (gpiod)", "chip", "line"});
+  auto both = GpioLineSpec::from_settings(Settings("button (gpiod)", {{"chip", "gpiochip0"}, {"offset", "1"}, {"line", "BTN"}}));
+  ASSERT_FALSE(both);
+  auto no_chip = GpioLineSpec::from_settings(Settings("button (gpiod)", {{"offset", "1"}}));
+  ASSERT_FALSE(no_chip);
+  expect_mentions(no_chip.error(), {"'chip' is required"});
+  auto ok = GpioLineSpec::from_settings(Settings("led (gpiod)", {{"line", "STATUS"}, {"active_low", "yes"}}));
+  ASSERT_TRUE(ok);
+  EXPECT_TRUE(ok->active_low);
+  EXPECT_EQ(ok->describe(), "\"STATUS\"");
+}
+
+TEST(BadConfig, UnknownBackendAndSettingsAreNamed) {
+  testing::SimRig rig;
+  auto b = make_line_scan_camera(spec("line_camera", "pylon"), rig.context);
+  ASSERT_FALSE(b);
+  expect_mentions(b.error(), {"line_camera", "pylon", "simulated"});
+  auto typo = make_line_scan_camera(spec("line_camera", "simulated", {{"widht", "10"}}), rig.context);
+  ASSERT_FALSE(typo);
+  expect_mentions(typo.error(), {"line_camera (simulated)", "widht", "unknown setting"});
+  auto no_renderer = make_line_scan_camera(spec("line_camera", "simulated"), BackendContext{});
+  ASSERT_FALSE(no_renderer);
+  expect_mentions(no_renderer.error(), {"line_camera (simulated)", "renderer"});
+  auto debounce = make_button_input(spec("button", "in_memory", {{"debounce_ms", "5000"}}), rig.context);
+  ASSERT_FALSE(debounce);
+  expect_mentions(debounce.error(), {"button (in_memory)", "debounce_ms"});
+  auto list = make_line_scan_camera(spec("line_camera", "simulated", {{"drop_triggers", "2,x"}}), rig.context);
+  ASSERT_FALSE(list);
+  expect_mentions(list.error(), {"drop_triggers", "'x'"});
+}
+
+#ifndef LSCAL_WITH_ARAVIS
+TEST(BadConfig, HardwareBackendNotBuiltSaysHowToEnableIt) {
+  auto b = make_line_scan_camera(spec("line_camera", "aravis", {{"address", "10.0.0.2"}}));
+  ASSERT_FALSE(b);
+  expect_mentions(b.error(), {"aravis", "LSCAL_WITH_ARAVIS=ON"});
+}
+#endif
+
+}  // namespace
+}  // namespace lscal::acquire

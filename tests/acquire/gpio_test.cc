@@ -1,0 +1,127 @@
+// In-memory GPIO backends behind the trigger/button/LED interfaces: pulse width, debounced
+// button edges (one event per press/release however much the contact bounces), LED patterns.
+#include <chrono>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "rig_fixture.h"
+
+namespace lscal::acquire {
+namespace {
+
+using std::chrono::milliseconds;
+using testing::spec;
+
+struct Gpio {
+  BackendContext context{nullptr, nullptr, std::make_shared<InMemoryGpioChip>(), nullptr};
+};
+
+TEST(InMemoryButton, BouncingContactGivesOneEventPerPressAndRelease) {
+  Gpio g;
+  auto button = make_button_input(spec("button", "in_memory", {{"debounce_ms", "10"}}), g.context);
+  ASSERT_TRUE(button);
+  auto line = g.context.gpio->line("button");
+  ASSERT_TRUE((*button)->open());
+  for (int press = 0; press < 3; ++press) {
+    // Contact bounce: 5 toggles 0.3 ms apart, ending pressed.
+    for (int i = 0; i < 5; ++i) {
+      line->set_level(i % 2 == 0);
+      std::this_thread::sleep_for(std::chrono::microseconds(300));
+    }
+    auto down = (*button)->next_event(milliseconds(1000));
+    ASSERT_TRUE(down) << down.error().message;
+    EXPECT_TRUE(down->pressed);
+    EXPECT_FALSE((*button)->next_event(milliseconds(30)));  // bounces gave nothing more
+    for (int i = 0; i < 4; ++i) {
+      line->set_level(i % 2 == 1);
+      std::this_thread::sleep_for(std::chrono::microseconds(300));
+    }
+    line->set_level(false);
+    auto up = (*button)->next_event(milliseconds(1000));
+    ASSERT_TRUE(up);
+    EXPECT_FALSE(up->pressed);
+    EXPECT_GT(up->timestamp_ns, down->timestamp_ns);
+    EXPECT_EQ(up->sequence, down->sequence + 1);
+  }
+  EXPECT_FALSE((*button)->next_event(milliseconds(30)));
+  EXPECT_GE((*button)->raw_edges(), 3u * 9u);
+  ASSERT_TRUE((*button)->close());
+}
+
+TEST(InMemoryButton, AGlitchShorterThanTheDebounceIsIgnored) {
+  Gpio g;
+  auto button = make_button_input(spec("button", "in_memory", {{"debounce_ms", "20"}}), g.context);
+  ASSERT_TRUE(button && (*button)->open());
+  auto line = g.context.gpio->line("button");
+  line->set_level(true);
+  std::this_thread::sleep_for(milliseconds(2));
+  line->set_level(false);
+  EXPECT_FALSE((*button)->next_event(milliseconds(60)));
+}
+
+TEST(InMemoryButton, ActiveLowInvertsTheLevel) {
+  Gpio g;
+  auto line = g.context.gpio->line("button");
+  line->set_level(true);  // released (pulled up)
+  auto button = make_button_input(spec("button", "in_memory", {{"debounce_ms", "5"}, {"active_low", "true"}}), g.context);
+  ASSERT_TRUE(button && (*button)->open());
+  line->set_level(false);
+  auto e = (*button)->next_event(milliseconds(500));
+  ASSERT_TRUE(e);
+  EXPECT_TRUE(e->pressed);
+}
+
+TEST(InMemoryTrigger, PulsesHaveTheConfiguredWidthAndEndInactive) {
+  Gpio g;
+  auto trig = make_trigger_output(spec("trigger", "in_memory", {{"pulse_width_us", "1500"}}), g.context);
+  ASSERT_TRUE(trig);
+  EXPECT_FALSE((*trig)->pulse());  // not open
+  ASSERT_TRUE((*trig)->open());
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE((*trig)->pulse());
+  auto edges = g.context.gpio->line("trigger")->edges();
+  ASSERT_EQ(edges.size(), 6u);
+  for (size_t i = 0; i < 6; i += 2) {
+    EXPECT_TRUE(edges[i].level);
+    EXPECT_FALSE(edges[i + 1].level);
+    EXPECT_GE(edges[i + 1].timestamp_ns - edges[i].timestamp_ns, 1500000);
+  }
+  EXPECT_EQ((*trig)->pulses(), 3u);
+}
+
+TEST(InMemoryLed, PatternsToggleTheLineAtTheirRates) {
+  Gpio g;
+  auto led = make_status_led(spec("status_led", "in_memory"), g.context);
+  ASSERT_TRUE(led && (*led)->open());
+  auto line = g.context.gpio->line("status_led");
+  ASSERT_TRUE((*led)->set_pattern(LedPattern::kOn));
+  std::this_thread::sleep_for(milliseconds(50));
+  EXPECT_TRUE(line->level());
+  const size_t before = line->edges().size();
+  ASSERT_TRUE((*led)->set_pattern(LedPattern::kBlinkFast));  // 100 ms on, 100 ms off
+  std::this_thread::sleep_for(milliseconds(1000));
+  const size_t toggles = line->edges().size() - before;
+  // About 10 edges in a second; a loaded CI machine may lose a few.
+  EXPECT_GE(toggles, 6u);
+  EXPECT_LE(toggles, 12u);
+  ASSERT_TRUE((*led)->set_pattern(LedPattern::kOff));
+  std::this_thread::sleep_for(milliseconds(50));
+  EXPECT_FALSE(line->level());
+  ASSERT_TRUE((*led)->close());
+  EXPECT_FALSE((*led)->set_pattern(LedPattern::kOn));
+}
+
+TEST(LedPatterns, ParseAndSteps) {
+  for (const char* name : {"off", "on", "blink_slow", "blink_fast", "error"}) {
+    auto p = parse_led_pattern(name);
+    ASSERT_TRUE(p);
+    EXPECT_STREQ(to_string(*p), name);
+    EXPECT_FALSE(led_steps(*p).empty());
+  }
+  auto bad = parse_led_pattern("disco");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("disco"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace lscal::acquire

@@ -35,7 +35,7 @@ if(LSCAL_WITH_ARAVIS OR LSCAL_WITH_GPIOD)
 endif()
 if(LSCAL_WITH_ARAVIS)
   # aravis-0.8.pc lists libusb-1.0 in Requires.private: Debian needs libusb-1.0-0-dev for it.
-  pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET aravis-0.8)
+  pkg_check_modules(ARAVIS REQUIRED IMPORTED_TARGET GLOBAL aravis-0.8)  # GLOBAL: the tests use it too
   target_sources(lscal_acquire PRIVATE src/aravis/aravis_line_scan_camera.cc)
   target_link_libraries(lscal_acquire PRIVATE PkgConfig::ARAVIS)
   target_compile_definitions(lscal_acquire PRIVATE LSCAL_WITH_ARAVIS)

@@ -151,7 +151,7 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
   const Settings& s = spec.settings;
 #ifdef LSCAL_WITH_ARAVIS
   if (spec.backend == "aravis") {
-    Status known = s.check_known(keys({&kLineConfigKeys}, {"address", "id", "heartbeat_timeout_ms"}));
+    Status known = s.check_known(keys({&kLineConfigKeys}, {"address", "id", "watchdog_ms"}));
     if (!known) return known.error();
     return AravisLineScanCamera::create(spec);
   }

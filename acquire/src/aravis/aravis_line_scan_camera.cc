@@ -1,0 +1,313 @@
+#include "aravis/aravis_line_scan_camera.h"
+
+#include <arv.h>
+
+#include <cstring>
+
+namespace lscal::acquire {
+
+namespace {
+
+// Takes ownership of a GError and turns it into an Error naming the feature.
+Error take(GError* e, ErrorCode code, const std::string& what) {
+  std::string msg = what + ": " + (e && e->message ? e->message : "unknown Aravis error");
+  if (e) g_error_free(e);
+  return {code, msg};
+}
+
+Status set_feature(ArvCamera* cam, const char* feature, const std::string& value, const std::string& setting) {
+  GError* e = nullptr;
+  arv_camera_set_string(cam, feature, value.c_str(), &e);
+  if (e) {
+    return take(e, ErrorCode::kUnavailable,
+                "setting '" + setting + "': the camera refused " + feature + "=" + value);
+  }
+  return Status::ok();
+}
+
+Status set_integer(ArvCamera* cam, const char* feature, int64_t value, const std::string& setting) {
+  GError* e = nullptr;
+  // Aravis does not range-check writes by default: check the GenICam bounds here.
+  gint64 lo = 0, hi = 0;
+  arv_camera_get_integer_bounds(cam, feature, &lo, &hi, &e);
+  if (e) return take(e, ErrorCode::kUnavailable, "setting '" + setting + "': the camera has no " + feature);
+  if (value < lo || value > hi) {
+    return Error(ErrorCode::kInvalidArgument, "setting '" + setting + "': " + std::to_string(value) +
+                                                  " is outside the camera's " + feature + " range [" +
+                                                  std::to_string(lo) + ", " + std::to_string(hi) + "]");
+  }
+  arv_camera_set_integer(cam, feature, value, &e);
+  if (e) {
+    return take(e, ErrorCode::kUnavailable,
+                "setting '" + setting + "': the camera refused " + feature + "=" + std::to_string(value));
+  }
+  // Cameras may round to their increment or clamp: a different value would break the capture geometry.
+  const int64_t got = arv_camera_get_integer(cam, feature, &e);
+  if (e) return take(e, ErrorCode::kUnavailable, std::string("reading back ") + feature);
+  if (got != value) {
+    return Error(ErrorCode::kUnavailable, "setting '" + setting + "': the camera set " + feature + "=" +
+                                              std::to_string(got) + " instead of " + std::to_string(value));
+  }
+  return Status::ok();
+}
+
+bool has_feature(ArvCamera* cam, const char* feature) {
+  GError* e = nullptr;
+  const bool yes = arv_camera_is_feature_available(cam, feature, &e);
+  if (e) g_error_free(e);
+  return yes;
+}
+
+CaptureStatus map_status(ArvBufferStatus s) {
+  switch (s) {
+    case ARV_BUFFER_STATUS_SUCCESS: return CaptureStatus::kOk;
+    case ARV_BUFFER_STATUS_MISSING_PACKETS:
+    case ARV_BUFFER_STATUS_WRONG_PACKET_ID: return CaptureStatus::kMissingPackets;
+    case ARV_BUFFER_STATUS_TIMEOUT: return CaptureStatus::kTimeout;
+    case ARV_BUFFER_STATUS_SIZE_MISMATCH: return CaptureStatus::kSizeMismatch;
+    case ARV_BUFFER_STATUS_ABORTED: return CaptureStatus::kAborted;
+    default: return CaptureStatus::kFailed;
+  }
+}
+
+const char* arv_status_name(ArvBufferStatus s) {
+  switch (s) {
+    case ARV_BUFFER_STATUS_SUCCESS: return "SUCCESS";
+    case ARV_BUFFER_STATUS_CLEARED: return "CLEARED";
+    case ARV_BUFFER_STATUS_TIMEOUT: return "TIMEOUT";
+    case ARV_BUFFER_STATUS_MISSING_PACKETS: return "MISSING_PACKETS";
+    case ARV_BUFFER_STATUS_WRONG_PACKET_ID: return "WRONG_PACKET_ID";
+    case ARV_BUFFER_STATUS_SIZE_MISMATCH: return "SIZE_MISMATCH";
+    case ARV_BUFFER_STATUS_FILLING: return "FILLING";
+    case ARV_BUFFER_STATUS_ABORTED: return "ABORTED";
+    default: return "UNKNOWN";
+  }
+}
+
+}  // namespace
+
+Expected<std::unique_ptr<LineScanCameraDevice>> AravisLineScanCamera::create(const BackendSpec& spec) {
+  const Settings& s = spec.settings;
+  const std::string address = s.string_or("address", "");
+  const std::string id = s.string_or("id", "");
+  if (address.empty() == id.empty()) {
+    return s.error(ErrorCode::kInvalidArgument, address.empty() ? "address" : "id",
+                   "give exactly one of 'address' (IP, no discovery) or 'id' (Aravis device id)");
+  }
+  const std::string device = address.empty() ? id : address;
+  auto watchdog = s.integer_or("watchdog_ms", 1000, 100, 60000);
+  if (!watchdog) return watchdog.error();
+  auto cam = std::unique_ptr<AravisLineScanCamera>(new AravisLineScanCamera(spec.role + " (aravis " + device + ")", device));
+  cam->watchdog_ns_ = *watchdog * 1000000;
+  return std::unique_ptr<LineScanCameraDevice>(std::move(cam));
+}
+
+AravisLineScanCamera::AravisLineScanCamera(std::string name, std::string device)
+    : LineScanCameraDevice(std::move(name)), device_(std::move(device)) {}
+
+AravisLineScanCamera::~AravisLineScanCamera() { (void)close(); }
+
+void AravisLineScanCamera::on_control_lost(void* /*device*/, void* self) {
+  // Runs on Aravis's heartbeat thread.
+  static_cast<AravisLineScanCamera*>(self)->report_control_lost(
+      Error(ErrorCode::kUnavailable, "the camera stopped answering its heartbeat (unplugged, powered off or "
+                                     "another host took control)"));
+}
+
+void AravisLineScanCamera::on_stream_event(void* self, int type, ArvBuffer* /*buffer*/) {
+  // Runs on the Aravis stream thread: raise its priority there, once.
+  if (type != ARV_STREAM_CALLBACK_TYPE_INIT) return;
+  const int priority = static_cast<AravisLineScanCamera*>(self)->config_.stream_thread_priority;
+  if (priority > 0 && !arv_make_thread_realtime(priority)) arv_make_thread_high_priority(-10);
+}
+
+Status AravisLineScanCamera::do_open() {
+  GError* e = nullptr;
+  camera_ = arv_camera_new(device_.c_str(), &e);
+  if (!camera_) {
+    return take(e, ErrorCode::kUnavailable,
+                "cannot open the camera (check the address/id, the cable and that no other host controls it)");
+  }
+  if (!arv_camera_is_gv_device(camera_)) {
+    g_clear_object(&camera_);
+    return Error(ErrorCode::kInvalidArgument, "not a GigE Vision camera");
+  }
+  control_lost_handler_ = g_signal_connect(arv_camera_get_device(camera_), "control-lost",
+                                           G_CALLBACK(&AravisLineScanCamera::on_control_lost), this);
+  have_frame_id_ = false;
+  return Status::ok();
+}
+
+Status AravisLineScanCamera::do_configure(const LineScanConfig& c) {
+  Status s = set_integer(camera_, "Width", c.width, "width");
+  if (!s) return s;
+  s = set_integer(camera_, "Height", c.lines_per_capture, "lines_per_capture");
+  if (!s) return s;
+  s = set_feature(camera_, "PixelFormat", to_string(c.pixel_format), "pixel_format");
+  if (!s) return s;
+  GError* e = nullptr;
+  if (c.exposure_us) {
+    arv_camera_set_exposure_time(camera_, *c.exposure_us, &e);
+    if (e) return take(e, ErrorCode::kUnavailable, "setting 'exposure_us': the camera refused the exposure time");
+  }
+  if (c.gain) {
+    arv_camera_set_gain(camera_, *c.gain, &e);
+    if (e) return take(e, ErrorCode::kUnavailable, "setting 'gain': the camera refused the gain");
+  }
+  // The frame rate first: on some cameras (the fake among them) setting it resets the trigger.
+  if (has_feature(camera_, "AcquisitionFrameRate")) {
+    arv_camera_set_float(camera_, "AcquisitionFrameRate", c.frame_rate_hz, &e);
+    if (e) return take(e, ErrorCode::kUnavailable, "setting 'frame_rate_hz': the camera refused AcquisitionFrameRate");
+  }
+  if (c.line_rate_hz) {
+    if (!has_feature(camera_, "AcquisitionLineRate")) {
+      return Error(ErrorCode::kUnavailable,
+                   "setting 'line_rate_hz': the camera has no AcquisitionLineRate feature (remove the setting)");
+    }
+    arv_camera_set_float(camera_, "AcquisitionLineRate", *c.line_rate_hz, &e);
+    if (e) return take(e, ErrorCode::kUnavailable, "setting 'line_rate_hz': the camera refused AcquisitionLineRate");
+  }
+  s = set_feature(camera_, "TriggerSelector", "FrameStart", "trigger");
+  if (!s) return s;
+  if (c.trigger == TriggerSource::kFreeRunning) {
+    s = set_feature(camera_, "TriggerMode", "Off", "trigger");
+  } else {
+    s = set_feature(camera_, "TriggerMode", "On", "trigger");
+    if (s) s = set_feature(camera_, "TriggerSource", to_string(c.trigger), "trigger");
+    if (s && c.trigger != TriggerSource::kSoftware && has_feature(camera_, "TriggerActivation"))
+      s = set_feature(camera_, "TriggerActivation", "RisingEdge", "trigger");
+  }
+  if (!s) return s;
+  if (c.packet_size > 0) {
+    arv_camera_gv_set_packet_size(camera_, c.packet_size, &e);
+    if (e) return take(e, ErrorCode::kUnavailable, "setting 'packet_size': the camera refused GevSCPSPacketSize");
+  }
+  payload_ = arv_camera_get_payload(camera_, &e);
+  if (e) return take(e, ErrorCode::kUnavailable, "reading PayloadSize");
+  const size_t expected = static_cast<size_t>(c.width) * static_cast<size_t>(c.lines_per_capture) *
+                          static_cast<size_t>(bytes_per_pixel(c.pixel_format));
+  if (payload_ < expected) {
+    return Error(ErrorCode::kUnavailable, "PayloadSize " + std::to_string(payload_) + " is smaller than width x lines x " +
+                                              std::to_string(bytes_per_pixel(c.pixel_format)) + " bytes = " +
+                                              std::to_string(expected));
+  }
+  config_ = c;
+  return Status::ok();
+}
+
+Status AravisLineScanCamera::do_start() {
+  GError* e = nullptr;
+  stream_ = arv_camera_create_stream(camera_, reinterpret_cast<ArvStreamCallback>(&AravisLineScanCamera::on_stream_event),
+                                     this, &e);
+  if (!stream_) return take(e, ErrorCode::kUnavailable, "cannot create the GVSP stream");
+  if (config_.socket_buffer_bytes > 0) {
+    g_object_set(stream_, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_FIXED, "socket-buffer-size",
+                 config_.socket_buffer_bytes, nullptr);
+  }
+  for (int i = 0; i < config_.buffer_count; ++i) arv_stream_push_buffer(stream_, arv_buffer_new(payload_, nullptr));
+  receiving_ = true;
+  receiver_ = std::thread([this] { receive_loop(); });
+  arv_camera_start_acquisition(camera_, &e);
+  if (e) {
+    receiving_ = false;
+    receiver_.join();
+    g_clear_object(&stream_);
+    return take(e, ErrorCode::kUnavailable, "AcquisitionStart failed");
+  }
+  return Status::ok();
+}
+
+Status AravisLineScanCamera::do_stop() {
+  GError* e = nullptr;
+  // A camera that is gone cannot acknowledge AcquisitionStop (Aravis would retry for seconds).
+  if (camera_ && !control_lost()) arv_camera_stop_acquisition(camera_, &e);
+  receiving_ = false;
+  if (receiver_.joinable()) receiver_.join();
+  // Unreferencing the stream stops its thread and frees the pool.
+  g_clear_object(&stream_);
+  if (e) return take(e, ErrorCode::kUnavailable, "AcquisitionStop failed");
+  return Status::ok();
+}
+
+Status AravisLineScanCamera::do_close() {
+  if (camera_ && control_lost_handler_ != 0) {
+    g_signal_handler_disconnect(arv_camera_get_device(camera_), control_lost_handler_);
+    control_lost_handler_ = 0;
+  }
+  g_clear_object(&camera_);
+  return Status::ok();
+}
+
+Status AravisLineScanCamera::do_software_trigger() {
+  GError* e = nullptr;
+  arv_camera_software_trigger(camera_, &e);
+  if (e) return take(e, ErrorCode::kUnavailable, "TriggerSoftware failed");
+  return Status::ok();
+}
+
+uint64_t AravisLineScanCamera::unwrap_frame_id(uint64_t id) {
+  // GigE Vision 1.x block ids are 16 bit and skip 0 (65535 is followed by 1): count the wraps so
+  // that sequences keep growing by one per frame.
+  if (have_frame_id_ && id < last_frame_id_ && last_frame_id_ - id > 0x8000 && last_frame_id_ <= 0xffff)
+    frame_id_base_ += 0xffff;
+  have_frame_id_ = true;
+  last_frame_id_ = id;
+  return frame_id_base_ + id;
+}
+
+Capture AravisLineScanCamera::to_capture(ArvBuffer* buffer) {
+  Capture c;
+  c.host_timestamp_ns = monotonic_now_ns();
+  c.device_timestamp_ns = static_cast<int64_t>(arv_buffer_get_timestamp(buffer));
+  c.sequence = unwrap_frame_id(arv_buffer_get_frame_id(buffer));
+  const ArvBufferStatus status = arv_buffer_get_status(buffer);
+  c.status = map_status(status);
+  if (!c.ok()) {
+    c.detail = std::string("Aravis buffer status ") + arv_status_name(status);
+    return c;
+  }
+  size_t size = 0;
+  const void* data = arv_buffer_get_image_data(buffer, &size);
+  const int w = arv_buffer_get_image_width(buffer);
+  const int h = arv_buffer_get_image_height(buffer);
+  const int bpp = bytes_per_pixel(config_.pixel_format);
+  const size_t expected = static_cast<size_t>(config_.width) * static_cast<size_t>(config_.lines_per_capture) *
+                          static_cast<size_t>(bpp);
+  if (data == nullptr || w != config_.width || h != config_.lines_per_capture || size < expected) {
+    c.status = CaptureStatus::kSizeMismatch;
+    c.detail = "received " + std::to_string(w) + "x" + std::to_string(h) + " (" + std::to_string(size) +
+               " bytes), configured " + std::to_string(config_.width) + "x" + std::to_string(config_.lines_per_capture);
+    return c;
+  }
+  c.image.create(config_.lines_per_capture, config_.width, bpp == 1 ? CV_8UC1 : CV_16UC1);
+  std::memcpy(c.image.data, data, expected);
+  return c;
+}
+
+void AravisLineScanCamera::receive_loop() {
+  // Aravis's own heartbeat needs 6-14 s to declare control lost; when no buffer has come for
+  // watchdog_ms, read a bootstrap register ourselves (GVCP, unicast) and report a failure at once.
+  constexpr guint64 kHeartbeatTimeoutRegister = 0x0938;  // GigE Vision bootstrap register
+  int64_t last_activity = monotonic_now_ns();
+  while (receiving_) {
+    ArvBuffer* buffer = arv_stream_timeout_pop_buffer(stream_, 100000);  // us; re-checks receiving_
+    if (buffer == nullptr) {
+      if (monotonic_now_ns() - last_activity < watchdog_ns_ || control_lost()) continue;
+      guint32 value = 0;
+      GError* e = nullptr;
+      if (!arv_device_read_register(arv_camera_get_device(camera_), kHeartbeatTimeoutRegister, &value, &e)) {
+        report_control_lost(take(e, ErrorCode::kUnavailable, "the camera does not answer register reads"));
+      } else if (e) {
+        g_error_free(e);
+      }
+      last_activity = monotonic_now_ns();
+      continue;
+    }
+    last_activity = monotonic_now_ns();
+    Capture c = to_capture(buffer);
+    arv_stream_push_buffer(stream_, buffer);
+    deliver(std::move(c));
+  }
+}
+
+}  // namespace lscal::acquire

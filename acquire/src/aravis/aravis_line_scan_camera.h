@@ -1,0 +1,59 @@
+// GigE Vision line-scan camera through Aravis 0.8 (private to acquire/; built through factory.h).
+//
+// Opened by IP address (unicast only) or by Aravis device id (which makes Aravis run discovery,
+// a broadcast: only on the camera's own network or in a private namespace). A receive thread
+// pops buffers from the Aravis stream, turns each into a Capture (copying the pixels, so the
+// buffer goes straight back to the pool) and delivers it; Aravis's "control-lost" signal (its
+// heartbeat failed) is reported through CameraDevice::report_control_lost.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <string>
+#include <thread>
+
+#include "lscal/acquire/factory.h"
+#include "lscal/acquire/line_scan_camera_device.h"
+
+typedef struct _ArvCamera ArvCamera;
+typedef struct _ArvStream ArvStream;
+typedef struct _ArvBuffer ArvBuffer;
+
+namespace lscal::acquire {
+
+class AravisLineScanCamera final : public LineScanCameraDevice {
+ public:
+  static Expected<std::unique_ptr<LineScanCameraDevice>> create(const BackendSpec& spec);
+  ~AravisLineScanCamera() override;
+
+ protected:
+  Status do_open() override;
+  Status do_configure(const LineScanConfig& config) override;
+  Status do_start() override;
+  Status do_stop() override;
+  Status do_close() override;
+  Status do_software_trigger() override;
+
+ private:
+  AravisLineScanCamera(std::string name, std::string device);
+  void receive_loop();
+  Capture to_capture(ArvBuffer* buffer);
+  uint64_t unwrap_frame_id(uint64_t id);
+  static void on_control_lost(void* device, void* self);
+  static void on_stream_event(void* self, int type, ArvBuffer* buffer);
+
+  const std::string device_;  // address or id
+  ArvCamera* camera_ = nullptr;
+  ArvStream* stream_ = nullptr;
+  unsigned long control_lost_handler_ = 0;
+  LineScanConfig config_;
+  size_t payload_ = 0;
+  std::atomic<bool> receiving_{false};
+  std::thread receiver_;
+  bool have_frame_id_ = false;
+  uint64_t last_frame_id_ = 0;
+  uint64_t frame_id_base_ = 0;
+  int64_t watchdog_ns_ = 1000000000;  // no buffer for this long: probe the camera
+};
+
+}  // namespace lscal::acquire

@@ -1,0 +1,265 @@
+// The Aravis backend against Aravis's own fake GigE Vision camera, in-process, over loopback in
+// a private network namespace. The fake camera's fill pattern is the test renderer's line
+// profile, so every received byte can be checked.
+#include <arv.h>
+
+#include <chrono>
+#include <cstring>
+#include <memory>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "lscal/acquire/factory.h"
+#include "netns.h"
+#include "rig_fixture.h"
+#include "test_renderer.h"
+
+namespace lscal::acquire {
+namespace {
+
+using std::chrono::milliseconds;
+using testing::CodedRenderer;
+
+constexpr int kPoseCode = 500;
+
+// Expected pixel (row, v): the renderer's profile, shifted by one pixel per line so that row
+// order and line length errors show.
+uint16_t expected_pixel(int row, int v, int width, bool sixteen) {
+  const uint8_t p = CodedRenderer::line_pixel(kPoseCode, (v + row) % width);
+  return sixteen ? static_cast<uint16_t>(p * 257 + (v % 3)) : p;
+}
+
+void fill_profile(ArvBuffer* buffer, void* /*user*/, guint32 /*exposure*/, guint32 /*gain*/, ArvPixelFormat format) {
+  // arv_buffer_get_data() reports size 0 inside this callback: bound writes by the geometry.
+  const int w = arv_buffer_get_image_width(buffer);
+  const int h = arv_buffer_get_image_height(buffer);
+  auto* data = static_cast<guint8*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
+  if (data == nullptr || w <= 0 || h <= 0) return;
+  const bool sixteen = format == ARV_PIXEL_FORMAT_MONO_16;
+  for (int r = 0; r < h; ++r) {
+    for (int v = 0; v < w; ++v) {
+      const uint16_t px = expected_pixel(r, v, w, sixteen);
+      if (sixteen) std::memcpy(data + 2 * (static_cast<size_t>(r) * w + v), &px, 2);
+      else data[static_cast<size_t>(r) * w + v] = static_cast<guint8>(px);
+    }
+  }
+}
+
+::testing::AssertionResult is_profile(const cv::Mat& img, int width, int lines, bool sixteen) {
+  if (img.rows != lines || img.cols != width || img.type() != (sixteen ? CV_16UC1 : CV_8UC1))
+    return ::testing::AssertionFailure() << "shape " << img.cols << "x" << img.rows << " type " << img.type();
+  for (int r = 0; r < lines; ++r)
+    for (int v = 0; v < width; ++v) {
+      const uint16_t got = sixteen ? img.at<uint16_t>(r, v) : img.at<uint8_t>(r, v);
+      if (got != expected_pixel(r, v, width, sixteen))
+        return ::testing::AssertionFailure() << "pixel (" << r << "," << v << ") = " << got;
+    }
+  return ::testing::AssertionSuccess();
+}
+
+class FakeCamera {
+ public:
+  FakeCamera() {
+    camera_ = arv_gv_fake_camera_new_full("127.0.0.1", "LSCAL01", nullptr);
+    if (camera_ != nullptr && arv_gv_fake_camera_is_running(camera_)) {
+      arv_fake_camera_set_fill_pattern(arv_gv_fake_camera_get_fake_camera(camera_), fill_profile, nullptr);
+    }
+  }
+  ~FakeCamera() { stop(); }
+  bool running() const { return camera_ != nullptr && arv_gv_fake_camera_is_running(camera_); }
+  void set_loss(double ratio) { g_object_set(camera_, "gvsp-lost-ratio", ratio, nullptr); }
+  void stop() { g_clear_object(&camera_); }
+
+ private:
+  ArvGvFakeCamera* camera_ = nullptr;
+};
+
+class AravisFake : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    LSCAL_REQUIRE_NETNS();
+    fake_ = std::make_unique<FakeCamera>();
+    ASSERT_TRUE(fake_->running()) << "the in-process fake GigE camera did not start on 127.0.0.1";
+  }
+  std::unique_ptr<LineScanCameraDevice> open(std::map<std::string, std::string> settings = {{"address", "127.0.0.1"}}) {
+    auto c = make_line_scan_camera(testing::spec("line_camera", "aravis", std::move(settings)));
+    EXPECT_TRUE(c) << c.error().message;
+    if (!c) return nullptr;
+    Status s = (*c)->open();
+    EXPECT_TRUE(s) << (s ? "" : s.error().message);
+    return std::move(c).value();
+  }
+  static LineScanConfig config(int width, int lines, LinePixelFormat f, TriggerSource t = TriggerSource::kSoftware) {
+    LineScanConfig c;
+    c.width = width;
+    c.lines_per_capture = lines;
+    c.pixel_format = f;
+    c.trigger = t;
+    c.frame_rate_hz = 1000.0;
+    return c;
+  }
+  std::unique_ptr<FakeCamera> fake_;
+};
+
+TEST_F(AravisFake, RenderedProfileArrivesByteExact) {
+  struct Case {
+    int lines;
+    LinePixelFormat format;
+    int captures;
+  };
+  for (const Case& k : {Case{1, LinePixelFormat::kMono8, 50}, Case{64, LinePixelFormat::kMono8, 20},
+                        Case{1024, LinePixelFormat::kMono8, 10}, Case{1, LinePixelFormat::kMono16, 50},
+                        Case{64, LinePixelFormat::kMono16, 20}, Case{1024, LinePixelFormat::kMono16, 5}}) {
+    SCOPED_TRACE("2048x" + std::to_string(k.lines) + " " + to_string(k.format));
+    auto cam = open();
+    ASSERT_TRUE(cam);
+    Status s = cam->configure(config(2048, k.lines, k.format));
+    ASSERT_TRUE(s) << s.error().message;
+    ASSERT_TRUE(cam->start());
+    const bool sixteen = k.format == LinePixelFormat::kMono16;
+    int exact = 0;
+    for (int i = 0; i < k.captures; ++i) {
+      ASSERT_TRUE(cam->trigger());
+      auto c = cam->next_capture(milliseconds(3000));
+      ASSERT_TRUE(c) << c.error().message;
+      ASSERT_TRUE(c->ok()) << c->detail;
+      exact += is_profile(c->image, 2048, k.lines, sixteen) ? 1 : 0;
+      EXPECT_GT(c->device_timestamp_ns, 0);
+    }
+    EXPECT_EQ(exact, k.captures);
+    EXPECT_EQ(cam->stats().failed(), 0u);
+    ASSERT_TRUE(cam->close());
+  }
+}
+
+TEST_F(AravisFake, ExactlyOneCapturePerSoftwareTrigger) {
+  auto cam = open();
+  ASSERT_TRUE(cam);
+  ASSERT_TRUE(cam->configure(config(2048, 1, LinePixelFormat::kMono8)));
+  ASSERT_TRUE(cam->start());
+  EXPECT_FALSE(cam->next_capture(milliseconds(300))) << "a buffer arrived without a trigger";
+  constexpr int kTriggers = 500;
+  uint64_t last_sequence = 0;
+  for (int i = 0; i < kTriggers; ++i) {
+    ASSERT_TRUE(cam->trigger());
+    auto c = cam->next_capture(milliseconds(3000));
+    ASSERT_TRUE(c) << "trigger " << i + 1 << ": " << c.error().message;
+    ASSERT_TRUE(c->ok()) << c->detail;
+    if (i > 0) {
+      ASSERT_EQ(c->sequence, last_sequence + 1) << "frame ids must advance by one per trigger";
+    }
+    last_sequence = c->sequence;
+  }
+  EXPECT_FALSE(cam->next_capture(milliseconds(300))) << "an extra buffer arrived";
+  const CaptureStats st = cam->stats();
+  EXPECT_EQ(st.triggers, static_cast<uint64_t>(kTriggers));
+  EXPECT_EQ(st.delivered, static_cast<uint64_t>(kTriggers));
+  EXPECT_EQ(st.failed(), 0u);
+}
+
+TEST_F(AravisFake, PacketLossGivesFailedCapturesNeverBadData) {
+  fake_->set_loss(0.02);  // ~94 packets per 2048x64 capture: most captures lose one
+  auto cam = open();
+  ASSERT_TRUE(cam);
+  ASSERT_TRUE(cam->configure(config(2048, 64, LinePixelFormat::kMono8)));
+  ASSERT_TRUE(cam->start());
+  int good = 0, failed = 0, absent = 0;
+  for (int i = 0; i < 30; ++i) {
+    ASSERT_TRUE(cam->trigger());
+    auto c = cam->next_capture(milliseconds(2000));
+    if (!c) {
+      ++absent;  // everything of that frame lost: no buffer at all
+      continue;
+    }
+    if (c->ok()) {
+      ++good;
+      EXPECT_TRUE(is_profile(c->image, 2048, 64, false)) << "a capture reported good carries wrong data";
+    } else {
+      ++failed;
+      EXPECT_TRUE(c->image.empty());
+      EXPECT_FALSE(c->detail.empty());
+    }
+  }
+  std::this_thread::sleep_for(milliseconds(500));
+  while (auto late = cam->next_capture(milliseconds(0))) (late->ok() ? good : failed)++;
+  EXPECT_GT(failed, 0) << "2% packet loss should fail some captures";
+  const CaptureStats st = cam->stats();
+  EXPECT_EQ(st.delivered, static_cast<uint64_t>(good));
+  EXPECT_EQ(st.failed(), static_cast<uint64_t>(failed));
+  EXPECT_GT(st.missing_packets + st.timeouts, 0u);
+  RecordProperty("good", good);
+  RecordProperty("failed", failed);
+  RecordProperty("absent", absent);
+}
+
+TEST_F(AravisFake, StoppingTheCameraMidStreamIsControlLost) {
+  auto cam = open();
+  ASSERT_TRUE(cam);
+  LineScanConfig c = config(2048, 16, LinePixelFormat::kMono8, TriggerSource::kFreeRunning);
+  c.frame_rate_hz = 100.0;
+  ASSERT_TRUE(cam->configure(c));
+  ASSERT_TRUE(cam->start());
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(cam->next_capture(milliseconds(2000)));
+  const auto stopped = std::chrono::steady_clock::now();
+  fake_->stop();
+  // Drain what was in flight, then expect the loss to be reported.
+  Expected<Capture> got = Capture{};
+  do {
+    got = cam->next_capture(milliseconds(500));
+  } while ((got || got.error().code == ErrorCode::kTimeout) &&
+           std::chrono::steady_clock::now() - stopped < std::chrono::seconds(20));
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - stopped).count();
+  ASSERT_FALSE(got);
+  EXPECT_EQ(got.error().code, ErrorCode::kUnavailable);
+  EXPECT_NE(got.error().message.find("control lost"), std::string::npos) << got.error().message;
+  EXPECT_NE(got.error().message.find("aravis 127.0.0.1"), std::string::npos) << got.error().message;
+  // The backend's watchdog (1 s without buffers, then one GVCP read with Aravis's retries);
+  // a generous bound, as CI machines are loaded.
+  EXPECT_LT(seconds, 10.0);
+  std::printf("control lost detected %.2f s after the camera stopped\n", seconds);
+  RecordProperty("control_lost_after_s", std::to_string(seconds));
+  ASSERT_TRUE(cam->control_lost().has_value());
+  EXPECT_FALSE(cam->trigger());  // refused once control is lost
+  EXPECT_TRUE(cam->close());
+}
+
+TEST_F(AravisFake, RefusedFeaturesNameTheDeviceAndSetting) {
+  auto cam = open();
+  ASSERT_TRUE(cam);
+  Status mono12 = cam->configure(config(2048, 1, LinePixelFormat::kMono12));
+  ASSERT_FALSE(mono12);
+  EXPECT_NE(mono12.error().message.find("line_camera (aravis 127.0.0.1)"), std::string::npos) << mono12.error().message;
+  EXPECT_NE(mono12.error().message.find("pixel_format"), std::string::npos) << mono12.error().message;
+  LineScanConfig rate = config(2048, 1, LinePixelFormat::kMono8);
+  rate.line_rate_hz = 10000.0;
+  Status no_line_rate = cam->configure(rate);
+  ASSERT_FALSE(no_line_rate);
+  EXPECT_NE(no_line_rate.error().message.find("AcquisitionLineRate"), std::string::npos) << no_line_rate.error().message;
+  Status too_wide = cam->configure(config(4096, 1, LinePixelFormat::kMono8));
+  ASSERT_FALSE(too_wide);
+  EXPECT_NE(too_wide.error().message.find("'width'"), std::string::npos) << too_wide.error().message;
+  EXPECT_EQ(cam->state(), DeviceState::kOpen);  // a refused configuration leaves it unconfigured
+  // And a good configuration still works after the refusals.
+  EXPECT_TRUE(cam->configure(config(2048, 4, LinePixelFormat::kMono8)));
+}
+
+TEST_F(AravisFake, MissingDeviceNamesTheAddress) {
+  auto c = make_line_scan_camera(testing::spec("line_camera", "aravis", {{"address", "127.0.0.2"}}));
+  ASSERT_TRUE(c);
+  Status s = (*c)->open();
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("aravis 127.0.0.2"), std::string::npos) << s.error().message;
+  auto neither = make_line_scan_camera(testing::spec("line_camera", "aravis", {}));
+  ASSERT_FALSE(neither);
+  EXPECT_NE(neither.error().message.find("address"), std::string::npos);
+}
+
+TEST_F(AravisFake, OpensByDeviceIdInsideTheNamespace) {
+  auto cam = open({{"id", "Aravis-Fake-LSCAL01"}});
+  ASSERT_TRUE(cam);
+  EXPECT_EQ(cam->state(), DeviceState::kOpen);
+}
+
+}  // namespace
+}  // namespace lscal::acquire

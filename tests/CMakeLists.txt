@@ -39,3 +39,16 @@ if(LSCAL_WITH_ARAVIS)
   target_link_libraries(lscal_aravis_tests PRIVATE lscal::acquire PkgConfig::ARAVIS GTest::gtest lscal::compile_options)
   gtest_discover_tests(lscal_aravis_tests PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60)
 endif()
+
+# V4L2 (vivid) + GPIO (gpio-sim) against the real kernel drivers in a qemu guest (tests/vm).
+# Only in unsanitized builds: the guest run costs about a minute of CI time.
+if(LSCAL_WITH_V4L2 AND LSCAL_WITH_GPIOD)
+  add_executable(lscal_vm_tests vm/vm_devices_test.cc)
+  target_link_libraries(lscal_vm_tests PRIVATE lscal::acquire GTest::gtest_main lscal::compile_options)
+  if(NOT LSCAL_SANITIZE)
+    add_test(NAME vm_v4l2_gpio_guest
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vm/run_vm_tests.sh $<TARGET_FILE:lscal_vm_tests>
+                     ${CMAKE_CURRENT_BINARY_DIR}/vm-work)
+    set_tests_properties(vm_v4l2_gpio_guest PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 900)
+  endif()
+endif()

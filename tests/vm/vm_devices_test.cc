@@ -1,0 +1,209 @@
+// V4L2 and GPIO backends against the real kernel drivers (vivid, gpio-sim), run inside the
+// qemu guest that tests/vm/run_vm_tests.sh boots. The guest's init loads the modules and creates
+// the gpio-sim chip (8 lines; line 3 named LSCAL_LED) before it runs this binary; outside that
+// guest every test skips.
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "lscal/acquire/factory.h"
+
+namespace lscal::acquire {
+namespace {
+
+using std::chrono::milliseconds;
+
+BackendSpec spec(const std::string& role, const std::string& backend, std::map<std::string, std::string> s) {
+  return {role, backend, Settings(role + " (" + backend + ")", std::move(s))};
+}
+
+// Where the guest's init put the simulated chip's sysfs lines (env LSCAL_GPIO_SIM_SYSFS).
+std::string sim_sysfs() {
+  const char* p = std::getenv("LSCAL_GPIO_SIM_SYSFS");
+  return p == nullptr ? "" : p;
+}
+
+#define REQUIRE_GUEST()                                                                               \
+  do {                                                                                                \
+    if (std::getenv("LSCAL_VM_GUEST") == nullptr) GTEST_SKIP() << "runs only inside the qemu guest (tests/vm)"; \
+  } while (0)
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::string s;
+  std::getline(in, s);
+  return s;
+}
+
+void write_file(const std::string& path, const std::string& value) {
+  std::ofstream out(path);
+  out << value;
+}
+
+// --- V4L2 / vivid -----------------------------------------------------------------------------
+
+TEST(Vivid, NegotiatesFormatsAndStreamsMonotonicFrames) {
+  REQUIRE_GUEST();
+  for (const char* format : {"GREY", "YUYV"}) {
+    SCOPED_TRACE(format);
+    auto cam = make_frame_camera(spec("frame_camera", "v4l2", {{"device", "/dev/video0"}}));
+    ASSERT_TRUE(cam) << cam.error().message;
+    ASSERT_TRUE((*cam)->open());
+    FrameCameraConfig c;
+    c.width = 640;
+    c.height = 480;
+    c.pixel_format = *parse_frame_pixel_format(format);
+    c.frame_rate_hz = 30;
+    Status s = (*cam)->configure(c);
+    ASSERT_TRUE(s) << s.error().message;
+    EXPECT_EQ((*cam)->negotiated()->width, 640);
+    EXPECT_EQ((*cam)->negotiated()->height, 480);
+    ASSERT_TRUE((*cam)->start());
+    const int frames = std::string(format) == "GREY" ? 120 : 30;
+    int64_t last_ts = 0;
+    uint64_t last_seq = 0;
+    int ok = 0;
+    for (int i = 0; i < frames; ++i) {
+      auto f = (*cam)->next_capture(milliseconds(5000));
+      ASSERT_TRUE(f) << f.error().message;
+      ASSERT_TRUE(f->ok()) << f->detail;
+      EXPECT_EQ(f->image.rows, 480);
+      EXPECT_EQ(f->image.cols, 640);
+      EXPECT_EQ(f->image.type(), CV_8UC1);
+      if (i > 0) {
+        EXPECT_GT(f->host_timestamp_ns, last_ts) << "frame " << i;
+        EXPECT_GT(f->sequence, last_seq) << "frame " << i;  // TCG may skip a few, never repeat
+      }
+      last_ts = f->host_timestamp_ns;
+      last_seq = f->sequence;
+      ++ok;
+    }
+    EXPECT_EQ(ok, frames);
+    // Timestamps are on the host's monotonic clock (the one pairing uses). vivid computes them
+    // from its frame period, so under TCG they may run a few frames ahead of now.
+    const int64_t now = monotonic_now_ns();
+    EXPECT_LT(std::llabs(last_ts - now), 2'000'000'000LL) << "timestamp " << last_ts << " vs now " << now;
+    ASSERT_TRUE((*cam)->close());
+  }
+}
+
+TEST(Vivid, RefusesWhatTheDriverCannotDo) {
+  REQUIRE_GUEST();
+  auto missing = make_frame_camera(spec("frame_camera", "v4l2", {{"device", "/dev/video9"}}));
+  ASSERT_TRUE(missing);
+  Status s = (*missing)->open();
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("/dev/video9"), std::string::npos) << s.error().message;
+  auto cam = make_frame_camera(spec("frame_camera", "v4l2", {{"device", "/dev/video0"}}));
+  ASSERT_TRUE(cam && (*cam)->open());
+  FrameCameraConfig trig;
+  trig.external_trigger = true;
+  Status t = (*cam)->configure(trig);
+  ASSERT_FALSE(t);
+  EXPECT_NE(t.error().message.find("external_trigger"), std::string::npos) << t.error().message;
+}
+
+// --- GPIO / gpio-sim --------------------------------------------------------------------------
+
+TEST(GpioSim, TriggerPulsesAreSeenOnTheSimulatedLine) {
+  REQUIRE_GUEST();
+  auto trig = make_trigger_output(
+      spec("trigger", "gpiod", {{"chip", "gpiochip0"}, {"offset", "0"}, {"pulse_width_us", "20000"}}));
+  ASSERT_TRUE(trig) << trig.error().message;
+  ASSERT_TRUE((*trig)->open());
+  const std::string value = sim_sysfs() + "/sim_gpio0/value";
+  ASSERT_EQ(read_file(value), "0");
+  std::atomic<bool> watching{true};
+  std::atomic<int> rising{0};
+  std::thread watcher([&] {
+    std::string last = "0";
+    while (watching) {
+      const std::string v = read_file(value);
+      if (v == "1" && last == "0") ++rising;
+      last = v;
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+    }
+  });
+  constexpr int kPulses = 10;
+  for (int i = 0; i < kPulses; ++i) {
+    ASSERT_TRUE((*trig)->pulse());
+    std::this_thread::sleep_for(milliseconds(20));
+  }
+  watching = false;
+  watcher.join();
+  EXPECT_EQ(rising.load(), kPulses);
+  EXPECT_EQ(read_file(value), "0");
+  EXPECT_EQ((*trig)->pulses(), static_cast<uint64_t>(kPulses));
+}
+
+TEST(GpioSim, InjectedButtonEdgesArriveOnceEachDebounced) {
+  REQUIRE_GUEST();
+  auto button = make_button_input(spec("button", "gpiod", {{"chip", "gpiochip0"}, {"offset", "1"}, {"debounce_ms", "30"}}));
+  ASSERT_TRUE(button) << button.error().message;
+  const std::string pull = sim_sysfs() + "/sim_gpio1/pull";
+  write_file(pull, "pull-down");
+  ASSERT_TRUE((*button)->open());
+  constexpr int kPresses = 5;
+  for (int i = 0; i < kPresses; ++i) {
+    // A bouncing press: up, down, up within a few ms, then held.
+    for (const char* p : {"pull-up", "pull-down", "pull-up"}) write_file(pull, p);
+    auto down = (*button)->next_event(milliseconds(3000));
+    ASSERT_TRUE(down) << down.error().message;
+    EXPECT_TRUE(down->pressed);
+    for (const char* p : {"pull-down", "pull-up", "pull-down"}) write_file(pull, p);
+    auto up = (*button)->next_event(milliseconds(3000));
+    ASSERT_TRUE(up) << up.error().message;
+    EXPECT_FALSE(up->pressed);
+  }
+  EXPECT_FALSE((*button)->next_event(milliseconds(200))) << "more events than presses";
+  EXPECT_GE((*button)->raw_edges(), static_cast<uint64_t>(2 * kPresses));
+  ASSERT_TRUE((*button)->close());
+}
+
+TEST(GpioSim, LedByLineNameAndPatterns) {
+  REQUIRE_GUEST();
+  auto led = make_status_led(spec("status_led", "gpiod", {{"line", "LSCAL_LED"}}));
+  ASSERT_TRUE(led) << led.error().message;
+  Status s = (*led)->open();
+  ASSERT_TRUE(s) << s.error().message;
+  const std::string value = sim_sysfs() + "/sim_gpio3/value";
+  ASSERT_TRUE((*led)->set_pattern(LedPattern::kOn));
+  std::this_thread::sleep_for(milliseconds(100));
+  EXPECT_EQ(read_file(value), "1");
+  ASSERT_TRUE((*led)->set_pattern(LedPattern::kOff));
+  std::this_thread::sleep_for(milliseconds(100));
+  EXPECT_EQ(read_file(value), "0");
+  ASSERT_TRUE((*led)->close());
+}
+
+TEST(GpioSim, BadLinesNameTheSetting) {
+  REQUIRE_GUEST();
+  auto far = make_trigger_output(spec("trigger", "gpiod", {{"chip", "gpiochip0"}, {"offset", "40"}}));
+  ASSERT_TRUE(far);
+  Status s = (*far)->open();
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("trigger (gpiod gpiochip0:40)"), std::string::npos) << s.error().message;
+  EXPECT_NE(s.error().message.find("'offset'"), std::string::npos) << s.error().message;
+  EXPECT_NE(s.error().message.find("8 lines"), std::string::npos) << s.error().message;
+  auto chip = make_button_input(spec("button", "gpiod", {{"chip", "gpiochip7"}, {"offset", "0"}}));
+  ASSERT_TRUE(chip);
+  Status c = (*chip)->open();
+  ASSERT_FALSE(c);
+  EXPECT_NE(c.error().message.find("'chip'"), std::string::npos) << c.error().message;
+  auto name = make_status_led(spec("status_led", "gpiod", {{"line", "NO_SUCH_LINE"}}));
+  ASSERT_TRUE(name);
+  Status n = (*name)->open();
+  ASSERT_FALSE(n);
+  EXPECT_NE(n.error().message.find("NO_SUCH_LINE"), std::string::npos) << n.error().message;
+}
+
+}  // namespace
+}  // namespace lscal::acquire

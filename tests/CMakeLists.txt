@@ -49,6 +49,7 @@ if(LSCAL_WITH_V4L2 AND LSCAL_WITH_GPIOD)
     add_test(NAME vm_v4l2_gpio_guest
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vm/run_vm_tests.sh $<TARGET_FILE:lscal_vm_tests>
                      ${CMAKE_CURRENT_BINARY_DIR}/vm-work)
-    set_tests_properties(vm_v4l2_gpio_guest PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 900)
+    # RUN_SERIAL: the TCG guest takes both cores; timing-sensitive tests should not share them.
+    set_tests_properties(vm_v4l2_gpio_guest PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
   endif()
 endif()

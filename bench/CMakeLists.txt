@@ -10,3 +10,10 @@ target_link_libraries(lscal_measurement_bench PRIVATE lscal::calib opencv_imgpro
 
 add_executable(lscal_guidance_bench guidance_bench.cc)
 target_link_libraries(lscal_guidance_bench PRIVATE lscal::calib benchmark::benchmark lscal::compile_options)
+
+# acquire/: Aravis throughput vs arv-camera-test-0.8, trigger-to-pair latency
+# (run through bench/run_acquire_bench.sh: it needs a private network namespace).
+if(LSCAL_WITH_ARAVIS)
+  add_executable(lscal_acquire_bench acquire_bench.cc)
+  target_link_libraries(lscal_acquire_bench PRIVATE lscal::acquire benchmark::benchmark lscal::compile_options)
+endif()

@@ -43,3 +43,39 @@ target_link_libraries(lscal_session_tests PRIVATE lscal_test_support GTest::gtes
 gtest_discover_tests(lscal_session_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 target_compile_definitions(lscal_session_tests PRIVATE LSCAL_BINARY="$<TARGET_FILE:lscal>")
 add_dependencies(lscal_session_tests lscal)
+
+# acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.
+add_executable(lscal_acquire_tests
+  acquire/config_test.cc
+  acquire/device_state_test.cc
+  acquire/gpio_test.cc
+  acquire/sim_camera_test.cc
+  acquire/stereo_capture_test.cc
+)
+target_link_libraries(lscal_acquire_tests PRIVATE lscal::acquire opencv_imgcodecs GTest::gtest_main lscal::compile_options)
+if(LSCAL_WITH_ARAVIS)
+  target_compile_definitions(lscal_acquire_tests PRIVATE LSCAL_WITH_ARAVIS)
+endif()
+gtest_discover_tests(lscal_acquire_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# The Aravis backend against Aravis's in-process fake GigE camera; the binary re-executes itself
+# in a private network namespace (unshare -n) and skips where that is impossible.
+if(LSCAL_WITH_ARAVIS)
+  add_executable(lscal_aravis_tests acquire/aravis_test.cc acquire/netns_main.cc)
+  target_link_libraries(lscal_aravis_tests PRIVATE lscal::acquire PkgConfig::ARAVIS GTest::gtest lscal::compile_options)
+  gtest_discover_tests(lscal_aravis_tests PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60)
+endif()
+
+# V4L2 (vivid) + GPIO (gpio-sim) against the real kernel drivers in a qemu guest (tests/vm).
+# Only in unsanitized builds: the guest run costs about a minute of CI time.
+if(LSCAL_WITH_V4L2 AND LSCAL_WITH_GPIOD)
+  add_executable(lscal_vm_tests vm/vm_devices_test.cc)
+  target_link_libraries(lscal_vm_tests PRIVATE lscal::acquire GTest::gtest_main lscal::compile_options)
+  if(NOT LSCAL_SANITIZE)
+    add_test(NAME vm_v4l2_gpio_guest
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vm/run_vm_tests.sh $<TARGET_FILE:lscal_vm_tests>
+                     ${CMAKE_CURRENT_BINARY_DIR}/vm-work)
+    # RUN_SERIAL: the TCG guest takes both cores; timing-sensitive tests should not share them.
+    set_tests_properties(vm_v4l2_gpio_guest PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
+  endif()
+endif()

@@ -20,3 +20,9 @@ cmake -S . -B build/asan "${common[@]}" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_F
 cmake --build build/asan -j "$jobs"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build/asan --output-on-failure -j "$jobs"
+
+echo "== calibration core alone, every hardware option OFF" >&2
+cmake -S . -B build/core -G Ninja -DLSCAL_WERROR=ON -DCMAKE_BUILD_TYPE=Release -DLSCAL_BUILD_BENCH=OFF \
+  -DLSCAL_WITH_ARAVIS=OFF -DLSCAL_WITH_V4L2=OFF -DLSCAL_WITH_GPIOD=OFF -DLSCAL_WITH_SYSTEMD=OFF >/dev/null
+cmake --build build/core -j "$jobs" --target lscal_calib_tests
+build/core/tests/lscal_calib_tests --gtest_brief=1

@@ -15,9 +15,9 @@ void expect_jacobians_match(ceres::CostFunction* raw, const std::vector<const do
   ceres::NumericDiffOptions nd;
   nd.ridders_relative_initial_step_size = 1e-4;  // GradientChecker uses Ridders extrapolation
   ceres::GradientChecker checker(cost.get(), static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), nd);
-  ceres::GradientChecker::ProbeResults results;
-  EXPECT_TRUE(checker.Probe(params.data(), 1e-6, &results)) << results.error_log;
-  EXPECT_LT(results.maximum_relative_error, 1e-6);
+  // No ProbeResults: its Eigen members are allocated inside libceres and freed by inline code here,
+  // which breaks under AddressSanitizer when the two were built with different Eigen alignment.
+  EXPECT_TRUE(checker.Probe(params.data(), 1e-6, nullptr)) << "Jacobian differs from numeric differentiation";
 }
 
 TEST(GradientCheck, LineEdgeResidual) {

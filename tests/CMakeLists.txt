@@ -21,6 +21,14 @@ target_compile_definitions(lscal_calib_tests PRIVATE LSCAL_CLI_PATH="$<TARGET_FI
 add_dependencies(lscal_calib_tests lscal)
 gtest_discover_tests(lscal_calib_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+# Image measurement (issue 3): rendered images against their ground truth; a few seconds each.
+add_executable(lscal_image_tests
+  calib/line_measurement_test.cc
+  calib/end_to_end_test.cc
+)
+target_link_libraries(lscal_image_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgproc opencv_imgcodecs lscal::compile_options)
+gtest_discover_tests(lscal_image_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
 # Sessions, rig files, results, report, guidance and `lscal calibrate` (issue 4).
 add_executable(lscal_session_tests
   support/session_support.cc
@@ -46,4 +54,40 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/data/sessions AND EXISTS ${PROJECT_SOURCE_DIR}/calib/src/frame_measurement.cc)
   target_sources(lscal_session_tests PRIVATE calib/replay_test.cc)
   target_link_libraries(lscal_session_tests PRIVATE yaml-cpp)
+endif()
+
+# acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.
+add_executable(lscal_acquire_tests
+  acquire/config_test.cc
+  acquire/device_state_test.cc
+  acquire/gpio_test.cc
+  acquire/sim_camera_test.cc
+  acquire/stereo_capture_test.cc
+)
+target_link_libraries(lscal_acquire_tests PRIVATE lscal::acquire opencv_imgcodecs GTest::gtest_main lscal::compile_options)
+if(LSCAL_WITH_ARAVIS)
+  target_compile_definitions(lscal_acquire_tests PRIVATE LSCAL_WITH_ARAVIS)
+endif()
+gtest_discover_tests(lscal_acquire_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# The Aravis backend against Aravis's in-process fake GigE camera; the binary re-executes itself
+# in a private network namespace (unshare -n) and skips where that is impossible.
+if(LSCAL_WITH_ARAVIS)
+  add_executable(lscal_aravis_tests acquire/aravis_test.cc acquire/netns_main.cc)
+  target_link_libraries(lscal_aravis_tests PRIVATE lscal::acquire PkgConfig::ARAVIS GTest::gtest lscal::compile_options)
+  gtest_discover_tests(lscal_aravis_tests PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60)
+endif()
+
+# V4L2 (vivid) + GPIO (gpio-sim) against the real kernel drivers in a qemu guest (tests/vm).
+# Only in unsanitized builds: the guest run costs about a minute of CI time.
+if(LSCAL_WITH_V4L2 AND LSCAL_WITH_GPIOD)
+  add_executable(lscal_vm_tests vm/vm_devices_test.cc)
+  target_link_libraries(lscal_vm_tests PRIVATE lscal::acquire GTest::gtest_main lscal::compile_options)
+  if(NOT LSCAL_SANITIZE)
+    add_test(NAME vm_v4l2_gpio_guest
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vm/run_vm_tests.sh $<TARGET_FILE:lscal_vm_tests>
+                     ${CMAKE_CURRENT_BINARY_DIR}/vm-work)
+    # RUN_SERIAL: the TCG guest takes both cores; timing-sensitive tests should not share them.
+    set_tests_properties(vm_v4l2_gpio_guest PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
+  endif()
 endif()

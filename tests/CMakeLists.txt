@@ -45,16 +45,12 @@ gtest_discover_tests(lscal_session_tests PROPERTIES LABELS unit DISCOVERY_TIMEOU
 target_compile_definitions(lscal_session_tests PRIVATE LSCAL_BINARY="$<TARGET_FILE:lscal>" LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(lscal_session_tests lscal)
 
-# Replay sessions (tests/data/sessions/): the generator needs the renderer, the replay test the
-# image measurement (both from the pixels work); both switch on once those sources are in the tree.
-if(EXISTS ${PROJECT_SOURCE_DIR}/calib/src/render.cc)
-  add_executable(lscal_make_replay_sessions support/make_replay_sessions.cc support/replay_sessions.cc support/session_support.cc)
-  target_link_libraries(lscal_make_replay_sessions PRIVATE lscal_test_support yaml-cpp lscal::compile_options)
-endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/data/sessions AND EXISTS ${PROJECT_SOURCE_DIR}/calib/src/frame_measurement.cc)
-  target_sources(lscal_session_tests PRIVATE calib/replay_test.cc)
-  target_link_libraries(lscal_session_tests PRIVATE yaml-cpp)
-endif()
+# Replay sessions (tests/data/sessions/), rendered by the project's renderer: the generator that
+# regenerates them (lscal_make_replay_sessions DIR) and the test that calibrates each.
+add_executable(lscal_make_replay_sessions support/make_replay_sessions.cc support/replay_sessions.cc support/session_support.cc)
+target_link_libraries(lscal_make_replay_sessions PRIVATE lscal_test_support yaml-cpp lscal::compile_options)
+target_sources(lscal_session_tests PRIVATE calib/replay_test.cc)
+target_link_libraries(lscal_session_tests PRIVATE yaml-cpp)
 
 # acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.
 add_executable(lscal_acquire_tests

@@ -9,12 +9,5 @@ target_include_directories(lscal PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(lscal PRIVATE lscal::calib lscal::compile_options)
 install(TARGETS lscal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
-# `lscal calibrate` (issue 4). Image measurement comes from the pixels work; until it is in the
-# tree the command calibrates only sessions whose detections are cached. Remove the fallback once
-# calib/src/frame_measurement.cc and line_measurement.cc are merged.
-target_sources(lscal PRIVATE calibrate_command.cc)
-if(EXISTS ${PROJECT_SOURCE_DIR}/calib/src/frame_measurement.cc AND EXISTS ${PROJECT_SOURCE_DIR}/calib/src/line_measurement.cc)
-  target_sources(lscal PRIVATE pose_measurement.cc)
-else()
-  target_sources(lscal PRIVATE pose_measurement_pending.cc)
-endif()
+# `lscal calibrate` (issue 4): sessions -> image measurement -> calibration -> result files + report.
+target_sources(lscal PRIVATE calibrate_command.cc pose_measurement.cc)

@@ -13,7 +13,7 @@ namespace lscal::testing {
 
 SimulatedRig replay_rig() {
   SimulatedRig rig = paper_rig();
-  rig.frame_camera = FrameCamera::pinhole(480, 360, 900.0, 900.0, 239.5, 179.5);
+  rig.frame_camera = FrameCamera::pinhole(560, 420, 850.0, 850.0, 279.5, 209.5);
   rig.line_camera.intrinsics.distortion = LineDistortion::kNone;
   rig.line_camera.intrinsics.k = {};
   return rig;
@@ -26,32 +26,33 @@ std::vector<ReplaySpec> replay_specs() {
     s.name = "tilts-8bit";
     s.description = "six poses at about 1 m tilted 0..+-30 deg about the pattern X axis, 8-bit images";
     s.seed = 11;
-    s.poses = {{"t00", 1.00, 0, 0, 0.5, 0.0}, {"t10", 1.00, 10, 0, 0.4, 0.2}, {"tm10", 1.05, -10, 0, 0.6, -0.2},
-               {"t20", 0.95, 20, 0, 0.5, 0.3}, {"tm20", 1.10, -20, 10, 0.45, -0.3}, {"t30", 1.00, 30, -10, 0.55, 0.0}};
-    s.f_tolerance_px = 25, s.v0_tolerance_px = 12, s.translation_tolerance_m = 0.004, s.rotation_tolerance_rad = 0.004;
+    s.poses = {{"t00", 1.00, 0, 0, 0.5, -0.4}, {"t10", 1.00, 10, 0, 0.4, -0.3}, {"tm10", 1.05, -10, 0, 0.6, -0.5},
+               {"t20", 0.95, 20, 0, 0.5, -0.2}, {"tm20", 1.10, -20, 10, 0.45, -0.6}, {"t30", 1.00, 30, -10, 0.55, -0.4}};
+    s.f_tolerance_px = 8, s.v0_tolerance_px = 6, s.translation_tolerance_m = 0.002, s.rotation_tolerance_rad = 0.002;
     specs.push_back(s);
   }
   {
     ReplaySpec s;
     s.name = "depths-16bit";
-    s.description = "six poses from 0.8 to 1.3 m with tilts up to 40 deg and turns, 16-bit images";
+    s.description = "five poses from 0.85 to 1.3 m with tilts up to 40 deg and turns, 16-bit line-scan captures of 4 lines, 8-bit frames";
     s.bit_depth = 16;
+    s.lines_per_capture = 4;
     s.seed = 12;
-    s.poses = {{"d080", 0.80, 30, 0, 0.4, 0.0}, {"d090", 0.90, -30, 15, 0.6, 0.3}, {"d100", 1.00, 40, -15, 0.5, -0.3},
-               {"d110", 1.10, -40, 0, 0.35, 0.2}, {"d120", 1.20, 20, 15, 0.65, -0.2}, {"d130", 1.30, -20, -15, 0.5, 0.0}};
-    s.f_tolerance_px = 25, s.v0_tolerance_px = 12, s.translation_tolerance_m = 0.004, s.rotation_tolerance_rad = 0.004;
+    s.poses = {{"d085", 0.85, 30, 0, 0.4, -0.4}, {"d100", 1.00, -30, 15, 0.6, -0.3}, {"d110", 1.10, 40, -15, 0.5, -0.5},
+               {"d120", 1.20, -40, 0, 0.35, -0.4}, {"d130", 1.30, 20, 15, 0.65, -0.5}};
+    s.f_tolerance_px = 8, s.v0_tolerance_px = 6, s.translation_tolerance_m = 0.002, s.rotation_tolerance_rad = 0.002;
     specs.push_back(s);
   }
   {
     ReplaySpec s;
     s.name = "bad-pose";
-    s.description = "seven poses; in pose 'moved' the pattern moved 4 mm and turned 1 deg between the line-scan and the frame exposure";
+    s.description = "six poses; in pose 'moved' the pattern moved 4 mm and turned 1 deg between the line-scan and the frame exposure";
     s.seed = 13;
-    s.poses = {{"a", 0.90, 25, 0, 0.5, 0.0}, {"b", 1.00, -25, 10, 0.4, 0.3}, {"c", 1.10, 35, -10, 0.6, -0.3},
-               {"moved", 1.00, -15, 0, 0.5, 0.1, 0.004, 1.0}, {"e", 0.95, -35, 0, 0.45, -0.2},
-               {"f", 1.20, 15, 10, 0.55, 0.2}, {"g", 1.05, 0, -10, 0.5, 0.0}};
+    s.poses = {{"a", 0.90, 25, 0, 0.5, -0.4}, {"b", 1.00, -25, 10, 0.4, -0.3}, {"c", 1.10, 35, -10, 0.6, -0.5},
+               {"moved", 1.00, -15, 0, 0.5, -0.4, 0.004, 1.0}, {"e", 0.95, -35, 0, 0.45, -0.3},
+               {"f", 1.20, 15, 10, 0.55, -0.5}};
     s.bad_poses = {"moved"};
-    s.f_tolerance_px = 25, s.v0_tolerance_px = 12, s.translation_tolerance_m = 0.004, s.rotation_tolerance_rad = 0.004;
+    s.f_tolerance_px = 8, s.v0_tolerance_px = 6, s.translation_tolerance_m = 0.002, s.rotation_tolerance_rad = 0.002;
     specs.push_back(s);
   }
   return specs;
@@ -113,8 +114,11 @@ Status write_replay_session(const ReplaySpec& spec, const std::filesystem::path&
     const Rigid3d moved(Eigen::Matrix3d(Eigen::AngleAxisd(p.moved_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ())),
                         centre + Eigen::Vector3d(0.0, p.moved_m, 0.0) -
                             Eigen::AngleAxisd(p.moved_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()) * centre);
-    ro.seed = spec.seed * 1000 + 2 * i + 1;
-    auto frame = render_frame(rig.frame_camera, rig.pattern, T * moved, ro);
+    // Frame images stay 8-bit (a 16-bit noisy frame would not fit the 1 MiB budget of a session).
+    RenderOptions fo = ro;
+    fo.bit_depth = 8;
+    fo.seed = spec.seed * 1000 + 2 * i + 1;
+    auto frame = render_frame(rig.frame_camera, rig.pattern, T * moved, fo);
     if (!frame) return frame.error().with_context(spec.name + "/" + p.id + " frame");
     PoseRecord rec;
     rec.id = p.id;

@@ -30,7 +30,7 @@ struct ReplayPose {
 struct ReplaySpec {
   std::string name;
   std::string description;
-  int bit_depth = 8;
+  int bit_depth = 8;  // of the line-scan captures; frame images are 8-bit
   int lines_per_capture = 16;
   uint64_t seed = 1;
   std::vector<ReplayPose> poses;
@@ -42,7 +42,7 @@ struct ReplaySpec {
 };
 
 // The rig of the replay sessions: the paper's line-scan camera (f 5000, v0 1024, 2048 px, k = 0)
-// and a small frame camera (480 x 360, fx = fy = 900) so that each session stays well under 1 MiB.
+// and a small frame camera (560 x 420, fx = fy = 850) so that each session stays well under 1 MiB.
 SimulatedRig replay_rig();
 std::vector<ReplaySpec> replay_specs();
 Status write_replay_session(const ReplaySpec& spec, const std::filesystem::path& directory);

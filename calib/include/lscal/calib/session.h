@@ -51,7 +51,7 @@ struct CaptureSettings {
   int frame_height_px = 0;
   double frame_exposure_us = 0.0;
   double frame_gain_db = 0.0;
-  int bit_depth = 8;              // 8 or 16, of both images
+  int bit_depth = 8;              // 8 or 16, of the line-scan captures (frame images: 8 or 16 each)
   std::string trigger;            // what fires both cameras, e.g. "gpio:gpiochip0:17"
 };
 

@@ -39,6 +39,7 @@ add_executable(lscal_session_tests
   calib/report_test.cc
   calib/calibrate_command_test.cc
   calib/session_doc_test.cc
+  calib/guidance_test.cc
 )
 target_link_libraries(lscal_session_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgcodecs opencv_imgproc lscal::compile_options)
 gtest_discover_tests(lscal_session_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,119 @@
+// Guidance: the predicted bound matches cramer_rao_bound, the suggested pose is usable and lowers
+// the bound more than the paper's next pose would, and "enough" follows the targets.
+#include "lscal/calib/guidance.h"
+
+#include <gtest/gtest.h>
+
+#include "lscal/calib/uncertainty.h"
+#include "support/test_support.h"
+
+namespace lscal {
+namespace {
+
+const NoiseModel kNoise{0.1, 0.05, 1e-4};
+
+CalibrationState truth_without_k(const SimulatedRig& rig, const std::vector<Rigid3d>& poses) {
+  CalibrationState s = true_state(rig, poses);
+  s.camera.intrinsics.distortion = LineDistortion::kNone;
+  s.camera.intrinsics.k = {};
+  return s;
+}
+
+TEST(Guidance, SuggestionIsUsableAndBeatsThePapersNextPose) {
+  const SimulatedRig rig = paper_rig();
+  const std::vector<int> so_far = {1, 2, 3};
+  const CalibrationInput input = testing::paper_input(rig, so_far, kNoise, 1);
+  const CalibrationState state = truth_without_k(rig, paper_poses(rig.pattern, so_far));
+  GuidanceOptions options;
+  options.target_f_relative = 1e-6;  // never enough: always suggest
+  options.target_v0_px = 1e-3;
+  auto g = advise_next_pose(input, state, options);
+  ASSERT_TRUE(g) << g.error().message;
+  EXPECT_FALSE(g->enough);
+  ASSERT_TRUE(g->next);
+  EXPECT_GT(g->candidates_evaluated, 100);
+  EXPECT_NEAR(g->edge_sigma_px, 0.05, 1e-12);  // measured noise of the poses so far
+  EXPECT_NEAR(g->marker_sigma_px, 0.1, 1e-12);
+  EXPECT_FALSE(g->next->instruction.empty());
+
+  // The bound it reports now is the CRLB of the poses so far.
+  auto now = cramer_rao_bound(input, state, MleOptions{});
+  ASSERT_TRUE(now);
+  EXPECT_NEAR(g->sigma_f_px, now->stddev("f"), 1e-9 * now->stddev("f"));
+  EXPECT_NEAR(g->sigma_v0_px, now->stddev("v0"), 1e-9 * now->stddev("v0"));
+
+  // The suggested pose is one the rig can record, and its predicted bound is what simulation gives.
+  std::vector<Rigid3d> with = paper_poses(rig.pattern, so_far);
+  with.push_back(g->next->frame_from_pattern);
+  auto sim = simulate_observations(rig, with, kNoise, nullptr);
+  ASSERT_TRUE(sim) << sim.error().message;
+  auto after = cramer_rao_bound(*sim, truth_without_k(rig, with), MleOptions{});
+  ASSERT_TRUE(after);
+  EXPECT_NEAR(after->stddev("f"), g->next->predicted_sigma_f_px, 1e-6 * after->stddev("f"));
+  EXPECT_LT(g->next->predicted_sigma_f_px, g->sigma_f_px);
+  EXPECT_LT(g->next->predicted_sigma_v0_px, g->sigma_v0_px);
+
+  // It reduces the bound at least as much as the paper's next pose, M4.
+  auto m4 = simulate_observations(rig, paper_poses(rig.pattern, {1, 2, 3, 4}), kNoise, nullptr);
+  auto m4_bound = cramer_rao_bound(*m4, truth_without_k(rig, paper_poses(rig.pattern, {1, 2, 3, 4})), MleOptions{});
+  ASSERT_TRUE(m4_bound);
+  const double score_advice = std::pow(g->next->predicted_sigma_f_px / 5000 / options.target_f_relative, 2) +
+                              std::pow(g->next->predicted_sigma_v0_px / options.target_v0_px, 2);
+  const double score_m4 = std::pow(m4_bound->stddev("f") / 5000 / options.target_f_relative, 2) +
+                          std::pow(m4_bound->stddev("v0") / options.target_v0_px, 2);
+  EXPECT_LT(score_advice, score_m4);
+}
+
+TEST(Guidance, EnoughWhenBothTargetsAreMet) {
+  const SimulatedRig rig = paper_rig();
+  const std::vector<int> poses = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+  const CalibrationInput input = testing::paper_input(rig, poses, kNoise, 2);
+  const CalibrationState state = truth_without_k(rig, paper_poses(rig.pattern, poses));
+  GuidanceOptions options;
+  options.tilt_deg = {-30, 30};  // a small grid keeps this test fast (ten poses make each bound costlier)
+  options.turn_deg = {0};
+  options.distance_m = {0.8, 1.2};
+  options.cut_position = {0.5};
+  options.sensor_position = {0.0};
+  auto first = advise_next_pose(input, state, options);
+  ASSERT_TRUE(first);
+  options.target_f_relative = 1.01 * first->sigma_f_px / 5000;
+  options.target_v0_px = 1.01 * first->sigma_v0_px;
+  auto g = advise_next_pose(input, state, options);
+  ASSERT_TRUE(g);
+  EXPECT_TRUE(g->enough);
+  EXPECT_FALSE(g->next);
+  EXPECT_NE(g->summary.find("Enough"), std::string::npos);
+  options.target_v0_px = 0.99 * first->sigma_v0_px;
+  g = advise_next_pose(input, state, options);
+  ASSERT_TRUE(g);
+  EXPECT_FALSE(g->enough);
+  EXPECT_TRUE(g->next);
+}
+
+TEST(Guidance, SinglePoseIsNotYetDeterminedButGetsASuggestion) {
+  const SimulatedRig rig = paper_rig();
+  const CalibrationInput input = testing::paper_input(rig, {1}, kNoise, 3);
+  auto g = advise_next_pose(input, truth_without_k(rig, paper_poses(rig.pattern, {1})));
+  ASSERT_TRUE(g) << g.error().message;
+  EXPECT_FALSE(std::isfinite(g->sigma_f_px));
+  EXPECT_FALSE(g->enough);
+  ASSERT_TRUE(g->next);
+  EXPECT_TRUE(std::isfinite(g->next->predicted_sigma_f_px));
+  EXPECT_NE(g->summary.find("not yet determined"), std::string::npos);
+}
+
+TEST(Guidance, BadOptionsAndMismatchedStateAreErrors) {
+  const SimulatedRig rig = paper_rig();
+  const CalibrationInput input = testing::paper_input(rig, {1, 2}, kNoise, 3);
+  const CalibrationState state = truth_without_k(rig, paper_poses(rig.pattern, {1, 2}));
+  GuidanceOptions bad;
+  bad.cut_position = {1.5};
+  EXPECT_FALSE(advise_next_pose(input, state, bad));
+  CalibrationState short_state = state;
+  short_state.frame_from_pattern.pop_back();
+  EXPECT_FALSE(advise_next_pose(input, short_state));
+}
+
+}  // namespace
+}  // namespace lscal

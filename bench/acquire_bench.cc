@@ -65,6 +65,7 @@ ToolRun run_arv_camera_test(int lines) {
 struct BackendRun {
   double fps = 0;
   uint64_t lost = 0;  // failed buffers + gaps in the frame ids + queue overflows
+  uint64_t failed = 0, overflowed = 0, id_gaps = 0;
   double written_mib = 0;
 };
 BackendRun run_backend_recording(int lines) {
@@ -93,12 +94,16 @@ BackendRun run_backend_recording(int lines) {
     ++good;
   }
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // Counted over the measured interval only: buffers that pile up after it are not losses.
+  const CaptureStats st = (*cam)->stats();
   ::fsync(fd);
   ::close(fd);
   std::filesystem::remove(path);
-  const CaptureStats st = (*cam)->stats();
   (void)(*cam)->close();
   r.fps = static_cast<double>(good) / elapsed;
+  r.failed = st.failed();
+  r.overflowed = st.overflowed;
+  r.id_gaps = gaps;
   r.lost = st.failed() + st.overflowed + gaps;
   r.written_mib = static_cast<double>(bytes) / (1024.0 * 1024.0);
   return r;
@@ -115,6 +120,9 @@ void BM_AravisRecordVsArvCameraTest(benchmark::State& state) {
     state.counters["lscal_record_fps"] = ours.fps;
     state.counters["ratio"] = tool_fps > 0 ? ours.fps / tool_fps : 0.0;
     state.counters["lscal_lost"] = static_cast<double>(ours.lost);
+    state.counters["lscal_failed"] = static_cast<double>(ours.failed);
+    state.counters["lscal_overflowed"] = static_cast<double>(ours.overflowed);
+    state.counters["lscal_id_gaps"] = static_cast<double>(ours.id_gaps);
     state.counters["tool_failures"] = static_cast<double>(std::max(before.failures, 0L) + std::max(after.failures, 0L));
     state.counters["written_MiB"] = ours.written_mib;
   }

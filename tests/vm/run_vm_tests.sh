@@ -74,22 +74,26 @@ depmod -b "$I" "$KVER"
 install -m755 "$here/guest_init.sh" "$I/init"
 (cd "$I" && find . | cpio -o -H newc --quiet | gzip -1) > "$W/initramfs.cgz"
 
-log "boot (qemu TCG)"
+# A guest that dies before running the tests (e.g. a timer check failing on a starved host) is
+# booted once more; a test failure is never retried.
 share=$W/share
-rm -rf "$share" && mkdir -p "$share"
-set +e
-timeout 300 qemu-system-x86_64 -accel tcg -cpu max -smp 2 -m 2048 -nographic -no-reboot -nic none \
-  -kernel "$K/root/boot/vmlinuz-$KVER" -initrd "$W/initramfs.cgz" \
-  -append "console=ttyS0 loglevel=4 panic=-1 lscal_share=$share lscal_test=$test_bin" \
-  -virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on,multidevs=remap \
-  -virtfs "local,path=$share,mount_tag=work,security_model=none,multidevs=remap" </dev/null >"$W/guest.log" 2>&1
-qemu_rc=$?
-set -e
+for attempt in 1 2; do
+  log "boot (qemu TCG), attempt $attempt"
+  rm -rf "$share" && mkdir -p "$share"
+  set +e
+  # no_timer_check: on a loaded host TCG can fail the kernel's IO-APIC timer check and panic.
+  timeout 300 qemu-system-x86_64 -accel tcg -cpu max -smp 2 -m 2048 -nographic -no-reboot -nic none \
+    -kernel "$K/root/boot/vmlinuz-$KVER" -initrd "$W/initramfs.cgz" \
+    -append "console=ttyS0 loglevel=4 panic=-1 no_timer_check lscal_share=$share lscal_test=$test_bin" \
+    -virtfs local,path=/,mount_tag=hostroot,security_model=none,readonly=on,multidevs=remap \
+    -virtfs "local,path=$share,mount_tag=work,security_model=none,multidevs=remap" </dev/null >"$W/guest.log" 2>&1
+  qemu_rc=$?
+  set -e
+  [ -f "$share/exit_code" ] && break
+  echo "the guest produced no result (qemu exit $qemu_rc); last lines of $W/guest.log:"
+  tail -15 "$W/guest.log"
+done
 grep -a '^GUEST:' "$W/guest.log" || true
 [ -f "$share/test.log" ] && cat "$share/test.log"
-if [ ! -f "$share/exit_code" ]; then
-  echo "the guest produced no result (qemu exit $qemu_rc); last lines of $W/guest.log:"
-  tail -30 "$W/guest.log"
-  exit 1
-fi
+[ -f "$share/exit_code" ] || exit 1
 exit "$(cat "$share/exit_code")"

@@ -1,5 +1,12 @@
-# Benchmarks (Google Benchmark): speed figures live here, not in timed unit tests.
+# Benchmarks (Google Benchmark): speed targets and long accuracy runs that print their figures,
+# never asserted by timed tests.
 find_package(benchmark REQUIRED)
+
+add_executable(lscal_calib_bench calib_bench.cc)
+target_link_libraries(lscal_calib_bench PRIVATE lscal::calib benchmark::benchmark lscal::compile_options)
+
+add_executable(lscal_guidance_bench guidance_bench.cc)
+target_link_libraries(lscal_guidance_bench PRIVATE lscal::calib benchmark::benchmark lscal::compile_options)
 
 # acquire/: Aravis throughput vs arv-camera-test-0.8, trigger-to-pair latency
 # (run through bench/run_acquire_bench.sh: it needs a private network namespace).

@@ -16,7 +16,33 @@ add_executable(lscal_calib_tests
   calib/serialization_test.cc
 )
 target_link_libraries(lscal_calib_tests PRIVATE lscal_test_support GTest::gtest_main lscal::compile_options)
+target_compile_definitions(lscal_calib_tests PRIVATE LSCAL_CLI_PATH="$<TARGET_FILE:lscal>"
+  LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(lscal_calib_tests lscal)
 gtest_discover_tests(lscal_calib_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# Image measurement (issue 3): rendered images against their ground truth; a few seconds each.
+add_executable(lscal_image_tests
+  calib/line_measurement_test.cc
+  calib/end_to_end_test.cc
+)
+target_link_libraries(lscal_image_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgproc opencv_imgcodecs lscal::compile_options)
+gtest_discover_tests(lscal_image_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# Sessions, rig files, results, report, guidance and `lscal calibrate` (issue 4).
+add_executable(lscal_session_tests
+  support/session_support.cc
+  calib/session_test.cc
+  calib/rig_file_test.cc
+  calib/view_rejection_test.cc
+  calib/result_io_test.cc
+  calib/report_test.cc
+  calib/calibrate_command_test.cc
+)
+target_link_libraries(lscal_session_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgcodecs opencv_imgproc lscal::compile_options)
+gtest_discover_tests(lscal_session_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+target_compile_definitions(lscal_session_tests PRIVATE LSCAL_BINARY="$<TARGET_FILE:lscal>")
+add_dependencies(lscal_session_tests lscal)
 
 # acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.
 add_executable(lscal_acquire_tests

@@ -1,0 +1,48 @@
+// Helpers for the session, rig-file, report and calibrate-command tests.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include "lscal/calib/rig_file.h"
+#include "lscal/calib/simulation.h"
+
+namespace lscal::testing {
+
+// A fresh directory under $TMPDIR (or /tmp), removed with everything in it on destruction.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// A rig with a tiny frame camera (64 x 48) and a 256-pixel line sensor, for format tests.
+RigFile small_rig();
+// The rig file of a simulated rig (frame camera and line sensor), with nominal f and v0.
+RigFile rig_file_of(const SimulatedRig& rig, const std::string& rig_id);
+
+std::string read_file(const std::filesystem::path& path);
+
+}  // namespace lscal::testing
+
+#include "lscal/calib/report.h"
+#include "lscal/calib/result_io.h"
+
+namespace lscal::testing {
+
+// A complete SessionResult of the paper's rig (poses M1..M8, edge sigma 0.05, marker sigma 0.1),
+// with pose M4's edges shifted 1.5 px when `with_bad_pose`, and report poses with synthetic profiles.
+struct SimulatedSessionResult {
+  CalibrationInput input;
+  SessionResult result;
+  std::vector<ReportPose> poses;
+};
+SimulatedSessionResult simulated_session_result(bool with_bad_pose);
+
+}  // namespace lscal::testing

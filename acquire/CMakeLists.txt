@@ -4,6 +4,7 @@
 # built; the hardware ones are behind LSCAL_WITH_ARAVIS / LSCAL_WITH_V4L2 / LSCAL_WITH_GPIOD.
 add_library(lscal_acquire
   src/button_input.cc
+  src/calib_scene_renderer.cc
   src/camera_device.cc
   src/capture.cc
   src/device_state.cc

@@ -46,6 +46,7 @@ add_dependencies(lscal_session_tests lscal)
 
 # acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.
 add_executable(lscal_acquire_tests
+  acquire/calib_renderer_rig_test.cc
   acquire/config_test.cc
   acquire/device_state_test.cc
   acquire/gpio_test.cc

@@ -1,5 +1,5 @@
 // The Aravis backend against Aravis's own fake GigE Vision camera, in-process, over loopback in
-// a private network namespace. The fake camera's fill pattern is the test renderer's line
+// a private network namespace. The fake camera's fill pattern is the calibration renderer's line
 // profile, so every received byte can be checked.
 #include <arv.h>
 
@@ -11,23 +11,40 @@
 #include <gtest/gtest.h>
 
 #include "lscal/acquire/factory.h"
+#include "lscal/calib/render.h"
+#include "lscal/calib/simulation.h"
 #include "netns.h"
 #include "rig_fixture.h"
-#include "test_renderer.h"
 
 namespace lscal::acquire {
 namespace {
 
 using std::chrono::milliseconds;
-using testing::CodedRenderer;
 
-constexpr int kPoseCode = 500;
-
-// Expected pixel (row, v): the renderer's profile, shifted by one pixel per line so that row
-// order and line length errors show.
-uint16_t expected_pixel(int row, int v, int width, bool sixteen) {
-  const uint8_t p = CodedRenderer::line_pixel(kPoseCode, (v + row) % width);
-  return sixteen ? static_cast<uint16_t>(p * 257 + (v % 3)) : p;
+// The fake camera's fill pattern: captures of the paper's pattern at pose M_4 drawn by the
+// calibration core's renderer (lscal/calib/render.h) for the 2048-pixel sensor, with noise, so
+// every line differs; row r of a capture is row r of these images.
+struct Profiles {
+  cv::Mat mono8, mono16;  // 1024 lines x 2048
+  std::string error;
+  Profiles() {
+    const SimulatedRig rig = paper_rig();
+    RenderOptions o;
+    o.seed = 11;
+    auto eight = render_line_capture(rig.line_camera, rig.pattern, paper_pose(rig.pattern, 4), 1024, o);
+    o.bit_depth = 16;
+    auto sixteen = render_line_capture(rig.line_camera, rig.pattern, paper_pose(rig.pattern, 4), 1024, o);
+    if (!eight || !sixteen) {
+      error = !eight ? eight.error().message : sixteen.error().message;
+      return;
+    }
+    mono8 = eight->image;
+    mono16 = sixteen->image;
+  }
+};
+const Profiles& profiles() {
+  static const Profiles p;
+  return p;
 }
 
 void fill_profile(ArvBuffer* buffer, void* /*user*/, guint32 /*exposure*/, guint32 /*gain*/, ArvPixelFormat format) {
@@ -35,26 +52,19 @@ void fill_profile(ArvBuffer* buffer, void* /*user*/, guint32 /*exposure*/, guint
   const int w = arv_buffer_get_image_width(buffer);
   const int h = arv_buffer_get_image_height(buffer);
   auto* data = static_cast<guint8*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
-  if (data == nullptr || w <= 0 || h <= 0) return;
-  const bool sixteen = format == ARV_PIXEL_FORMAT_MONO_16;
-  for (int r = 0; r < h; ++r) {
-    for (int v = 0; v < w; ++v) {
-      const uint16_t px = expected_pixel(r, v, w, sixteen);
-      if (sixteen) std::memcpy(data + 2 * (static_cast<size_t>(r) * w + v), &px, 2);
-      else data[static_cast<size_t>(r) * w + v] = static_cast<guint8>(px);
-    }
-  }
+  const cv::Mat& src = format == ARV_PIXEL_FORMAT_MONO_16 ? profiles().mono16 : profiles().mono8;
+  if (data == nullptr || w <= 0 || h <= 0 || w > src.cols || h > src.rows) return;
+  const size_t row_bytes = static_cast<size_t>(w) * src.elemSize();
+  for (int r = 0; r < h; ++r) std::memcpy(data + row_bytes * static_cast<size_t>(r), src.ptr(r), row_bytes);
 }
 
 ::testing::AssertionResult is_profile(const cv::Mat& img, int width, int lines, bool sixteen) {
-  if (img.rows != lines || img.cols != width || img.type() != (sixteen ? CV_16UC1 : CV_8UC1))
+  const cv::Mat& src = sixteen ? profiles().mono16 : profiles().mono8;
+  if (img.rows != lines || img.cols != width || img.type() != src.type())
     return ::testing::AssertionFailure() << "shape " << img.cols << "x" << img.rows << " type " << img.type();
-  for (int r = 0; r < lines; ++r)
-    for (int v = 0; v < width; ++v) {
-      const uint16_t got = sixteen ? img.at<uint16_t>(r, v) : img.at<uint8_t>(r, v);
-      if (got != expected_pixel(r, v, width, sixteen))
-        return ::testing::AssertionFailure() << "pixel (" << r << "," << v << ") = " << got;
-    }
+  const cv::Mat want = src(cv::Rect(0, 0, width, lines));
+  const int differing = cv::countNonZero(img != want);
+  if (differing != 0) return ::testing::AssertionFailure() << differing << " pixels differ";
   return ::testing::AssertionSuccess();
 }
 
@@ -79,6 +89,8 @@ class AravisFake : public ::testing::Test {
  protected:
   void SetUp() override {
     LSCAL_REQUIRE_NETNS();
+    ASSERT_TRUE(profiles().error.empty()) << profiles().error;
+    ASSERT_EQ(profiles().mono8.cols, 2048);
     fake_ = std::make_unique<FakeCamera>();
     ASSERT_TRUE(fake_->running()) << "the in-process fake GigE camera did not start on 127.0.0.1";
   }

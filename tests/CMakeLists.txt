@@ -20,3 +20,25 @@ target_compile_definitions(lscal_calib_tests PRIVATE LSCAL_CLI_PATH="$<TARGET_FI
   LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(lscal_calib_tests lscal)
 gtest_discover_tests(lscal_calib_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.
+add_executable(lscal_acquire_tests
+  acquire/config_test.cc
+  acquire/device_state_test.cc
+  acquire/gpio_test.cc
+  acquire/sim_camera_test.cc
+  acquire/stereo_capture_test.cc
+)
+target_link_libraries(lscal_acquire_tests PRIVATE lscal::acquire opencv_imgcodecs GTest::gtest_main lscal::compile_options)
+if(LSCAL_WITH_ARAVIS)
+  target_compile_definitions(lscal_acquire_tests PRIVATE LSCAL_WITH_ARAVIS)
+endif()
+gtest_discover_tests(lscal_acquire_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# The Aravis backend against Aravis's in-process fake GigE camera; the binary re-executes itself
+# in a private network namespace (unshare -n) and skips where that is impossible.
+if(LSCAL_WITH_ARAVIS)
+  add_executable(lscal_aravis_tests acquire/aravis_test.cc acquire/netns_main.cc)
+  target_link_libraries(lscal_aravis_tests PRIVATE lscal::acquire PkgConfig::ARAVIS GTest::gtest lscal::compile_options)
+  gtest_discover_tests(lscal_aravis_tests PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60)
+endif()

@@ -52,3 +52,10 @@ add_executable(lscal_session_tests
 )
 target_link_libraries(lscal_session_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgcodecs lscal::compile_options)
 gtest_discover_tests(lscal_session_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# Image measurement (issue 3): rendered images against their ground truth; a few seconds each.
+add_executable(lscal_image_tests
+  calib/line_measurement_test.cc
+)
+target_link_libraries(lscal_image_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgproc opencv_imgcodecs lscal::compile_options)
+gtest_discover_tests(lscal_image_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

@@ -59,3 +59,26 @@ add_executable(lscal_image_tests
 )
 target_link_libraries(lscal_image_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgproc opencv_imgcodecs lscal::compile_options)
 gtest_discover_tests(lscal_image_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# firmware_host/: lscald and lscalctl (issue 6). Unit tests of the daemon's parts, then the daemon
+# as a process; the simulated rig uses no network (in-memory GPIO, simulated cameras).
+add_executable(lscal_daemon_tests
+  daemon/state_machine_test.cc
+  daemon/protocol_test.cc
+  daemon/config_test.cc
+)
+target_link_libraries(lscal_daemon_tests PRIVATE lscal::daemon yaml-cpp GTest::gtest_main lscal::compile_options)
+target_compile_definitions(lscal_daemon_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(lscal_daemon_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+add_executable(lscal_daemon_integration_tests daemon/watchdog_test.cc daemon/lscald_test.cc)
+target_link_libraries(lscal_daemon_integration_tests PRIVATE lscal::daemon yaml-cpp GTest::gtest_main lscal::compile_options)
+target_compile_definitions(lscal_daemon_integration_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  LSCALD_PATH="$<TARGET_FILE:lscald>" LSCALCTL_PATH="$<TARGET_FILE:lscalctl>")
+add_dependencies(lscal_daemon_integration_tests lscald lscalctl)
+gtest_discover_tests(lscal_daemon_integration_tests PROPERTIES LABELS integration TIMEOUT 600 DISCOVERY_TIMEOUT 60)
+
+# The unit file: systemd-analyze verify passes and the offline security exposure is <= 3.0.
+add_test(NAME systemd_unit COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/daemon/check_unit.sh
+  ${PROJECT_SOURCE_DIR}/systemd/lscald.service $<TARGET_FILE:lscald> 3.0)
+set_tests_properties(systemd_unit PROPERTIES LABELS unit SKIP_RETURN_CODE 77)

@@ -1,0 +1,62 @@
+# lscald on a real rig: a GigE Vision line-scan camera (Aravis), a V4L2 frame camera, and GPIO
+# (libgpiod v1) for the trigger output, the capture button and the status LED. Copy to
+# /etc/lscal/lscald.yaml, adapt, check with `lscald --check-config --config FILE`, and point the
+# unit at it (systemctl edit lscald: ExecStart=... --config /etc/lscal/lscald.yaml).
+# Build with -DLSCAL_WITH_ARAVIS=ON -DLSCAL_WITH_V4L2=ON -DLSCAL_WITH_GPIOD=ON.
+
+control:
+  socket: $RUNTIME_DIRECTORY/lscald.sock   # /run/lscal/lscald.sock under systemd
+  group: lscal             # members may use lscalctl; the socket is mode 0660
+  mode: "0660"
+
+session_root: $STATE_DIRECTORY/sessions    # /var/lib/lscal/sessions
+rig_file: $STATE_DIRECTORY/rig.yaml        # frame camera calibrated beforehand; updated by good calibrations
+rig_id: bench-rig-1
+pattern_file: patterns/li2016-real.yaml    # the printed pattern, measured
+
+devices:
+  line_camera:
+    backend: aravis
+    address: 192.168.10.2    # or id: "Basler-12345678"
+    width: 2048
+    lines_per_capture: 64    # lines averaged per pose (the pattern is static)
+    pixel_format: Mono12
+    trigger: Line0           # wired to the trigger output
+    exposure_us: 200
+    packet_size: 8192        # jumbo frames on the camera link
+  frame_camera:
+    backend: v4l2
+    device: /dev/video0
+    width: 1280
+    height: 720
+    pixel_format: YUYV
+    external_trigger: false  # most USB cameras free-run: the frame nearest the trigger is taken
+  trigger:    { backend: gpiod, chip: gpiochip0, offset: 17, pulse_width_us: 100 }
+  button:     { backend: gpiod, chip: gpiochip0, offset: 27, active_low: true, debounce_ms: 20 }
+  status_led: { backend: gpiod, chip: gpiochip0, offset: 22 }
+
+capture:
+  frame_sync: free_running   # triggered when the frame camera takes the trigger too
+  line_timeout_ms: 500
+  frame_timeout_ms: 500
+  max_free_running_skew_ms: 20
+
+pose_quality:
+  max_sync_skew_us: 20000    # free running: half a frame period at 25 fps
+  require_all_markers: true
+
+quality:                     # a result failing these is written, but the rig file is not updated
+  min_accepted_views: 3
+  max_variance_factor: 25
+  max_sigma_f_relative: 0.01
+  max_sigma_v0_px: 25
+
+guidance:
+  target_f_relative: 0.0002
+  target_v0_px: 0.5
+
+calibration:
+  auto: true                 # calibrate as soon as the guidance says the poses are enough
+  l1_at_high_v: false        # which end of the sensor sees the pattern's first line
+
+min_free_mb: 256             # captures are refused below this free space

@@ -1,0 +1,71 @@
+# lscald's embedded default: the simulated rig. The line-scan and frame cameras are acquire's
+# simulated backends rendering the pattern with lscal's physically based renderer (render.h) at
+# the poses a simulated operator presents (the paper's poses, in order); trigger, button and LED
+# are in-memory GPIO lines wired like a harness. A real rig needs only another file like this one
+# (see rig.example.yaml).
+#
+# $STATE_DIRECTORY and $RUNTIME_DIRECTORY are set by systemd (StateDirectory=lscal,
+# RuntimeDirectory=lscal); ./demo.sh sets them to a scratch directory.
+
+control:
+  socket: $RUNTIME_DIRECTORY/lscald.sock
+  mode: "0660"
+  max_request_bytes: 65536
+
+session_root: $STATE_DIRECTORY/sessions
+rig_file: $STATE_DIRECTORY/rig.yaml        # created from the simulated truth on first start
+rig_id: simulated-rig
+pattern_file: patterns/li2016-simulation.yaml
+
+devices:
+  line_camera:
+    backend: simulated
+    width: 2048
+    lines_per_capture: 8
+    pixel_format: Mono8
+    trigger: Line0          # fired by the trigger output below
+    trigger_line: trigger
+  frame_camera:
+    backend: simulated
+    width: 1600
+    height: 1200
+    pixel_format: GREY
+    external_trigger: true
+    trigger_line: trigger
+  trigger:    { backend: in_memory, line: trigger, pulse_width_us: 100 }
+  button:     { backend: in_memory, line: button, debounce_ms: 20 }
+  status_led: { backend: in_memory, line: status_led }
+
+capture:
+  frame_sync: triggered
+  line_timeout_ms: 20000     # the renderer, not the link, sets these on the simulated rig
+  frame_timeout_ms: 20000
+
+pose_quality:
+  max_sync_skew_us: 1000
+  require_all_markers: true
+
+quality:
+  min_accepted_views: 3
+  max_variance_factor: 25
+  max_sigma_f_relative: 0.01
+  max_sigma_v0_px: 25
+
+guidance:
+  target_f_relative: 0.002   # "enough" when sigma(f)/f and sigma(v0) are predicted below these
+  target_v0_px: 2.0
+
+calibration:
+  auto: true
+  l1_at_high_v: false
+
+watchdog_ms: 0
+min_free_mb: 64
+
+simulation:
+  poses: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
+  seed: 1
+  blur_sigma_px: 1.0
+  read_noise_dn: 2.0
+  bit_depth: 8
+  truth: { f_px: 5000, v0_px: 1024, k1: 0.001 }

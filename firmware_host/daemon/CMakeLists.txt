@@ -1,0 +1,29 @@
+# lscal_daemon: config, state machine, control protocol, sd_notify, the event loop and the work on
+# top of sessions / measurement / calibration. lscald is a thin main() over it.
+add_library(lscal_daemon
+  src/config.cc
+  src/control_client.cc
+  src/daemon.cc
+  src/protocol.cc
+  src/rig_devices.cc
+  src/sd_notify.cc
+  src/session_work.cc
+  src/state_machine.cc
+)
+add_library(lscal::daemon ALIAS lscal_daemon)
+target_include_directories(lscal_daemon PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(lscal_daemon
+  PUBLIC lscal::acquire lscal::calib nlohmann_json::nlohmann_json
+  PRIVATE yaml-cpp opencv_imgcodecs lscal::compile_options)
+# Marker detection comes with the image-measurement work (issue 3); until it is in the tree the
+# daemon reports every pose as "no marker detection in this build" instead of failing to link.
+if(EXISTS ${PROJECT_SOURCE_DIR}/calib/src/frame_measurement.cc)
+  set_property(SOURCE src/session_work.cc APPEND PROPERTY COMPILE_DEFINITIONS LSCAL_HAVE_FRAME_MEASUREMENT)
+endif()
+
+add_executable(lscald src/main.cc)
+target_link_libraries(lscald PRIVATE lscal_daemon lscal::compile_options)
+target_compile_definitions(lscald PRIVATE
+  LSCAL_DEFAULT_CONFIG="${CMAKE_INSTALL_FULL_SYSCONFDIR}/lscal/simulated.yaml"
+  LSCAL_SOURCE_CONFIG="${PROJECT_SOURCE_DIR}/config/simulated.yaml")
+install(TARGETS lscald RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})

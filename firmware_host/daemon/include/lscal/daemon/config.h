@@ -1,0 +1,70 @@
+// lscald's configuration (YAML; config/simulated.yaml is the embedded default, config/rig.example.yaml
+// the commented one for real hardware). Everything is validated at start; errors name the file and
+// the key, e.g. "lscald.yaml: quality.max_sync_skew_us: must be > 0".
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "lscal/acquire/factory.h"
+#include "lscal/acquire/stereo_capture.h"
+#include "lscal/calib/expected.h"
+#include "lscal/calib/guidance.h"
+#include "lscal/calib/render.h"
+#include "lscal/calib/result_io.h"
+
+namespace lscal::daemon {
+
+struct ControlConfig {
+  std::filesystem::path socket = "/run/lscal/lscald.sock";
+  std::string group;           // empty: the daemon's own group
+  unsigned mode = 0660;        // of the socket file
+  // Peers allowed besides the daemon's own uid and root: members of `group` (by gid).
+  size_t max_request_bytes = 64 * 1024;  // a longer line is refused and the client dropped
+  int max_clients = 16;
+};
+
+// Per-pose quality thresholds applied at once after each capture (a pose failing them is kept in the
+// session, marked rejected in the journal note, and left out of the calibration).
+struct PoseQualityConfig {
+  double max_sync_skew_us = 2000.0;   // |frame - line| buffer timestamp difference
+  bool require_all_markers = true;
+};
+
+// The simulated rig: truth, the poses the simulated operator shows, renderer settings.
+struct SimulationConfig {
+  bool enabled = false;
+  std::vector<int> poses = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};  // paper_pose() indices, shown in order
+  RenderOptions render;       // seed advances per capture
+  double line_f_px = 5000.0;  // the simulated truth (paper_rig() unless overridden)
+  double line_v0_px = 1024.0;
+  double line_k1 = 0.001;     // paper model k1 (kPaperK)
+};
+
+struct DaemonConfig {
+  std::string source;                       // file name for messages
+  std::filesystem::path directory;          // relative paths are resolved against this
+  ControlConfig control;
+  std::filesystem::path session_root = "/var/lib/lscal/sessions";
+  std::filesystem::path rig_file = "/var/lib/lscal/rig.yaml";
+  std::filesystem::path pattern_file;
+  std::string rig_id = "lscal-rig";
+  acquire::RigConfig devices;               // the `devices` block, parsed by acquire's factory
+  acquire::StereoCaptureOptions stereo;
+  PoseQualityConfig pose_quality;
+  QualityOptions quality;                   // the calibration's quality checks (result_io.h)
+  GuidanceOptions guidance;                 // targets for "enough"
+  bool auto_calibrate = true;               // calibrate as soon as guidance says enough
+  bool l1_at_high_v = false;                // which end of the sensor sees L1
+  int watchdog_ms_fallback = 0;             // feed interval when WATCHDOG_USEC is absent (0: none)
+  uint64_t min_free_bytes = 64ull << 20;    // refuse captures below this free space in session_root
+  SimulationConfig simulation;
+};
+
+Expected<DaemonConfig> parse_daemon_config(const std::string& yaml_text, const std::string& source_name,
+                                           const std::filesystem::path& directory);
+Expected<DaemonConfig> load_daemon_config(const std::filesystem::path& path);
+
+}  // namespace lscal::daemon

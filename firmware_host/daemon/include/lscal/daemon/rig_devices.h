@@ -1,0 +1,63 @@
+// The rig's devices, built by acquire's factory from the config's `devices` block, opened,
+// configured and streaming; and, for the simulated rig, the scene the simulated cameras see
+// (lscal::render_line_capture / render_frame of the simulated truth at the simulated operator's pose).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "lscal/acquire/factory.h"
+#include "lscal/acquire/scene_renderer.h"
+#include "lscal/acquire/stereo_capture.h"
+#include "lscal/calib/pattern.h"
+#include "lscal/calib/render.h"
+#include "lscal/calib/rig_file.h"
+#include "lscal/calib/simulation.h"
+#include "lscal/daemon/config.h"
+
+namespace lscal::daemon {
+
+// The simulated truth: paper_rig() with the config's line-camera truth and the config's pattern.
+SimulatedRig simulated_truth(const SimulationConfig& simulation, const Pattern& pattern);
+
+// A SceneRenderer over the physically based renderer; every capture gets a new noise seed.
+std::shared_ptr<acquire::SceneRenderer> make_rendering_scene(const SimulatedRig& truth, const RenderOptions& options);
+
+// The rig file a simulated rig starts from: the truth's frame camera (calibrated beforehand in a
+// real rig too), the line camera's sensor size and nominal f, v0 -- no line-scan calibration yet.
+RigFile simulated_rig_file(const SimulatedRig& truth, const std::string& rig_id);
+
+class RigDevices {
+ public:
+  // Makes every device through the factory, opens and configures the cameras (settings of their
+  // blocks) and starts streaming. Errors name the device.
+  static Expected<std::unique_ptr<RigDevices>> open(const acquire::RigConfig& config,
+                                                    const acquire::BackendContext& context,
+                                                    const acquire::StereoCaptureOptions& stereo);
+  ~RigDevices();
+  RigDevices(const RigDevices&) = delete;
+  RigDevices& operator=(const RigDevices&) = delete;
+
+  // One trigger pulse -> one stereo pair (acquire/stereo_capture.h).
+  Expected<acquire::StereoPair> capture();
+
+  acquire::StatusLed& led() { return *led_; }
+  acquire::ButtonInput& button() { return *button_; }
+  const acquire::LineScanConfig& line_config() const { return line_config_; }
+  const acquire::FrameCameraConfig& frame_config() const { return frame_config_; }
+  std::string line_camera_name() const { return line_->name(); }
+  std::string frame_camera_name() const { return frame_->name(); }
+
+ private:
+  RigDevices() = default;
+  std::unique_ptr<acquire::LineScanCameraDevice> line_;
+  std::unique_ptr<acquire::FrameCameraDevice> frame_;
+  std::unique_ptr<acquire::TriggerOutput> trigger_;
+  std::unique_ptr<acquire::ButtonInput> button_;
+  std::unique_ptr<acquire::StatusLed> led_;
+  std::unique_ptr<acquire::StereoCapture> stereo_;
+  acquire::LineScanConfig line_config_;
+  acquire::FrameCameraConfig frame_config_;
+};
+
+}  // namespace lscal::daemon

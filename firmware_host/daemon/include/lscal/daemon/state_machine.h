@@ -1,0 +1,46 @@
+// The daemon's state machine, as a table (docs/daemon.md draws it).
+//
+//   Idle --new_session--> Armed --capture/button--> Capturing --pair stored--> Measuring --> Armed
+//                           |  ^                                                              |
+//                           |  +-------------------- calibrated / failed --- Calibrating <----+ (auto: enough)
+//                           +--calibrate--> Calibrating
+//   any --device or session failure--> Fault --new_session (reopens the devices)--> Armed
+//
+// Every control request and the capture button map to an Operation; the loop asks transition()
+// before doing anything, and a refusal becomes the error the client sees.
+#pragma once
+
+#include "lscal/calib/expected.h"
+
+namespace lscal::daemon {
+
+enum class DaemonState { kIdle, kArmed, kCapturing, kMeasuring, kCalibrating, kFault };
+
+enum class Operation {
+  kStatus,
+  kNewSession,
+  kCapture,      // a `capture` request or a button press
+  kDiscardLast,
+  kCalibrate,
+  kResult,
+  kReplay,
+  kWatch,
+  kShutdown,
+};
+
+const char* to_string(DaemonState state);
+const char* to_string(Operation operation);
+
+struct DaemonTransition {
+  bool allowed = false;
+  // The state entered when the operation starts (unchanged for queries).
+  DaemonState next = DaemonState::kIdle;
+  const char* hint = "";  // for a refusal: what to do instead
+};
+
+DaemonTransition transition(DaemonState state, Operation operation);
+
+// The refusal as an error ("capture refused in state Idle: start a session first (new-session NAME)").
+Error refused(DaemonState state, Operation operation);
+
+}  // namespace lscal::daemon

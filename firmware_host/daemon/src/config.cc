@@ -1,0 +1,264 @@
+#include "lscal/daemon/config.h"
+
+#include <cstdlib>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+namespace lscal::daemon {
+namespace {
+
+// Reads typed values out of one YAML map, naming "<file>: <path>.<key>" in every error.
+class Block {
+ public:
+  Block(const YAML::Node& node, std::string source, std::string path)
+      : node_(node), source_(std::move(source)), path_(std::move(path)) {}
+
+  Error error(const std::string& key, const std::string& message) const {
+    return {ErrorCode::kInvalidArgument, source_ + ": " + qualified(key) + ": " + message};
+  }
+  std::string qualified(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
+  bool has(const std::string& key) const { return node_[key].IsDefined() && !node_[key].IsNull(); }
+
+  Status check_map() const {
+    if (!node_.IsMap()) return Error(ErrorCode::kInvalidArgument, source_ + ": " + (path_.empty() ? "top level" : path_) + ": expected a map");
+    return Status::ok();
+  }
+  Status check_known(const std::set<std::string>& known) const {
+    for (const auto& kv : node_) {
+      const std::string key = kv.first.as<std::string>();
+      if (!known.count(key)) {
+        std::string list;
+        for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+        return error(key, "unknown key (known: " + list + ")");
+      }
+    }
+    return Status::ok();
+  }
+
+  template <typename T>
+  Status read(const std::string& key, T& out, const char* type_name) const {
+    if (!has(key)) return Status::ok();
+    try {
+      out = node_[key].as<T>();
+    } catch (const YAML::Exception&) {
+      return error(key, std::string("expected ") + type_name);
+    }
+    return Status::ok();
+  }
+  Status number(const std::string& key, double& out, double min, double max) const {
+    Status s = read(key, out, "a number");
+    if (!s) return s;
+    if (!(out >= min && out <= max))
+      return error(key, "must be in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+    return Status::ok();
+  }
+  Status integer(const std::string& key, int& out, int min, int max) const {
+    Status s = read(key, out, "an integer");
+    if (!s) return s;
+    if (out < min || out > max) return error(key, "must be in [" + std::to_string(min) + ", " + std::to_string(max) + "]");
+    return Status::ok();
+  }
+  Status boolean(const std::string& key, bool& out) const { return read(key, out, "true or false"); }
+  Status path(const std::string& key, std::filesystem::path& out, const std::filesystem::path& base) const {
+    std::string text;
+    Status s = read(key, text, "a path");
+    if (!s) return s;
+    if (!has(key)) return Status::ok();
+    if (text.empty()) return error(key, "must not be empty");
+    // "$STATE_DIRECTORY/..." and "$RUNTIME_DIRECTORY/...": systemd sets both for the unit.
+    if (text[0] == '$') {
+      const size_t slash = text.find('/');
+      const std::string var = text.substr(1, slash == std::string::npos ? std::string::npos : slash - 1);
+      const char* value = std::getenv(var.c_str());
+      if (!value || !*value)
+        return error(key, "uses $" + var + ", which is not set (systemd sets it from the unit; else export it)");
+      text = std::string(value) + (slash == std::string::npos ? "" : text.substr(slash));
+    }
+    std::filesystem::path p(text);
+    out = p.is_absolute() ? p : base / p;
+    return Status::ok();
+  }
+  Expected<Block> child(const std::string& key) const {
+    Block b(node_[key], source_, qualified(key));
+    if (!has(key)) return Block(YAML::Node(YAML::NodeType::Map), source_, qualified(key));
+    Status s = b.check_map();
+    if (!s) return s.error();
+    return b;
+  }
+  const YAML::Node& node() const { return node_; }
+
+ private:
+  YAML::Node node_;
+  std::string source_;
+  std::string path_;
+};
+
+#define LSCAL_TRY(expr)              \
+  do {                               \
+    Status lscal_try_ = (expr);      \
+    if (!lscal_try_) return lscal_try_.error(); \
+  } while (false)
+
+Status parse_control(const Block& b, ControlConfig& c, const std::filesystem::path& base) {
+  LSCAL_TRY(b.check_known({"socket", "group", "mode", "max_request_bytes", "max_clients"}));
+  LSCAL_TRY(b.path("socket", c.socket, base));
+  LSCAL_TRY(b.read("group", c.group, "a group name"));
+  if (b.has("mode")) {
+    std::string text;
+    LSCAL_TRY(b.read("mode", text, "an octal mode string such as \"0660\""));
+    char* end = nullptr;
+    const unsigned long mode = std::strtoul(text.c_str(), &end, 8);
+    if (text.empty() || *end != '\0' || mode > 0777) return b.error("mode", "expected an octal mode such as \"0660\"");
+    if (mode & 0007) return b.error("mode", "must not give access to others (use a group)");
+    c.mode = static_cast<unsigned>(mode);
+  }
+  int max_bytes = static_cast<int>(c.max_request_bytes);
+  LSCAL_TRY(b.integer("max_request_bytes", max_bytes, 256, 16 << 20));
+  c.max_request_bytes = static_cast<size_t>(max_bytes);
+  LSCAL_TRY(b.integer("max_clients", c.max_clients, 1, 1024));
+  return Status::ok();
+}
+
+Status parse_capture(const Block& b, acquire::StereoCaptureOptions& o) {
+  LSCAL_TRY(b.check_known({"frame_sync", "line_timeout_ms", "frame_timeout_ms", "max_free_running_skew_ms"}));
+  if (b.has("frame_sync")) {
+    std::string s;
+    LSCAL_TRY(b.read("frame_sync", s, "a string"));
+    if (s == "triggered") o.frame_sync = acquire::FrameSync::kTriggered;
+    else if (s == "free_running") o.frame_sync = acquire::FrameSync::kFreeRunningNearest;
+    else return b.error("frame_sync", "expected 'triggered' or 'free_running'");
+  }
+  int line_ms = static_cast<int>(o.line_timeout.count()), frame_ms = static_cast<int>(o.frame_timeout.count());
+  int skew_ms = static_cast<int>(o.max_free_running_skew.count());
+  LSCAL_TRY(b.integer("line_timeout_ms", line_ms, 1, 600000));
+  LSCAL_TRY(b.integer("frame_timeout_ms", frame_ms, 1, 600000));
+  LSCAL_TRY(b.integer("max_free_running_skew_ms", skew_ms, 0, 10000));
+  o.line_timeout = std::chrono::milliseconds(line_ms);
+  o.frame_timeout = std::chrono::milliseconds(frame_ms);
+  o.max_free_running_skew = std::chrono::milliseconds(skew_ms);
+  Status s = o.check();
+  if (!s) return Error(ErrorCode::kInvalidArgument, b.qualified("line_timeout_ms") + ": " + s.error().message);
+  return Status::ok();
+}
+
+Status parse_simulation(const Block& b, SimulationConfig& sim) {
+  LSCAL_TRY(b.check_known({"poses", "seed", "blur_sigma_px", "read_noise_dn", "bit_depth", "truth"}));
+  sim.enabled = true;
+  if (b.has("poses")) {
+    LSCAL_TRY(b.read("poses", sim.poses, "a list of paper pose numbers 1..10"));
+    if (sim.poses.empty()) return b.error("poses", "must list at least one pose");
+    for (int j : sim.poses)
+      if (j < 1 || j > 10) return b.error("poses", "pose " + std::to_string(j) + " is not one of the paper's poses 1..10");
+  }
+  int seed = static_cast<int>(sim.render.seed);
+  LSCAL_TRY(b.integer("seed", seed, 0, 1 << 30));
+  sim.render.seed = static_cast<uint64_t>(seed);
+  LSCAL_TRY(b.number("blur_sigma_px", sim.render.blur_sigma_px, 0.0, 10.0));
+  LSCAL_TRY(b.number("read_noise_dn", sim.render.read_noise_dn, 0.0, 50.0));
+  LSCAL_TRY(b.integer("bit_depth", sim.render.bit_depth, 8, 16));
+  if (sim.render.bit_depth != 8 && sim.render.bit_depth != 12 && sim.render.bit_depth != 16)
+    return b.error("bit_depth", "must be 8, 12 or 16");
+  auto truth = b.child("truth");
+  if (!truth) return truth.error();
+  LSCAL_TRY(truth->check_known({"f_px", "v0_px", "k1"}));
+  LSCAL_TRY(truth->number("f_px", sim.line_f_px, 100.0, 1e6));
+  LSCAL_TRY(truth->number("v0_px", sim.line_v0_px, 0.0, 1e5));
+  LSCAL_TRY(truth->number("k1", sim.line_k1, -1.0, 1.0));
+  return Status::ok();
+}
+
+}  // namespace
+
+Expected<DaemonConfig> parse_daemon_config(const std::string& yaml_text, const std::string& source_name,
+                                           const std::filesystem::path& directory) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    return Error(ErrorCode::kParse, source_name + ": " + e.what());
+  }
+  DaemonConfig c;
+  c.source = source_name;
+  c.directory = directory;
+  Block top(root, source_name, "");
+  LSCAL_TRY(top.check_map());
+  LSCAL_TRY(top.check_known({"control", "session_root", "rig_file", "rig_id", "pattern_file", "devices", "capture",
+                             "pose_quality", "quality", "guidance", "calibration", "watchdog_ms", "min_free_mb",
+                             "simulation"}));
+
+  auto control = top.child("control");
+  if (!control) return control.error();
+  LSCAL_TRY(parse_control(*control, c.control, directory));
+  LSCAL_TRY(top.path("session_root", c.session_root, directory));
+  LSCAL_TRY(top.path("rig_file", c.rig_file, directory));
+  LSCAL_TRY(top.read("rig_id", c.rig_id, "a string"));
+  if (!top.has("pattern_file")) return top.error("pattern_file", "missing (a pattern YAML, e.g. patterns/li2016-simulation.yaml)");
+  LSCAL_TRY(top.path("pattern_file", c.pattern_file, directory));
+
+  if (!top.has("devices")) return top.error("devices", "missing (blocks line_camera, frame_camera, trigger, button, status_led)");
+  {
+    YAML::Emitter out;
+    out << root["devices"];
+    auto devices = acquire::parse_rig_config(out.c_str(), source_name + ": devices");
+    if (!devices) return devices.error();
+    c.devices = std::move(*devices);
+  }
+
+  auto capture = top.child("capture");
+  if (!capture) return capture.error();
+  LSCAL_TRY(parse_capture(*capture, c.stereo));
+
+  auto pq = top.child("pose_quality");
+  if (!pq) return pq.error();
+  LSCAL_TRY(pq->check_known({"max_sync_skew_us", "require_all_markers"}));
+  LSCAL_TRY(pq->number("max_sync_skew_us", c.pose_quality.max_sync_skew_us, 0.0, 1e7));
+  LSCAL_TRY(pq->boolean("require_all_markers", c.pose_quality.require_all_markers));
+
+  auto q = top.child("quality");
+  if (!q) return q.error();
+  LSCAL_TRY(q->check_known({"min_accepted_views", "max_variance_factor", "max_sigma_f_relative", "max_sigma_v0_px"}));
+  LSCAL_TRY(q->integer("min_accepted_views", c.quality.min_accepted_views, 1, 1000));
+  LSCAL_TRY(q->number("max_variance_factor", c.quality.max_variance_factor, 0.0, 1e9));
+  LSCAL_TRY(q->number("max_sigma_f_relative", c.quality.max_sigma_f_relative, 0.0, 1.0));
+  LSCAL_TRY(q->number("max_sigma_v0_px", c.quality.max_sigma_v0_px, 0.0, 1e6));
+
+  auto g = top.child("guidance");
+  if (!g) return g.error();
+  LSCAL_TRY(g->check_known({"target_f_relative", "target_v0_px"}));
+  LSCAL_TRY(g->number("target_f_relative", c.guidance.target_f_relative, 1e-9, 1.0));
+  LSCAL_TRY(g->number("target_v0_px", c.guidance.target_v0_px, 1e-6, 1e6));
+
+  auto cal = top.child("calibration");
+  if (!cal) return cal.error();
+  LSCAL_TRY(cal->check_known({"auto", "l1_at_high_v"}));
+  LSCAL_TRY(cal->boolean("auto", c.auto_calibrate));
+  LSCAL_TRY(cal->boolean("l1_at_high_v", c.l1_at_high_v));
+
+  LSCAL_TRY(top.integer("watchdog_ms", c.watchdog_ms_fallback, 0, 600000));
+  int free_mb = static_cast<int>(c.min_free_bytes >> 20);
+  LSCAL_TRY(top.integer("min_free_mb", free_mb, 0, 1 << 20));
+  c.min_free_bytes = static_cast<uint64_t>(free_mb) << 20;
+
+  if (top.has("simulation")) {
+    auto sim = top.child("simulation");
+    if (!sim) return sim.error();
+    LSCAL_TRY(parse_simulation(*sim, c.simulation));
+  }
+  const bool simulated_devices = c.devices.line_camera.backend == "simulated" || c.devices.frame_camera.backend == "simulated";
+  if (simulated_devices && !c.simulation.enabled)
+    return top.error("simulation", "missing: the simulated cameras need a simulation block (poses, truth)");
+  return c;
+}
+
+Expected<DaemonConfig> load_daemon_config(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) return Error(ErrorCode::kIo, path.string() + ": cannot open the configuration file (pass --config FILE)");
+  std::stringstream text;
+  text << in.rdbuf();
+  return parse_daemon_config(text.str(), path.string(), std::filesystem::absolute(path).parent_path());
+}
+
+}  // namespace lscal::daemon

@@ -1,0 +1,124 @@
+#include "lscal/daemon/protocol.h"
+
+#include <map>
+#include <set>
+
+namespace lscal::daemon {
+namespace {
+
+struct CommandSpec {
+  Operation operation;
+  std::set<std::string> string_args;  // allowed string arguments
+  std::set<std::string> required;
+  bool takes_wait;
+};
+
+const std::map<std::string, CommandSpec>& commands() {
+  static const std::map<std::string, CommandSpec> table = {
+      {"status", {Operation::kStatus, {}, {}, false}},
+      {"new-session", {Operation::kNewSession, {"name"}, {"name"}, false}},
+      {"capture", {Operation::kCapture, {}, {}, true}},
+      {"discard-last", {Operation::kDiscardLast, {}, {}, false}},
+      {"calibrate", {Operation::kCalibrate, {}, {}, true}},
+      {"result", {Operation::kResult, {"session"}, {}, false}},
+      {"replay", {Operation::kReplay, {"session"}, {"session"}, true}},
+      {"watch", {Operation::kWatch, {}, {}, false}},
+      {"shutdown", {Operation::kShutdown, {}, {}, false}},
+  };
+  return table;
+}
+
+ParsedRequest fail(const char* code, std::string message, nlohmann::json id = nullptr) {
+  ParsedRequest p;
+  p.error = ProtocolError{code, std::move(message), std::move(id)};
+  return p;
+}
+
+}  // namespace
+
+std::optional<Operation> parse_command(const std::string& name) {
+  auto it = commands().find(name);
+  if (it == commands().end()) return std::nullopt;
+  return it->second.operation;
+}
+
+Status check_session_name(const std::string& name) {
+  if (name.empty() || name.size() > 64)
+    return Error(ErrorCode::kInvalidArgument, "session name must have 1..64 characters");
+  if (name.find('/') != std::string::npos || name.find('\\') != std::string::npos)
+    return Error(ErrorCode::kInvalidArgument, "session name '" + name + "' must not contain path separators");
+  if (name[0] == '.') return Error(ErrorCode::kInvalidArgument, "session name '" + name + "' must not start with '.'");
+  for (char c : name) {
+    const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+                    c == '-' || c == '.';
+    if (!ok) return Error(ErrorCode::kInvalidArgument, "session name '" + name + "': only [A-Za-z0-9_.-] are allowed");
+  }
+  return Status::ok();
+}
+
+ParsedRequest parse_request(const std::string& line) {
+  nlohmann::json j = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) return fail(kCodeBadRequest, "not valid JSON: send one JSON object per line");
+  if (!j.is_object()) return fail(kCodeBadRequest, "a request must be a JSON object with a \"cmd\" string");
+  nlohmann::json id = j.contains("id") ? j["id"] : nlohmann::json(nullptr);
+  if (!id.is_null() && !id.is_number_integer() && !id.is_string())
+    return fail(kCodeBadRequest, "\"id\" must be an integer or a string");
+  if (!j.contains("cmd")) return fail(kCodeBadRequest, "missing \"cmd\"", id);
+  if (!j["cmd"].is_string()) return fail(kCodeBadRequest, "\"cmd\" must be a string", id);
+  const std::string cmd = j["cmd"].get<std::string>();
+  auto it = commands().find(cmd);
+  if (it == commands().end()) {
+    std::string list;
+    for (const auto& kv : commands()) list += (list.empty() ? "" : ", ") + kv.first;
+    return fail(kCodeUnknownCommand, "unknown command '" + cmd + "' (commands: " + list + ")", id);
+  }
+  const CommandSpec& spec = it->second;
+  Request r;
+  r.id = id;
+  r.operation = spec.operation;
+  for (const auto& [key, value] : j.items()) {
+    if (key == "id" || key == "cmd") continue;
+    if (key == "wait" && spec.takes_wait) {
+      if (!value.is_boolean()) return fail(kCodeBadRequest, cmd + ": \"wait\" must be true or false", id);
+      r.wait = value.get<bool>();
+      continue;
+    }
+    if (!spec.string_args.count(key)) return fail(kCodeBadRequest, cmd + ": unexpected argument \"" + key + "\"", id);
+    if (!value.is_string()) return fail(kCodeBadRequest, cmd + ": \"" + key + "\" must be a string", id);
+    r.session = value.get<std::string>();
+    Status ok = check_session_name(r.session);
+    if (!ok) return fail(kCodeBadRequest, cmd + ": " + ok.error().message, id);
+  }
+  for (const auto& key : spec.required)
+    if (!j.contains(key)) return fail(kCodeBadRequest, cmd + ": missing \"" + key + "\"", id);
+  ParsedRequest p;
+  p.request = std::move(r);
+  return p;
+}
+
+std::string reply_ok(const nlohmann::json& id, const nlohmann::json& result) {
+  nlohmann::json j = {{"id", id}, {"ok", true}, {"result", result}};
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+}
+
+std::string reply_error(const nlohmann::json& id, const std::string& code, const std::string& message) {
+  nlohmann::json j = {{"id", id}, {"ok", false}, {"error", {{"code", code}, {"message", message}}}};
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+}
+
+std::string event_line(const std::string& name, const nlohmann::json& data) {
+  nlohmann::json j = {{"event", name}, {"data", data}};
+  return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+}
+
+const char* protocol_code(const Error& error) {
+  switch (error.code) {
+    case ErrorCode::kInvalidArgument:
+    case ErrorCode::kParse:
+      return kCodeBadRequest;
+    default:
+      return kCodeFailed;
+  }
+}
+
+}  // namespace lscal::daemon

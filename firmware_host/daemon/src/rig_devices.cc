@@ -1,0 +1,118 @@
+#include "lscal/daemon/rig_devices.h"
+
+#include <atomic>
+
+#include "lscal/acquire/trigger_output.h"
+
+namespace lscal::daemon {
+
+SimulatedRig simulated_truth(const SimulationConfig& simulation, const Pattern& pattern) {
+  SimulatedRig rig = paper_rig();
+  rig.pattern = pattern;
+  rig.line_camera.intrinsics.f = simulation.line_f_px;
+  rig.line_camera.intrinsics.v0 = simulation.line_v0_px;
+  rig.line_camera.intrinsics.distortion = LineDistortion::kPaperK;
+  rig.line_camera.intrinsics.k = {0.0, simulation.line_k1, 0.0, 0.0};
+  return rig;
+}
+
+namespace {
+
+class RenderingScene : public acquire::SceneRenderer {
+ public:
+  RenderingScene(SimulatedRig truth, RenderOptions options) : truth_(std::move(truth)), options_(options) {}
+
+  Expected<cv::Mat> render_line(const Rigid3d& frame_from_pattern, int lines) override {
+    RenderOptions o = options_;
+    o.seed = options_.seed + 2 * captures_.fetch_add(1);
+    auto r = render_line_capture(truth_.line_camera, truth_.pattern, frame_from_pattern, lines, o);
+    if (!r) return r.error().with_context("simulated line camera");
+    return r->image;
+  }
+  Expected<cv::Mat> render_frame(const Rigid3d& frame_from_pattern) override {
+    RenderOptions o = options_;
+    o.seed = options_.seed + 2 * frames_.fetch_add(1) + 1;
+    auto r = lscal::render_frame(truth_.frame_camera, truth_.pattern, frame_from_pattern, o);
+    if (!r) return r.error().with_context("simulated frame camera");
+    return r->image;
+  }
+
+ private:
+  const SimulatedRig truth_;
+  const RenderOptions options_;
+  std::atomic<uint64_t> captures_{0};
+  std::atomic<uint64_t> frames_{0};
+};
+
+}  // namespace
+
+std::shared_ptr<acquire::SceneRenderer> make_rendering_scene(const SimulatedRig& truth, const RenderOptions& options) {
+  return std::make_shared<RenderingScene>(truth, options);
+}
+
+RigFile simulated_rig_file(const SimulatedRig& truth, const std::string& rig_id) {
+  RigFile rig;
+  rig.rig_id = rig_id;
+  rig.frame_camera = truth.frame_camera;
+  rig.frame_camera_id = "simulated";
+  rig.line_sensor_pixels = truth.line_camera.intrinsics.sensor_pixels;
+  rig.line_camera_id = "simulated";
+  return rig;
+}
+
+Expected<std::unique_ptr<RigDevices>> RigDevices::open(const acquire::RigConfig& config,
+                                                       const acquire::BackendContext& context,
+                                                       const acquire::StereoCaptureOptions& stereo) {
+  std::unique_ptr<RigDevices> d(new RigDevices());
+  auto line = acquire::make_line_scan_camera(config.line_camera, context);
+  if (!line) return line.error();
+  d->line_ = std::move(*line);
+  auto frame = acquire::make_frame_camera(config.frame_camera, context);
+  if (!frame) return frame.error();
+  d->frame_ = std::move(*frame);
+  auto trigger = acquire::make_trigger_output(config.trigger, context);
+  if (!trigger) return trigger.error();
+  d->trigger_ = std::move(*trigger);
+  auto button = acquire::make_button_input(config.button, context);
+  if (!button) return button.error();
+  d->button_ = std::move(*button);
+  auto led = acquire::make_status_led(config.status_led, context);
+  if (!led) return led.error();
+  d->led_ = std::move(*led);
+
+  auto line_config = acquire::LineScanConfig::from_settings(config.line_camera.settings);
+  if (!line_config) return line_config.error();
+  d->line_config_ = *line_config;
+  auto frame_config = acquire::FrameCameraConfig::from_settings(config.frame_camera.settings);
+  if (!frame_config) return frame_config.error();
+  d->frame_config_ = *frame_config;
+
+  for (Status s : {d->led_->open(), d->trigger_->open(), d->line_->open(), d->frame_->open()})
+    if (!s) return s.error();
+  if (Status s = d->line_->configure(d->line_config_); !s) return s.error();
+  if (Status s = d->frame_->configure(d->frame_config_); !s) return s.error();
+  if (d->frame_->negotiated()) d->frame_config_ = *d->frame_->negotiated();
+  if (Status s = d->line_->start(); !s) return s.error();
+  if (Status s = d->frame_->start(); !s) return s.error();
+  if (Status s = d->button_->open(); !s) return s.error();
+  // A software-triggered line camera runs without the trigger output (and a free-running frame).
+  acquire::TriggerOutput* pulse = d->line_config_.trigger == acquire::TriggerSource::kSoftware ? nullptr : d->trigger_.get();
+  d->stereo_ = std::make_unique<acquire::StereoCapture>(*d->line_, *d->frame_, pulse, stereo);
+  return d;
+}
+
+RigDevices::~RigDevices() {
+  stereo_.reset();
+  // Closing can fail only on a device that is already gone; nothing is left to do then.
+  if (button_) (void)button_->close();
+  if (line_) (void)line_->close();
+  if (frame_) (void)frame_->close();
+  if (trigger_) (void)trigger_->close();
+  if (led_) (void)led_->close();
+}
+
+Expected<acquire::StereoPair> RigDevices::capture() {
+  return stereo_->capture();
+}
+
+}  // namespace lscal::daemon

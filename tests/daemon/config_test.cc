@@ -1,0 +1,89 @@
+// Configuration validation: the shipped files load, and every kind of mistake gives an error that
+// names the file and the key.
+#include <gtest/gtest.h>
+
+#include "daemon_fixture.h"
+#include "lscal/daemon/config.h"
+
+namespace lscal::daemon {
+namespace {
+
+using testing::ScratchDir;
+using testing::write_simulated_config;
+
+TEST(DaemonConfig, ShippedSimulatedConfigLoads) {
+  ScratchDir dir("config");
+  ::setenv("STATE_DIRECTORY", (dir.path() / "state").c_str(), 1);
+  ::setenv("RUNTIME_DIRECTORY", (dir.path() / "run").c_str(), 1);
+  auto c = load_daemon_config(testing::source_dir() / "config/simulated.yaml");
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_EQ(c->control.socket, dir.path() / "run/lscald.sock");
+  EXPECT_EQ(c->session_root, dir.path() / "state/sessions");
+  EXPECT_EQ(c->pattern_file, testing::source_dir() / "config/patterns/li2016-simulation.yaml");
+  EXPECT_EQ(c->devices.line_camera.backend, "simulated");
+  EXPECT_TRUE(c->simulation.enabled);
+  EXPECT_EQ(c->control.mode, 0660u);
+  EXPECT_EQ(c->simulation.poses.size(), 10u);
+}
+
+TEST(DaemonConfig, UnsetStateDirectoryIsNamed) {
+  ::unsetenv("STATE_DIRECTORY");
+  ::setenv("RUNTIME_DIRECTORY", "/tmp", 1);
+  auto c = load_daemon_config(testing::source_dir() / "config/simulated.yaml");
+  ASSERT_FALSE(c);
+  EXPECT_NE(c.error().message.find("session_root: uses $STATE_DIRECTORY"), std::string::npos) << c.error().message;
+}
+
+TEST(DaemonConfig, RigExampleParsesUpToItsHardwareBackends) {
+  ::setenv("STATE_DIRECTORY", "/tmp", 1);
+  ::setenv("RUNTIME_DIRECTORY", "/tmp", 1);
+  // The example names hardware backends; the parser accepts them (the factory checks the build).
+  auto c = load_daemon_config(testing::source_dir() / "config/rig.example.yaml");
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_EQ(c->devices.line_camera.backend, "aravis");
+  EXPECT_EQ(c->control.group, "lscal");
+  EXPECT_EQ(c->stereo.frame_sync, acquire::FrameSync::kFreeRunningNearest);
+}
+
+struct BadConfig {
+  const char* what;
+  std::function<void(YAML::Node&)> edit;
+  const char* message_contains;
+};
+
+TEST(DaemonConfig, MistakesNameTheKey) {
+  const BadConfig cases[] = {
+      {"unknown top-level key", [](YAML::Node& n) { n["sesion_root"] = "/tmp"; }, "sesion_root: unknown key"},
+      {"missing pattern", [](YAML::Node& n) { n.remove("pattern_file"); }, "pattern_file: missing"},
+      {"missing devices", [](YAML::Node& n) { n.remove("devices"); }, "devices: missing"},
+      {"device block missing", [](YAML::Node& n) { n["devices"].remove("button"); }, "button"},
+      {"wrong type", [](YAML::Node& n) { n["quality"]["min_accepted_views"] = "three"; }, "quality.min_accepted_views: expected an integer"},
+      {"out of range", [](YAML::Node& n) { n["guidance"]["target_v0_px"] = -1; }, "guidance.target_v0_px: must be in"},
+      {"bad mode", [](YAML::Node& n) { n["control"]["mode"] = "0666"; }, "control.mode: must not give access to others"},
+      {"bad mode text", [](YAML::Node& n) { n["control"]["mode"] = "rw"; }, "control.mode: expected an octal mode"},
+      {"bad sync", [](YAML::Node& n) { n["capture"]["frame_sync"] = "maybe"; }, "capture.frame_sync: expected 'triggered'"},
+      {"bad pose", [](YAML::Node& n) { n["simulation"]["poses"] = std::vector<int>{1, 11}; }, "simulation.poses: pose 11"},
+      {"no simulation", [](YAML::Node& n) { n.remove("simulation"); }, "simulation: missing"},
+      {"not a map", [](YAML::Node& n) { n["capture"] = 3; }, "capture: expected a map"},
+      {"unknown nested key", [](YAML::Node& n) { n["calibration"]["automatic"] = true; }, "calibration.automatic: unknown key"},
+  };
+  for (const BadConfig& c : cases) {
+    SCOPED_TRACE(c.what);
+    ScratchDir dir("badconfig");
+    const auto path = write_simulated_config(dir.path(), c.edit);
+    auto config = load_daemon_config(path);
+    ASSERT_FALSE(config);
+    EXPECT_NE(config.error().message.find(path.string()), std::string::npos) << config.error().message;
+    EXPECT_NE(config.error().message.find(c.message_contains), std::string::npos) << config.error().message;
+  }
+}
+
+TEST(DaemonConfig, UnreadableYamlIsAParseError) {
+  auto c = parse_daemon_config("control: [unclosed", "x.yaml", "/tmp");
+  ASSERT_FALSE(c);
+  EXPECT_EQ(c.error().code, ErrorCode::kParse);
+  EXPECT_NE(c.error().message.find("x.yaml"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace lscal::daemon

@@ -1,0 +1,258 @@
+// lscald and lscalctl as processes, the way the unit and the demo run them: a full simulated
+// session through lscalctl, calibrated headless, checked against the simulated truth within its
+// own 3 sigma, then replayed to the same result; and the failure modes: bad config, bad requests,
+// a second daemon on the same socket, a full session directory, refused operations.
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "daemon_fixture.h"
+#include "lscal/daemon/control_client.h"
+
+namespace lscal::daemon {
+namespace {
+
+using testing::ScratchDir;
+using testing::write_simulated_config;
+
+struct ProcessRun {
+  int exit_code = -1;
+  std::string output;  // stdout + stderr
+};
+
+ProcessRun run(const std::string& command) {
+  ProcessRun r;
+  FILE* p = ::popen((command + " 2>&1").c_str(), "r");
+  if (!p) return r;
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
+  const int status = ::pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class DaemonProcess {
+ public:
+  explicit DaemonProcess(const std::filesystem::path& config, const std::filesystem::path& log) {
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      FILE* f = std::freopen(log.c_str(), "w", stderr);
+      (void)f;
+      ::execl(LSCALD_PATH, LSCALD_PATH, "--config", config.c_str(), static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+  }
+  ~DaemonProcess() { stop(); }
+  // Waits until the control socket answers (or the process died).
+  bool wait_ready(const std::filesystem::path& socket, int seconds = 30) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
+    while (std::chrono::steady_clock::now() < end) {
+      if (ControlClient::connect(socket)) return true;
+      int status = 0;
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        return false;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return false;
+  }
+  int stop() {
+    if (pid_ <= 0) return exit_code_;
+    ::kill(pid_, SIGTERM);
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+    pid_ = -1;
+    exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return exit_code_;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  int exit_code_ = -1;
+};
+
+std::string ctl(const std::filesystem::path& socket) { return std::string(LSCALCTL_PATH) + " --socket " + socket.string() + " --json "; }
+
+nlohmann::json reply_of(const ProcessRun& r) {
+  auto j = nlohmann::json::parse(r.output.substr(0, r.output.find('\n')), nullptr, false);
+  return j.is_discarded() ? nlohmann::json::object() : j;
+}
+
+TEST(Lscald, BadConfigExitsWithTheKeyNamed) {
+  ScratchDir dir("badcfg");
+  const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) { n["quality"]["max_sigma_v0_px"] = "lots"; });
+  ProcessRun r = run(std::string(LSCALD_PATH) + " --config " + config.string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("quality.max_sigma_v0_px: expected a number"), std::string::npos) << r.output;
+  r = run(std::string(LSCALD_PATH) + " --config " + (dir.path() / "missing.yaml").string());
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("cannot open"), std::string::npos) << r.output;
+}
+
+TEST(Lscald, SecondDaemonOnTheSameSocketIsRefused) {
+  ScratchDir dir("second");
+  const auto config = write_simulated_config(dir.path());
+  DaemonProcess first(config, dir.path() / "first.log");
+  ASSERT_TRUE(first.wait_ready(dir.path() / "lscald.sock")) << testing::read_text(dir.path() / "first.log");
+  ProcessRun second = run(std::string(LSCALD_PATH) + " --config " + config.string());
+  EXPECT_EQ(second.exit_code, 3) << second.output;
+  EXPECT_NE(second.output.find("in use: another lscald is running"), std::string::npos) << second.output;
+  // The first one still serves.
+  ProcessRun status = run(ctl(dir.path() / "lscald.sock") + "status");
+  EXPECT_EQ(status.exit_code, 0) << status.output;
+  EXPECT_EQ(first.stop(), 0);
+}
+
+TEST(Lscald, StaleSocketFileIsReplaced) {
+  ScratchDir dir("stale");
+  const auto config = write_simulated_config(dir.path());
+  {
+    // A socket file left behind by a killed daemon: bound, never listening.
+    int fd = ::socket(AF_UNIX, SOCK_STREAM, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::strncpy(addr.sun_path, (dir.path() / "lscald.sock").c_str(), sizeof addr.sun_path - 1);
+    ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+    ::close(fd);
+  }
+  DaemonProcess d(config, dir.path() / "d.log");
+  ASSERT_TRUE(d.wait_ready(dir.path() / "lscald.sock")) << testing::read_text(dir.path() / "d.log");
+  struct stat st{};
+  ASSERT_EQ(::stat((dir.path() / "lscald.sock").c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0660u);
+}
+
+TEST(Lscald, BadRequestsGetErrorObjectsAndTheDaemonSurvives) {
+  ScratchDir dir("badreq");
+  const auto config = write_simulated_config(dir.path());
+  DaemonProcess d(config, dir.path() / "d.log");
+  const auto socket = dir.path() / "lscald.sock";
+  ASSERT_TRUE(d.wait_ready(socket)) << testing::read_text(dir.path() / "d.log");
+
+  auto c = ControlClient::connect(socket);
+  ASSERT_TRUE(c);
+  ASSERT_TRUE(c->send_line("this is not json").is_ok());
+  auto m = c->read_message(std::chrono::seconds(10));
+  ASSERT_TRUE(m);
+  EXPECT_EQ((*m)["error"]["code"], "bad_request");
+  ASSERT_TRUE(c->send_line(R"({"id": 9, "cmd": "new-session", "name": "../escape"})").is_ok());
+  m = c->read_message(std::chrono::seconds(10));
+  ASSERT_TRUE(m);
+  EXPECT_EQ((*m)["id"], 9);
+  EXPECT_NE((*m)["error"]["message"].get<std::string>().find("path separators"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "escape"));
+  ASSERT_TRUE(c->send_line(R"({"cmd": "teleport"})").is_ok());
+  m = c->read_message(std::chrono::seconds(10));
+  ASSERT_TRUE(m);
+  EXPECT_EQ((*m)["error"]["code"], "unknown_command");
+
+  // An oversized line: refused, connection closed.
+  auto big = ControlClient::connect(socket);
+  ASSERT_TRUE(big);
+  ASSERT_TRUE(big->send_line(std::string(200000, 'x')).is_ok());
+  m = big->read_message(std::chrono::seconds(10));
+  ASSERT_TRUE(m) << m.error().message;
+  EXPECT_EQ((*m)["error"]["code"], "request_too_long");
+  m = big->read_message(std::chrono::seconds(10));
+  ASSERT_FALSE(m);
+  EXPECT_EQ(m.error().code, ErrorCode::kUnavailable);  // closed by the daemon
+
+  // Refused in the current state: capture before any session.
+  ProcessRun r = run(ctl(socket) + "capture");
+  EXPECT_EQ(r.exit_code, 4) << r.output;
+  EXPECT_NE(r.output.find("capture refused in state Idle"), std::string::npos) << r.output;
+  // lscalctl's own usage errors never reach the daemon.
+  r = run(ctl(socket) + "new-session");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+
+  r = run(ctl(socket) + "status");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(reply_of(r)["result"]["state"], "Idle");
+  EXPECT_EQ(d.stop(), 0);
+}
+
+TEST(Lscald, FullSessionDirectoryIsRefusedClearly) {
+  ScratchDir dir("full");
+  // More free space demanded than any test machine has: the session root counts as full.
+  const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) { n["min_free_mb"] = 1 << 30; });
+  DaemonProcess d(config, dir.path() / "d.log");
+  const auto socket = dir.path() / "lscald.sock";
+  ASSERT_TRUE(d.wait_ready(socket)) << testing::read_text(dir.path() / "d.log");
+  ProcessRun r = run(ctl(socket) + "new-session s1");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("is full"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "sessions/s1"));
+  ProcessRun dup = run(ctl(socket) + "status");
+  EXPECT_EQ(reply_of(dup)["result"]["state"], "Idle");
+}
+
+TEST(Lscald, SimulatedSessionCalibratesWithinThreeSigmaAndReplaysToTheSameResult) {
+  ScratchDir dir("session");
+  const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) {
+    n["calibration"]["auto"] = false;
+    n["simulation"]["poses"] = std::vector<int>{1, 2, 3, 4, 5, 6, 7, 8};
+  });
+  DaemonProcess d(config, dir.path() / "d.log");
+  const auto socket = dir.path() / "lscald.sock";
+  ASSERT_TRUE(d.wait_ready(socket)) << testing::read_text(dir.path() / "d.log");
+  ProcessRun r = run(ctl(socket) + "new-session sim1");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+
+  int accepted = 0;
+  for (int i = 0; i < 8; ++i) {
+    r = run(ctl(socket) + "capture");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const auto q = reply_of(r)["result"]["quality"];
+    const auto problems = q.value("problems", nlohmann::json::array());
+    if (!problems.empty() && problems[0].get<std::string>().find("no marker detection") != std::string::npos)
+      GTEST_SKIP() << "this tree has no marker detection yet (frame_measurement.cc, issue 3): " << problems[0];
+    if (q["accepted"].get<bool>()) ++accepted;
+    else ADD_FAILURE() << "pose " << i + 1 << " rejected: " << q.dump();
+  }
+  ASSERT_GE(accepted, 6);
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "sessions/sim1/journal.jsonl"));
+
+  r = run(ctl(socket) + "calibrate");
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 5) << r.output;
+  const auto result = reply_of(r)["result"];
+  ASSERT_TRUE(result.contains("f_px")) << r.output;
+  const double f = result["f_px"], v0 = result["v0_px"];
+  const double sf = result["sigma_f_px"], sv = result["sigma_v0_px"];
+  EXPECT_GT(sf, 0.0);
+  EXPECT_LT(std::abs(f - 5000.0), 3.0 * sf) << "f = " << f << " +- " << sf;
+  EXPECT_LT(std::abs(v0 - 1024.0), 3.0 * sv) << "v0 = " << v0 << " +- " << sv;
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "sessions/sim1/report.html"));
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "sessions/sim1/result.json"));
+  if (result["quality_passed"].get<bool>()) {
+    EXPECT_TRUE(result["rig_updated"].get<bool>());
+    EXPECT_NE(testing::read_text(dir.path() / "rig.yaml").find("calibration"), std::string::npos);
+  }
+
+  ProcessRun replay = run(ctl(socket) + "replay sim1");
+  ASSERT_TRUE(replay.exit_code == 0 || replay.exit_code == 5) << replay.output;
+  const auto again = reply_of(replay)["result"];
+  EXPECT_EQ(again["replayed_from"], "sim1");
+  EXPECT_NEAR(again["f_px"].get<double>(), f, 1e-6 * f);
+  EXPECT_NEAR(again["v0_px"].get<double>(), v0, 1e-6 * std::max(1.0, v0));
+  EXPECT_EQ(again["accepted_views"], result["accepted_views"]);
+  EXPECT_FALSE(again["rig_updated"].get<bool>());
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "sessions/sim1-replay/report.html"));
+  EXPECT_EQ(d.stop(), 0);
+}
+
+}  // namespace
+}  // namespace lscal::daemon

@@ -1,0 +1,84 @@
+// Request validation of the control protocol: every malformed request gets an error object
+// naming what is wrong.
+#include <gtest/gtest.h>
+
+#include "lscal/daemon/protocol.h"
+
+namespace lscal::daemon {
+namespace {
+
+struct BadCase {
+  const char* line;
+  const char* code;
+  const char* message_contains;
+};
+
+TEST(ControlProtocol, MalformedRequestsAreAnsweredWithErrors) {
+  const BadCase cases[] = {
+      {"not json", kCodeBadRequest, "not valid JSON"},
+      {"[1,2]", kCodeBadRequest, "JSON object"},
+      {"{}", kCodeBadRequest, "missing \"cmd\""},
+      {R"({"cmd": 3})", kCodeBadRequest, "\"cmd\" must be a string"},
+      {R"({"cmd": "fly"})", kCodeUnknownCommand, "unknown command 'fly'"},
+      {R"({"cmd": "new-session"})", kCodeBadRequest, "missing \"name\""},
+      {R"({"cmd": "new-session", "name": 5})", kCodeBadRequest, "\"name\" must be a string"},
+      {R"({"cmd": "new-session", "name": "../etc"})", kCodeBadRequest, "path separators"},
+      {R"({"cmd": "new-session", "name": "a/b"})", kCodeBadRequest, "path separators"},
+      {R"({"cmd": "new-session", "name": ".hidden"})", kCodeBadRequest, "start with '.'"},
+      {R"({"cmd": "new-session", "name": ""})", kCodeBadRequest, "1..64"},
+      {R"({"cmd": "new-session", "name": "sp ace"})", kCodeBadRequest, "only [A-Za-z0-9_.-]"},
+      {R"({"cmd": "replay"})", kCodeBadRequest, "missing \"session\""},
+      {R"({"cmd": "replay", "session": "x\\y"})", kCodeBadRequest, "path separators"},
+      {R"({"cmd": "capture", "wait": "yes"})", kCodeBadRequest, "\"wait\" must be true or false"},
+      {R"({"cmd": "status", "verbose": true})", kCodeBadRequest, "unexpected argument \"verbose\""},
+      {R"({"cmd": "status", "id": [1]})", kCodeBadRequest, "\"id\" must be"},
+  };
+  for (const BadCase& c : cases) {
+    SCOPED_TRACE(c.line);
+    ParsedRequest p = parse_request(c.line);
+    ASSERT_FALSE(p.request.has_value());
+    ASSERT_TRUE(p.error.has_value());
+    EXPECT_EQ(p.error->code, c.code);
+    EXPECT_NE(p.error->message.find(c.message_contains), std::string::npos) << p.error->message;
+  }
+}
+
+TEST(ControlProtocol, ErrorRepliesEchoTheRequestId) {
+  ParsedRequest p = parse_request(R"({"id": 42, "cmd": "nope"})");
+  ASSERT_TRUE(p.error);
+  EXPECT_EQ(p.error->id, 42);
+  const auto reply = nlohmann::json::parse(reply_error(p.error->id, p.error->code, p.error->message));
+  EXPECT_EQ(reply["id"], 42);
+  EXPECT_FALSE(reply["ok"].get<bool>());
+  EXPECT_EQ(reply["error"]["code"], kCodeUnknownCommand);
+}
+
+TEST(ControlProtocol, ValidRequestsParse) {
+  ParsedRequest p = parse_request(R"({"id": "a", "cmd": "new-session", "name": "bench-1.2_x"})");
+  ASSERT_TRUE(p.request) << p.error->message;
+  EXPECT_EQ(p.request->operation, Operation::kNewSession);
+  EXPECT_EQ(p.request->session, "bench-1.2_x");
+  EXPECT_EQ(p.request->id, "a");
+
+  p = parse_request(R"({"cmd": "capture", "wait": true})");
+  ASSERT_TRUE(p.request);
+  EXPECT_EQ(p.request->operation, Operation::kCapture);
+  EXPECT_TRUE(p.request->wait);
+  EXPECT_TRUE(p.request->id.is_null());
+
+  for (const char* cmd : {"status", "discard-last", "calibrate", "result", "watch", "shutdown"}) {
+    p = parse_request(std::string(R"({"cmd": ")") + cmd + "\"}");
+    ASSERT_TRUE(p.request) << cmd;
+    EXPECT_EQ(to_string(p.request->operation), std::string(cmd));
+  }
+}
+
+TEST(ControlProtocol, EventsAndRepliesAreSingleLines) {
+  const std::string e = event_line("pose", {{"text", "line\nbreak"}});
+  EXPECT_EQ(e.find('\n'), e.size() - 1);
+  const std::string r = reply_ok(1, {{"bytes", std::string("\xff\xfe")}});  // invalid UTF-8 replaced, not thrown
+  EXPECT_EQ(r.find('\n'), r.size() - 1);
+}
+
+}  // namespace
+}  // namespace lscal::daemon

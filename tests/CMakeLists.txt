@@ -21,6 +21,29 @@ target_compile_definitions(lscal_calib_tests PRIVATE LSCAL_CLI_PATH="$<TARGET_FI
 add_dependencies(lscal_calib_tests lscal)
 gtest_discover_tests(lscal_calib_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+# Image measurement (issue 3): rendered images against their ground truth; a few seconds each.
+add_executable(lscal_image_tests
+  calib/line_measurement_test.cc
+  calib/end_to_end_test.cc
+)
+target_link_libraries(lscal_image_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgproc opencv_imgcodecs lscal::compile_options)
+gtest_discover_tests(lscal_image_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# Sessions, rig files, results, report, guidance and `lscal calibrate` (issue 4).
+add_executable(lscal_session_tests
+  support/session_support.cc
+  calib/session_test.cc
+  calib/rig_file_test.cc
+  calib/view_rejection_test.cc
+  calib/result_io_test.cc
+  calib/report_test.cc
+  calib/calibrate_command_test.cc
+)
+target_link_libraries(lscal_session_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgcodecs opencv_imgproc lscal::compile_options)
+gtest_discover_tests(lscal_session_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+target_compile_definitions(lscal_session_tests PRIVATE LSCAL_BINARY="$<TARGET_FILE:lscal>")
+add_dependencies(lscal_session_tests lscal)
+
 # acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.
 add_executable(lscal_acquire_tests
   acquire/config_test.cc
@@ -43,22 +66,19 @@ if(LSCAL_WITH_ARAVIS)
   gtest_discover_tests(lscal_aravis_tests PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60)
 endif()
 
-# Sessions, rig files, results, report, guidance and `lscal calibrate` (issue 4).
-add_executable(lscal_session_tests
-  support/session_support.cc
-  calib/session_test.cc
-  calib/rig_file_test.cc
-  calib/view_rejection_test.cc
-)
-target_link_libraries(lscal_session_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgcodecs lscal::compile_options)
-gtest_discover_tests(lscal_session_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
-
-# Image measurement (issue 3): rendered images against their ground truth; a few seconds each.
-add_executable(lscal_image_tests
-  calib/line_measurement_test.cc
-)
-target_link_libraries(lscal_image_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgproc opencv_imgcodecs lscal::compile_options)
-gtest_discover_tests(lscal_image_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+# V4L2 (vivid) + GPIO (gpio-sim) against the real kernel drivers in a qemu guest (tests/vm).
+# Only in unsanitized builds: the guest run costs about a minute of CI time.
+if(LSCAL_WITH_V4L2 AND LSCAL_WITH_GPIOD)
+  add_executable(lscal_vm_tests vm/vm_devices_test.cc)
+  target_link_libraries(lscal_vm_tests PRIVATE lscal::acquire GTest::gtest_main lscal::compile_options)
+  if(NOT LSCAL_SANITIZE)
+    add_test(NAME vm_v4l2_gpio_guest
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vm/run_vm_tests.sh $<TARGET_FILE:lscal_vm_tests>
+                     ${CMAKE_CURRENT_BINARY_DIR}/vm-work)
+    # RUN_SERIAL: the TCG guest takes both cores; timing-sensitive tests should not share them.
+    set_tests_properties(vm_v4l2_gpio_guest PROPERTIES LABELS vm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
+  endif()
+endif()
 
 # firmware_host/: lscald and lscalctl (issue 6). Unit tests of the daemon's parts, then the daemon
 # as a process; the simulated rig uses no network (in-memory GPIO, simulated cameras).

@@ -38,11 +38,19 @@ add_executable(lscal_session_tests
   calib/result_io_test.cc
   calib/report_test.cc
   calib/calibrate_command_test.cc
+  calib/session_doc_test.cc
 )
 target_link_libraries(lscal_session_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgcodecs opencv_imgproc lscal::compile_options)
 gtest_discover_tests(lscal_session_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
-target_compile_definitions(lscal_session_tests PRIVATE LSCAL_BINARY="$<TARGET_FILE:lscal>")
+target_compile_definitions(lscal_session_tests PRIVATE LSCAL_BINARY="$<TARGET_FILE:lscal>" LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(lscal_session_tests lscal)
+
+# Replay sessions (tests/data/sessions/), rendered by the project's renderer: the generator that
+# regenerates them (lscal_make_replay_sessions DIR) and the test that calibrates each.
+add_executable(lscal_make_replay_sessions support/make_replay_sessions.cc support/replay_sessions.cc support/session_support.cc)
+target_link_libraries(lscal_make_replay_sessions PRIVATE lscal_test_support yaml-cpp lscal::compile_options)
+target_sources(lscal_session_tests PRIVATE calib/replay_test.cc)
+target_link_libraries(lscal_session_tests PRIVATE yaml-cpp)
 
 # acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.
 add_executable(lscal_acquire_tests

@@ -184,9 +184,9 @@ std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> photometric_pairs(const
   const double w = p.triangle_width, h = p.triangle_height, s = p.marker_size;
   for (int k = 0; k < p.num_triangles; ++k) {
     // Black triangle (0,kh),(w,kh),(0,(k+1)h); above its hypotenuse, the white one up to (k+1)h.
-    for (double f : {0.3, 0.45, 0.6, 0.75}) {
+    for (double f : {0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8}) {
       const double x = f * w, top = (k + 1) * h - (h / w) * x;
-      for (double g : {0.35, 0.65})
+      for (double g : {0.25, 0.5, 0.75})
         pairs.emplace_back(Eigen::Vector2d(x, k * h + g * (top - k * h)), Eigen::Vector2d(x, top + g * ((k + 1) * h - top)));
     }
   }
@@ -470,7 +470,8 @@ Expected<FrameMeasurement> measure_frame(const cv::Mat& image, const FrameCamera
             else used.push_back(a);
           }
         h.matched = static_cast<int>(used.size());
-        if (h.matched < 4 || hypotheses.count(h.assignment)) continue;
+        // Four points fit any homography: a layout hypothesis needs a fifth marker to be evidence.
+        if (h.matched < std::min(M, 5) || hypotheses.count(h.assignment)) continue;
         std::vector<Eigen::Vector2d> src, dstv;
         for (int mk = 0; mk < M; ++mk)
           if (h.assignment[mk] >= 0) src.push_back(pattern.markers[mk].centre), dstv.push_back(cands[h.assignment[mk]].normalised);
@@ -484,7 +485,7 @@ Expected<FrameMeasurement> measure_frame(const cv::Mat& image, const FrameCamera
   auto best_passing = [&]() -> const Hypothesis* {
     const Hypothesis* best = nullptr;
     for (const auto& [key, h] : hypotheses) {
-      if (h.agreement < o.min_photometric_agreement || h.tested < 8) continue;
+      if (h.agreement < o.min_photometric_agreement || h.tested < 20) continue;
       if (!best || h.matched > best->matched || (h.matched == best->matched && h.agreement > best->agreement)) best = &h;
     }
     return best;
@@ -500,14 +501,14 @@ Expected<FrameMeasurement> measure_frame(const cv::Mat& image, const FrameCamera
     for (const auto& [key, h] : hypotheses) top = std::max(top, h.agreement), top_matched = std::max(top_matched, h.matched);
     if (hypotheses.empty())
       return Error(ErrorCode::kNotFound, "layout does not match pattern: " + std::to_string(K) +
-                                             " X-corners found, but no four of them map onto the marker layout");
+                                             " X-corners found, but no five of them map onto the marker layout");
     return Error(ErrorCode::kNotFound, "layout does not match pattern: " + std::to_string(top_matched) + " X-corners fit the "
                                        "marker layout, but the image does not show the triangles and marker squares there "
                                        "(photometric agreement " + std::to_string(static_cast<int>(100 * top)) + "%)");
   }
   // Never guess between two different identities that both look like the pattern.
   for (const auto& [key, h] : hypotheses) {
-    if (&h == best || h.agreement < o.min_photometric_agreement || h.tested < 8 || h.matched < best->matched) continue;
+    if (&h == best || h.agreement < o.min_photometric_agreement || h.tested < 20 || h.matched < best->matched) continue;
     return Error(ErrorCode::kNotFound, "ambiguous: two different marker identities fit the image equally well; "
                                        "make sure only one pattern is in view");
   }

@@ -4,7 +4,8 @@
 // 1. Candidates: saddle points of the Hessian of the smoothed image (det H < 0), verified by the
 //    four alternating sectors (two opposite dark ones) an X-corner shows on a circle around it.
 // 2. Identity: 4-point homographies between candidate quadrilaterals and marker quadrilaterals
-//    (undistorted coordinates), scored by how many markers they explain; every surviving layout
+//    (undistorted coordinates), scored by how many markers they explain (at least five, or all if
+//    the pattern has four: four points fit any homography); every surviving layout
 //    is then checked photometrically against the printed pattern (triangles dark inside, their
 //    gaps white, marker squares in the right quadrants). That check breaks the layout's
 //    symmetry (the default 2x3 grid is symmetric under a 180-degree turn; the triangles are not).
@@ -29,7 +30,9 @@ namespace lscal {
 
 struct MarkerDetectionOptions {
   double smoothing_sigma_px = 1.5;   // scale of the Hessian saddle detector
-  int max_candidates = 24;           // strongest verified X-corners kept for identification
+  // Strongest verified X-corners kept for identification (the search is O(candidates^4): a scene
+  // with more X-corners than this, e.g. a chessboard next to the pattern, may hide the pattern).
+  int max_candidates = 16;
   double min_contrast = 0.08;        // X-corner contrast, fraction of full scale
   double match_tolerance_px = 4.0;   // a marker predicted by a layout hypothesis within this of a candidate
   // Photometric check: fraction of the pattern's test points that must show the printed shade.

@@ -3,6 +3,10 @@ add_executable(lscal
   main.cc
   args.cc
   simulate_command.cc
+  pattern_command.cc
+  render_command.cc
+  measure_command.cc
+  calibrate_frame_command.cc
   svg_plot.cc
 )
 target_include_directories(lscal PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -10,5 +10,9 @@ namespace lscal::cli {
 using Argv = std::vector<std::string>;
 
 int run_simulate(const Argv& args);
+int run_pattern(const Argv& args);
+int run_render(const Argv& args);
+int run_measure(const Argv& args);
+int run_calibrate_frame(const Argv& args);
 
 }  // namespace lscal::cli

@@ -18,6 +18,10 @@ struct Command {
 
 const Command kCommands[] = {
     {"simulate", "run the paper's simulation experiments (Figs 7-9) for closed, paper and mle", lscal::cli::run_simulate},
+    {"pattern", "write the printable pattern (SVG + PDF at 1:1)", lscal::cli::run_pattern},
+    {"render", "render stereo pairs of the simulated rig with ground truth", lscal::cli::run_render},
+    {"measure", "measure markers and edges in a stereo pair (JSON)", lscal::cli::run_measure},
+    {"calibrate-frame", "calibrate the frame camera from chessboard images (Zhang)", lscal::cli::run_calibrate_frame},
 };
 
 void usage(std::ostream& os) {

@@ -125,6 +125,10 @@ Status write_image(const std::string& path, const cv::Mat& image) {
   } catch (const cv::Exception& e) {
     return Error(ErrorCode::kInvalidArgument, path + ": cannot encode the image: " + e.what());
   }
+  return write_file_atomically(path, std::string(bytes.begin(), bytes.end()));
+}
+
+Status write_file_atomically(const std::string& path, const std::string& bytes) {
   const std::string tmp = path + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) return Error(ErrorCode::kIo, tmp + ": cannot open for writing");

@@ -17,6 +17,9 @@ Expected<cv::Mat> read_gray_image(const std::string& path);
 // Writes atomically (temporary file, fsync, rename). PNG keeps 16-bit data.
 Status write_image(const std::string& path, const cv::Mat& image);
 
+// Writes any file atomically (temporary file, fsync, rename): a crash never leaves half a file.
+Status write_file_atomically(const std::string& path, const std::string& bytes);
+
 // Checks an in-memory image: non-empty, single channel, 8- or 16-bit; `what` names it in errors.
 Status check_gray_image(const cv::Mat& image, const std::string& what);
 

@@ -1,0 +1,122 @@
+// lscal measure: what the measurement finds in one stereo pair, as JSON.
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+
+#include "args.h"
+#include "commands.h"
+#include "exit_codes.h"
+#include "lscal/calib/frame_calibration.h"
+#include "lscal/calib/frame_measurement.h"
+#include "lscal/calib/image_io.h"
+#include "lscal/calib/line_measurement.h"
+#include "lscal/calib/serialization.h"
+
+namespace lscal::cli {
+
+namespace {
+const char* kHelp = R"(usage: lscal measure --rig RIG [--frame IMG] [--line IMG] [options]
+
+Finds the pattern's markers in a frame image (ids, subpixel pixels and covariances, the pattern
+pose and its covariance) and its 2n edges in a line-scan capture (v and sigma, per-line noise),
+and prints them as JSON on stdout, with the reason for any rejection. Exit code 0 when everything
+given was measured.
+
+options:
+  --rig FILE       YAML with a frame_camera section (docs/measurement.md)
+  --frame IMG      frame image (8/16-bit, grey or colour)
+  --line IMG       line-scan capture (rows = lines)
+  --pattern FILE   pattern YAML (default: the paper's real-data pattern)
+  --order ORDER    low (default: L1 at low v) or high
+  --bit-depth B    data bits in 16-bit images (default 16)
+)";
+
+// The one place a rig file is read (swap for the rig format once it exists).
+Expected<FrameCamera> load_rig_frame_camera(const std::string& path) { return load_frame_camera_yaml(path); }
+
+nlohmann::json matrix_json(const Eigen::MatrixXd& m) {
+  nlohmann::json j = nlohmann::json::array();
+  for (int r = 0; r < m.rows(); ++r) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int c = 0; c < m.cols(); ++c) row.push_back(m(r, c));
+    j.push_back(row);
+  }
+  return j;
+}
+}  // namespace
+
+int run_measure(const Argv& argv) {
+  auto args = Args::parse(argv, {"help"}, {"rig", "frame", "line", "pattern", "order", "bit-depth"});
+  if (!args) return report_error("measure", args.error());
+  if (args->flag("help")) {
+    std::cout << kHelp;
+    return kExitOk;
+  }
+  Pattern pattern = Pattern::paper_real();
+  if (auto file = args->get("pattern")) {
+    auto p = load_pattern(*file);
+    if (!p) return report_error("measure", p.error());
+    pattern = *p;
+  }
+  auto bits = args->integer("bit-depth", 0);
+  if (!bits) return report_error("measure", bits.error());
+  const auto frame_path = args->get("frame"), line_path = args->get("line");
+  if (!frame_path && !line_path)
+    return report_error("measure", Error(ErrorCode::kInvalidArgument, "give --frame IMG and/or --line IMG"));
+
+  nlohmann::json out = {{"pattern", pattern.name}, {"rejections", nlohmann::json::array()}};
+  int exit_code = kExitOk;
+  auto reject = [&](const std::string& stage, const Error& e) {
+    out["rejections"].push_back({{"stage", stage}, {"reason", e.message}});
+    if (exit_code == kExitOk) exit_code = report_error("measure", e);
+  };
+  if (frame_path) {
+    const auto rig = args->get("rig");
+    if (!rig) return report_error("measure", Error(ErrorCode::kInvalidArgument, "--frame needs --rig FILE (the frame camera)"));
+    auto camera = load_rig_frame_camera(*rig);
+    if (!camera) return report_error("measure", camera.error());
+    auto image = read_gray_image(*frame_path);
+    MarkerDetectionOptions mo;
+    mo.bit_depth = *bits;
+    if (!image) {
+      reject("frame", image.error());
+    } else if (auto m = measure_frame(*image, *camera, pattern, mo); !m) {
+      reject("frame", m.error().with_context(*frame_path));
+    } else {
+      nlohmann::json markers = nlohmann::json::array();
+      for (const auto& obs : m->markers)
+        markers.push_back({{"id", obs.id}, {"pixel", {obs.pixel.x(), obs.pixel.y()}},
+                           {"sigma", {std::sqrt(obs.covariance(0, 0)), std::sqrt(obs.covariance(1, 1))}},
+                           {"covariance", matrix_json(obs.covariance)}});
+      out["frame"] = {{"image", *frame_path}, {"candidates", m->candidates}, {"photometric_agreement", m->photometric_agreement},
+                      {"markers", markers},
+                      {"pose", {{"frame_from_pattern", to_json(m->pose.frame_from_pattern)},
+                                {"covariance", matrix_json(m->pose.covariance)},
+                                {"covariance_order", "rotation vector of a left perturbation (rad), translation (m)"},
+                                {"rms_px", m->pose.rms_px}}}};
+    }
+  }
+  if (line_path) {
+    auto image = read_gray_image(*line_path);
+    EdgeDetectionOptions eo;
+    eo.bit_depth = *bits;
+    const std::string order = args->get_or("order", "low");
+    if (order != "low" && order != "high")
+      return report_error("measure", Error(ErrorCode::kInvalidArgument, "--order must be low or high"));
+    eo.order = order == "low" ? EdgeOrder::kL1AtLowV : EdgeOrder::kL1AtHighV;
+    if (!image) {
+      reject("line", image.error());
+    } else if (auto m = measure_line(*image, pattern, eo); !m) {
+      reject("line", m.error().with_context(*line_path));
+    } else {
+      nlohmann::json edges = nlohmann::json::array();
+      for (const auto& e : m->edges) edges.push_back({{"line", e.line}, {"v", e.v}, {"sigma", e.sigma}});
+      out["line"] = {{"image", *line_path}, {"lines", m->lines}, {"line_noise_dn", m->line_noise_dn}, {"white_dn", m->white_dn},
+                     {"black_dn", m->black_dn}, {"edges", edges}, {"ignored", m->rejected}};
+    }
+  }
+  std::cout << out.dump(2) << "\n";
+  return exit_code;
+}
+
+}  // namespace lscal::cli

@@ -23,6 +23,10 @@ add_executable(lscal_image_tests
   calib/line_measurement_test.cc
   calib/end_to_end_test.cc
   calib/frame_measurement_test.cc
+  calib/render_test.cc
+  calib/frame_calibration_test.cc
+  calib/pattern_print_test.cc
+  calib/image_bad_input_test.cc
 )
 target_link_libraries(lscal_image_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgproc opencv_imgcodecs lscal::compile_options)
 gtest_discover_tests(lscal_image_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

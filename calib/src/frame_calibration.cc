@@ -1,5 +1,6 @@
 #include "lscal/calib/frame_calibration.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -53,12 +54,21 @@ Expected<std::vector<Eigen::Vector2d>> detect_chessboard(const cv::Mat& image, c
   std::vector<cv::Point2f> corners;
   bool found = false;
   try {
-    found = cv::findChessboardCornersSB(gray8, size, corners, cv::CALIB_CB_EXHAUSTIVE | cv::CALIB_CB_ACCURACY);
-    if (!found) {
-      found = cv::findChessboardCorners(gray8, size, corners, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
-      if (found)
-        cv::cornerSubPix(gray8, corners, cv::Size(5, 5), cv::Size(-1, -1),
-                         cv::TermCriteria(cv::TermCriteria::EPS | cv::TermCriteria::COUNT, 50, 1e-4));
+    // The classic detector (fast check first: a board-less image fails in milliseconds) refined
+    // by cornerSubPix; the sector-based detector (Duda & Frese 2018) when it fails.
+    found = cv::findChessboardCorners(gray8, size, corners,
+                                      cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK);
+    if (found) {
+      // Half the smallest corner spacing bounds the window, so that it never reaches a neighbour.
+      double spacing = 1e9;
+      for (int r = 0; r < size.height; ++r)
+        for (int c = 0; c + 1 < size.width; ++c)
+          spacing = std::min(spacing, static_cast<double>(cv::norm(corners[r * size.width + c + 1] - corners[r * size.width + c])));
+      const int half = std::clamp(static_cast<int>(0.4 * spacing), 2, 10);
+      cv::cornerSubPix(gray8, corners, cv::Size(half, half), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::EPS | cv::TermCriteria::COUNT, 100, 1e-5));
+    } else {
+      found = cv::findChessboardCornersSB(gray8, size, corners, cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_ACCURACY);
     }
   } catch (const cv::Exception& e) {
     return Error(ErrorCode::kInternal, std::string("chessboard detection failed: ") + e.what());

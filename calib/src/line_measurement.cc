@@ -156,9 +156,7 @@ Expected<LineMeasurement> measure_line(const cv::Mat& capture, const Pattern& pa
     return Error(ErrorCode::kInvalidArgument, "line-scan capture: " + std::to_string(N) +
                                                   " pixels per line is too few (rows are lines, columns sensor pixels)");
 
-  cv::Mat f;
-  capture.convertTo(f, CV_64F);
-  const int saturated = cv::countNonZero(f >= fs);
+  const int saturated = cv::countNonZero(capture >= fs);
   const double sat_fraction = static_cast<double>(saturated) / (static_cast<double>(L) * N);
   if (sat_fraction > o.max_saturated_fraction)
     return Error(ErrorCode::kInvalidArgument, "capture saturated (" + fmt(100 * sat_fraction) +
@@ -167,22 +165,26 @@ Expected<LineMeasurement> measure_line(const cv::Mat& capture, const Pattern& pa
   LineMeasurement out;
   out.lines = L;
   cv::Mat mean;
-  cv::reduce(f, mean, 0, cv::REDUCE_AVG, CV_64F);
+  cv::reduce(capture, mean, 0, cv::REDUCE_AVG, CV_64F);
   out.profile.assign(mean.ptr<double>(0), mean.ptr<double>(0) + N);
   const std::vector<double>& p = out.profile;
 
-  // Per-line noise: line-to-line differences cancel the scene exactly; a single line falls back on
-  // second differences (edges are rare, so the MAD ignores them).
+  // Per-line noise: line-to-line differences cancel the scene exactly (up to 8 pairs of lines
+  // are plenty for a robust figure); a single line falls back on second differences (edges are
+  // rare, so the MAD ignores them).
   std::vector<double> d;
+  auto at = [&](int l, int i) {
+    return capture.depth() == CV_8U ? static_cast<double>(capture.at<uint8_t>(l, i)) : static_cast<double>(capture.at<uint16_t>(l, i));
+  };
   if (L >= 2) {
-    d.reserve(static_cast<size_t>(L - 1) * N);
-    for (int l = 0; l + 1 < L; ++l)
-      for (int i = 0; i < N; ++i) d.push_back((f.at<double>(l, i) - f.at<double>(l + 1, i)) / std::sqrt(2.0));
-    out.line_noise_dn = robust_sigma(d);
+    const int pairs = std::min(L - 1, 8), stride = (L - 1) / pairs;
+    d.reserve(static_cast<size_t>(pairs) * N);
+    for (int k = 0; k < pairs; ++k)
+      for (int i = 0; i < N; ++i) d.push_back((at(k * stride, i) - at(k * stride + 1, i)) / std::sqrt(2.0));
   } else {
     for (int i = 1; i + 1 < N; ++i) d.push_back((p[i - 1] - 2 * p[i] + p[i + 1]) / std::sqrt(6.0));
-    out.line_noise_dn = robust_sigma(d);
   }
+  out.line_noise_dn = robust_sigma(d);
 
   out.white_dn = percentile(p, 0.98);
   out.black_dn = percentile(p, 0.02);

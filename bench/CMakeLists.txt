@@ -1,6 +1,20 @@
-# Benchmarks (Google Benchmark): speed targets and long accuracy runs that print their figures.
+# Benchmarks (Google Benchmark): speed targets and long accuracy runs that print their figures,
+# never asserted by timed tests.
 find_package(benchmark REQUIRED)
 
 add_executable(lscal_measurement_bench measurement_bench.cc)
 target_include_directories(lscal_measurement_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(lscal_measurement_bench PRIVATE lscal::calib opencv_imgproc benchmark::benchmark lscal::compile_options)
+
+add_executable(lscal_calib_bench calib_bench.cc)
+target_link_libraries(lscal_calib_bench PRIVATE lscal::calib benchmark::benchmark lscal::compile_options)
+
+add_executable(lscal_guidance_bench guidance_bench.cc)
+target_link_libraries(lscal_guidance_bench PRIVATE lscal::calib benchmark::benchmark lscal::compile_options)
+
+# acquire/: Aravis throughput vs arv-camera-test-0.8, trigger-to-pair latency
+# (run through bench/run_acquire_bench.sh: it needs a private network namespace).
+if(LSCAL_WITH_ARAVIS)
+  add_executable(lscal_acquire_bench acquire_bench.cc)
+  target_link_libraries(lscal_acquire_bench PRIVATE lscal::acquire benchmark::benchmark lscal::compile_options)
+endif()

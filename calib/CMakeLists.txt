@@ -43,3 +43,16 @@ target_link_libraries(lscal_calib PUBLIC opencv_core PRIVATE opencv_imgproc open
 target_compile_definitions(lscal_calib PUBLIC _USE_MATH_DEFINES)
 
 add_subdirectory(cli)
+
+# Sessions, rig files, results, report and guidance (docs/session-format.md). Kept as a separate
+# block so that the source list above stays untouched by this work.
+target_sources(lscal_calib PRIVATE
+  src/session.cc
+  src/rig_file.cc
+  src/view_rejection.cc
+  src/guidance.cc
+  src/result_io.cc
+  src/report.cc
+)
+target_link_libraries(lscal_calib PUBLIC opencv_core PRIVATE opencv_imgcodecs)
+set_property(SOURCE src/session.cc APPEND PROPERTY COMPILE_DEFINITIONS LSCAL_SOFTWARE_VERSION="${PROJECT_VERSION}")

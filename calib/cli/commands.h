@@ -14,5 +14,6 @@ int run_pattern(const Argv& args);
 int run_render(const Argv& args);
 int run_measure(const Argv& args);
 int run_calibrate_frame(const Argv& args);
+int run_calibrate(const Argv& args);
 
 }  // namespace lscal::cli

@@ -22,6 +22,7 @@ const Command kCommands[] = {
     {"render", "render stereo pairs of the simulated rig with ground truth", lscal::cli::run_render},
     {"measure", "measure markers and edges in a stereo pair (JSON)", lscal::cli::run_measure},
     {"calibrate-frame", "calibrate the frame camera from chessboard images (Zhang)", lscal::cli::run_calibrate_frame},
+    {"calibrate", "calibrate a recorded session: result.yaml, result.json, report.html (--advise: next pose)", lscal::cli::run_calibrate},
 };
 
 void usage(std::ostream& os) {

@@ -10,6 +10,10 @@ namespace lscal::cli {
 using Argv = std::vector<std::string>;
 
 int run_simulate(const Argv& args);
+int run_pattern(const Argv& args);
+int run_render(const Argv& args);
+int run_measure(const Argv& args);
+int run_calibrate_frame(const Argv& args);
 int run_calibrate(const Argv& args);
 
 }  // namespace lscal::cli

@@ -77,7 +77,6 @@ double max_gap_ms(const std::vector<Clock::time_point>& t) {
 class InProcessDaemon : public ::testing::Test {
  protected:
   void SetUp() override {
-    block_daemon_signals();
     sink_ = std::make_unique<NotifySink>(dir_.path() / "notify.sock");
     ::setenv("NOTIFY_SOCKET", (dir_.path() / "notify.sock").c_str(), 1);
     ::setenv("WATCHDOG_USEC", "200000", 1);  // systemd's WatchdogSec=0.2s: feed every 100 ms

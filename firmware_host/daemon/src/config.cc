@@ -239,7 +239,7 @@ Expected<DaemonConfig> parse_daemon_config(const std::string& yaml_text, const s
 
   LSCAL_TRY(top.integer("watchdog_ms", c.watchdog_ms_fallback, 0, 600000));
   int free_mb = static_cast<int>(c.min_free_bytes >> 20);
-  LSCAL_TRY(top.integer("min_free_mb", free_mb, 0, 1 << 20));
+  LSCAL_TRY(top.integer("min_free_mb", free_mb, 0, 1 << 30));
   c.min_free_bytes = static_cast<uint64_t>(free_mb) << 20;
 
   if (top.has("simulation")) {
@@ -255,7 +255,7 @@ Expected<DaemonConfig> parse_daemon_config(const std::string& yaml_text, const s
 
 Expected<DaemonConfig> load_daemon_config(const std::filesystem::path& path) {
   std::ifstream in(path);
-  if (!in) return Error(ErrorCode::kIo, path.string() + ": cannot open the configuration file (pass --config FILE)");
+  if (!in) return Error(ErrorCode::kNotFound, path.string() + ": cannot open the configuration file (pass --config FILE)");
   std::stringstream text;
   text << in.rdbuf();
   return parse_daemon_config(text.str(), path.string(), std::filesystem::absolute(path).parent_path());

@@ -84,6 +84,7 @@ Expected<nlohmann::json> ControlClient::read_message(std::chrono::milliseconds t
     if (n == 0) return Error(ErrorCode::kUnavailable, "lscald closed the connection");
     if (n < 0) {
       if (errno == EINTR) continue;
+      if (errno == ECONNRESET) return Error(ErrorCode::kUnavailable, "lscald closed the connection");
       return Error(ErrorCode::kIo, std::string("read from lscald: ") + std::strerror(errno));
     }
     buffer_.append(buf, static_cast<size_t>(n));

@@ -17,7 +17,7 @@ Notifier Notifier::from_environment() {
       std::strlen(socket_path) < sizeof(sockaddr_un::sun_path)) {
     n.address_ = socket_path;
     if (n.address_[0] == '@') n.address_[0] = '\0';
-    n.fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    n.fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);  // never block the loop on systemd
   }
   const char* usec = std::getenv("WATCHDOG_USEC");
   const char* pid = std::getenv("WATCHDOG_PID");
@@ -56,7 +56,7 @@ Status Notifier::send(const std::string& message) const {
   addr.sun_family = AF_UNIX;
   std::memcpy(addr.sun_path, address_.data(), address_.size());
   const auto len = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + address_.size());
-  const ssize_t n = ::sendto(fd_, message.data(), message.size(), MSG_NOSIGNAL, reinterpret_cast<sockaddr*>(&addr), len);
+  const ssize_t n = ::sendto(fd_, message.data(), message.size(), MSG_NOSIGNAL | MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&addr), len);
   if (n < 0) return Error(ErrorCode::kIo, std::string("sd_notify: ") + std::strerror(errno));
   return Status::ok();
 }

@@ -1,11 +1,74 @@
 #!/usr/bin/env bash
-# Installs what is missing, builds lscal and runs the main job: the paper's simulation
-# experiments (Figs 7-9) for the closed-form, paper and maximum-likelihood estimators.
+# The one-command demo (fresh Debian 12): installs what is missing, builds lscald and lscalctl,
+# starts the daemon on the simulated rig (config/simulated.yaml) inside a private network
+# namespace, drives captures through lscalctl while printing each pose's quality and the
+# guidance for the next one, lets the daemon calibrate headless when the guidance says the poses
+# are enough, and prints the result beside the simulated truth with the path of report.html.
+#   ./demo.sh [OUT_DIR]      (default out/demo; the session, result and report land under it)
 set -euo pipefail
 cd "$(dirname "$0")"
 .ci/deps.sh
 cmake -S . -B build/release -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build build/release -j "$(nproc)" --target lscal
-out="${1:-out/simulation}"
-build/release/calib/cli/lscal simulate --out "$out"
-echo "results: $out (CSV and SVG per experiment)"
+cmake --build build/release -j "$(nproc)" --target lscald lscalctl
+
+out=$(realpath -m "${1:-out/demo}")
+rm -rf "$out"
+mkdir -p "$out/state" "$out/run"
+export STATE_DIRECTORY="$out/state" RUNTIME_DIRECTORY="$out/run"
+lscald=build/release/firmware_host/daemon/lscald
+ctl() { build/release/firmware_host/ctl/lscalctl --socket "$out/run/lscald.sock" --json "$@"; }
+field() { python3 -c 'import json,sys; d=json.loads(sys.stdin.readline()); exec(sys.argv[1])' "$1"; }
+
+# Loopback only: the daemon gets a network namespace of its own (the control socket is a file).
+run_isolated=()
+if unshare -n true 2>/dev/null; then run_isolated=(unshare -n)
+elif sudo -n unshare -n true 2>/dev/null; then run_isolated=(sudo -n --preserve-env=STATE_DIRECTORY,RUNTIME_DIRECTORY unshare -n)
+else echo "demo: cannot create a private network namespace; running lscald without one (the simulated rig uses no network)"; fi
+"${run_isolated[@]}" "$lscald" --config config/simulated.yaml 2> "$out/lscald.log" &
+daemon=$!
+trap 'kill "$daemon" 2>/dev/null || true; wait "$daemon" 2>/dev/null || true' EXIT
+for _ in $(seq 100); do ctl status >/dev/null 2>&1 && break; sleep 0.1; done
+ctl status >/dev/null || { cat "$out/lscald.log"; exit 1; }
+
+session="demo-$(date -u +%Y%m%dT%H%M%SZ)"
+ctl new-session "$session" >/dev/null
+echo "session $session: the simulated operator shows the pattern; lscald measures each pose at once"
+poses=$(ctl status | field 'print(d["result"]["operator"]["poses"])')
+for i in $(seq "$poses"); do
+  ctl capture | field '
+r = d.get("result") or {}
+if not d.get("ok"): print("  capture failed:", d["error"]["message"]); sys.exit(0)
+q, p = r["quality"], r.get("progress", {})
+verdict = "good" if q["accepted"] else "REJECTED (" + "; ".join(q["problems"]) + ")"
+sig = ""
+if p.get("sigma_f_px") is not None: sig = "  predicted sigma(f) %.2f px, sigma(v0) %.2f px" % (p["sigma_f_px"], p["sigma_v0_px"])
+print("  pose %-3s %s: %d/%d markers, %d/%d edges%s" % (q["pose"], verdict, q["markers"], q["markers_expected"], q["edges"], q["edges_expected"], sig))
+print("           next:", p.get("advice", ""))'
+  state=$(ctl status | field 'print(d["result"]["state"])')
+  if [ "$state" = Calibrating ]; then echo "guidance: enough poses -- lscald calibrates on its own"; break; fi
+done
+# Wait for the automatic calibration, or ask for one after the last pose.
+state=$(ctl status | field 'print(d["result"]["state"])')
+if [ "$state" != Calibrating ] && ! ctl status | field 'sys.exit(0 if "result" in d["result"] else 1)'; then
+  ctl calibrate >/dev/null || true
+fi
+for _ in $(seq 600); do
+  [ "$(ctl status | field 'print(d["result"]["state"])')" = Armed ] && break; sleep 0.5
+done
+ctl status | field '
+s = d["result"]; r = s.get("result"); t = s["truth"]
+if not r: print("no result:", s); sys.exit(1)
+def row(name, est, sig, truth):
+    sig_s = "%.3f" % sig if sig is not None else "n/a"
+    print("  %-4s %12.3f +- %-8s truth %10.3f   error %+.3f (%s sigma)" % (name, est, sig_s, truth, est - truth,
+          "%.1f" % (abs(est - truth) / sig) if sig else "n/a"))
+print("result (%s, %d views accepted, quality %s):" % (r["distortion_model"], len(r["accepted_views"]), "passed" if r["quality_passed"] else "FAILED"))
+row("f", r["f_px"], r["sigma_f_px"], t["f_px"])
+row("v0", r["v0_px"], r["sigma_v0_px"], t["v0_px"])
+print("  k    estimated", ["%.2e" % k for k in r["k"]], " truth", ["%.2e" % k for k in t["k"]])
+for w in r["warnings"]: print("  warning:", w)
+print("  " + r["rig_message"])
+print("report:", r["report_html"])'
+ctl shutdown >/dev/null
+wait "$daemon" 2>/dev/null || true
+trap - EXIT

@@ -124,10 +124,18 @@ Status Daemon::open_devices() {
     context_.scene_operator =
         std::make_shared<acquire::SimulatedOperator>(paper_poses(pattern_, config_.simulation.poses));
   }
+  // The button thread reads the devices: stop it while they are replaced.
+  const bool button_running = button_thread_.joinable();
+  if (button_running) {
+    stop_button_ = true;
+    button_thread_.join();
+    stop_button_ = false;
+  }
   devices_.reset();
   auto devices = RigDevices::open(config_.devices, context_, config_.stereo);
   if (!devices) return devices.error();
   devices_ = std::move(*devices);
+  if (button_running) button_thread_ = std::thread([this] { button_loop(); });
   return Status::ok();
 }
 

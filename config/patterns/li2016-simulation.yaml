@@ -17,4 +17,4 @@ markers:
 sheet:
   width: 0.42
   height: 0.297
-  origin: [0.09, 0.0285]
+  origin: [0.09, 0.0585]   # as Pattern::paper_simulation(): the marker squares reach 0.05 m below the triangles

@@ -8,15 +8,16 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 .ci/deps.sh
-cmake -S . -B build/release -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build build/release -j "$(nproc)" --target lscald lscalctl
+build=${LSCAL_BUILD_DIR:-build/release}
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+cmake --build "$build" -j "$(nproc)" --target lscald lscalctl
 
 out=$(realpath -m "${1:-out/demo}")
 rm -rf "$out"
 mkdir -p "$out/state" "$out/run"
 export STATE_DIRECTORY="$out/state" RUNTIME_DIRECTORY="$out/run"
-lscald=build/release/firmware_host/daemon/lscald
-ctl() { build/release/firmware_host/ctl/lscalctl --socket "$out/run/lscald.sock" --json "$@"; }
+lscald=$build/firmware_host/daemon/lscald
+ctl() { "$build"/firmware_host/ctl/lscalctl --socket "$out/run/lscald.sock" --json "$@"; }
 field() { python3 -c 'import json,sys; d=json.loads(sys.stdin.readline()); exec(sys.argv[1])' "$1"; }
 
 # Loopback only: the daemon gets a network namespace of its own (the control socket is a file).
@@ -43,9 +44,9 @@ verdict = "good" if q["accepted"] else "REJECTED (" + "; ".join(q["problems"]) +
 sig = ""
 if p.get("sigma_f_px") is not None: sig = "  predicted sigma(f) %.2f px, sigma(v0) %.2f px" % (p["sigma_f_px"], p["sigma_v0_px"])
 print("  pose %-3s %s: %d/%d markers, %d/%d edges%s" % (q["pose"], verdict, q["markers"], q["markers_expected"], q["edges"], q["edges_expected"], sig))
-print("           next:", p.get("advice", ""))'
-  state=$(ctl status | field 'print(d["result"]["state"])')
-  if [ "$state" = Calibrating ]; then echo "guidance: enough poses -- lscald calibrates on its own"; break; fi
+print("           next:", p.get("advice", ""))
+sys.exit(10 if p.get("enough") else 0)' && continue
+  echo "guidance: enough poses -- lscald calibrates on its own"; break
 done
 # Wait for the automatic calibration, or ask for one after the last pose.
 state=$(ctl status | field 'print(d["result"]["state"])')

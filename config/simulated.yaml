@@ -52,7 +52,7 @@ quality:
   max_sigma_v0_px: 25
 
 guidance:
-  target_f_relative: 0.002   # "enough" when sigma(f)/f and sigma(v0) are predicted below these
+  target_f_relative: 0.0006  # "enough" when sigma(f)/f and sigma(v0) are predicted below these
   target_v0_px: 2.0
 
 calibration:

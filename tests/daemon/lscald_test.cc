@@ -200,6 +200,29 @@ TEST(Lscald, FullSessionDirectoryIsRefusedClearly) {
   EXPECT_EQ(reply_of(dup)["result"]["state"], "Idle");
 }
 
+TEST(Lscald, LostTriggerFailsOneCaptureAndTheDaemonStaysArmed) {
+  ScratchDir dir("lost");
+  // The line camera ignores the first trigger (acquire's fault plan): that pair times out.
+  const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) {
+    n["devices"]["line_camera"]["drop_triggers"] = "1";
+    n["capture"]["line_timeout_ms"] = 3000;
+    n["calibration"]["auto"] = false;
+  });
+  DaemonProcess d(config, dir.path() / "d.log");
+  const auto socket = dir.path() / "lscald.sock";
+  ASSERT_TRUE(d.wait_ready(socket)) << testing::read_text(dir.path() / "d.log");
+  ASSERT_EQ(run(ctl(socket) + "new-session lost").exit_code, 0);
+  ProcessRun r = run(ctl(socket) + "capture");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_EQ(reply_of(r)["error"]["code"], "failed") << r.output;
+  ProcessRun status = run(ctl(socket) + "status");
+  EXPECT_EQ(reply_of(status)["result"]["state"], "Armed") << status.output;
+  r = run(ctl(socket) + "capture");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(reply_of(r)["result"]["quality"]["pose"], "p1");  // the failed pair was not stored
+  EXPECT_EQ(d.stop(), 0);
+}
+
 TEST(Lscald, SimulatedSessionCalibratesWithinThreeSigmaAndReplaysToTheSameResult) {
   ScratchDir dir("session");
   const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) {

@@ -1,5 +1,7 @@
 // lscal calibrate-frame: Zhang's calibration of the frame camera from chessboard images.
 #include <cstdio>
+#include <filesystem>
+#include <sstream>
 #include <iostream>
 
 #include "args.h"
@@ -7,6 +9,7 @@
 #include "exit_codes.h"
 #include "lscal/calib/frame_calibration.h"
 #include "lscal/calib/image_io.h"
+#include "lscal/calib/rig_file.h"
 
 namespace lscal::cli {
 
@@ -15,7 +18,7 @@ const char* kHelp = R"(usage: lscal calibrate-frame --board COLSxROWS --square M
 
 Calibrates the frame camera (OpenCV: pinhole + k1 k2 p1 p2 [k3]) from chessboard images, prints
 the RMS, the per-view errors and the parameters' standard deviations, and writes the intrinsics as
-the frame_camera section of RIG.yaml. Views with RMS above --max-view-rms are dropped and listed.
+the frame_camera of the rig file RIG.yaml (created, or updated keeping everything else). Views with RMS above --max-view-rms are dropped and listed.
 
 options:
   --board CxR        inner corners per row x per column (e.g. 9x6)
@@ -62,7 +65,21 @@ int run_calibrate_frame(const Argv& argv) {
   for (int i = 0; i < 9; ++i) std::printf("  %-3s %14.6f  +- %.6f\n", kNames[i], c.params[i], result->stddev[i]);
   for (const auto& v : result->views)
     std::printf("  %s: %s\n", v.id.c_str(), v.used ? ("RMS " + std::to_string(v.rms_px) + " px").c_str() : ("not used: " + v.rejection).c_str());
-  if (Status s = write_file_atomically(*out, frame_camera_to_yaml(c, &*result)); !s) return report_error("calibrate-frame", s.error());
+  // Into the rig file: an existing one keeps everything but its frame camera.
+  RigFile rig;
+  rig.rig_id = "rig";
+  if (std::filesystem::exists(*out)) {
+    auto existing = load_rig_file(*out);
+    if (!existing) return report_error("calibrate-frame", existing.error().with_context("not overwriting"));
+    rig = *existing;
+  }
+  rig.frame_camera = c;
+  std::string text = rig_to_yaml(rig);
+  std::ostringstream note;
+  note << "# frame camera from lscal calibrate-frame: RMS " << result->rms_px << " px over " << result->observations.size()
+       << " views; std dev fx " << result->stddev[0] << " fy " << result->stddev[1] << " cx " << result->stddev[2] << " cy "
+       << result->stddev[3] << " px\n";
+  if (Status s = write_file_atomically(*out, note.str() + text); !s) return report_error("calibrate-frame", s.error());
   std::printf("wrote %s\n", out->c_str());
   return kExitOk;
 }

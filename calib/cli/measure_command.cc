@@ -10,6 +10,7 @@
 #include "lscal/calib/frame_measurement.h"
 #include "lscal/calib/image_io.h"
 #include "lscal/calib/line_measurement.h"
+#include "lscal/calib/rig_file.h"
 #include "lscal/calib/serialization.h"
 
 namespace lscal::cli {
@@ -23,7 +24,7 @@ and prints them as JSON on stdout, with the reason for any rejection. Exit code 
 given was measured.
 
 options:
-  --rig FILE       YAML with a frame_camera section (docs/measurement.md)
+  --rig FILE       rig file (docs/session-format.md) or a frame_camera YAML (docs/measurement.md)
   --frame IMG      frame image (8/16-bit, grey or colour)
   --line IMG       line-scan capture (rows = lines)
   --pattern FILE   pattern YAML (default: the paper's real-data pattern)
@@ -31,8 +32,15 @@ options:
   --bit-depth B    data bits in 16-bit images (default 16)
 )";
 
-// The one place a rig file is read (swap for the rig format once it exists).
-Expected<FrameCamera> load_rig_frame_camera(const std::string& path) { return load_frame_camera_yaml(path); }
+// The one place the frame camera is read: a rig file (rig_file.h), or the small frame_camera
+// YAML that lscal calibrate-frame wrote before rig files existed.
+Expected<FrameCamera> load_rig_frame_camera(const std::string& path) {
+  auto rig = load_rig_file(path);
+  if (rig) return rig->frame_camera;
+  auto small = load_frame_camera_yaml(path);
+  if (small) return small;
+  return rig.error();
+}
 
 nlohmann::json matrix_json(const Eigen::MatrixXd& m) {
   nlohmann::json j = nlohmann::json::array();

@@ -11,6 +11,7 @@
 #include "lscal/calib/frame_calibration.h"
 #include "lscal/calib/image_io.h"
 #include "lscal/calib/render.h"
+#include "lscal/calib/rig_file.h"
 #include "lscal/calib/serialization.h"
 #include "lscal/calib/simulation.h"
 
@@ -21,7 +22,7 @@ const char* kHelp = R"(usage: lscal render --out DIR [options]
 
 Renders the paper's simulated rig (frame 1600x1200, fx = fy = 3000; line-scan f = 5000,
 2048 px) looking at the pattern in poses M1..Mn (docs/method.md): DIR/frame_NN.png,
-DIR/line_NN.png (lines x 2048), DIR/rig.yaml (frame camera, for lscal measure), DIR/pattern.yaml
+DIR/line_NN.png (lines x 2048), DIR/rig.yaml (rig file: frame camera, sensor size), DIR/pattern.yaml
 and DIR/truth.json (poses, exact marker pixels, exact edge coordinates).
 
 options:
@@ -97,7 +98,13 @@ int run_render(const Argv& argv) {
     std::cout << "M" << j << ": " << fpath << ", " << lpath << "\n";
   }
   if (Status s = write_file_atomically(*out + "/truth.json", truth.dump(2) + "\n"); !s) return report_error("render", s.error());
-  if (Status s = write_file_atomically(*out + "/rig.yaml", frame_camera_to_yaml(rig.frame_camera)); !s)
+  RigFile rig_file;
+  rig_file.rig_id = "simulated-paper-rig";
+  rig_file.frame_camera = rig.frame_camera;
+  rig_file.line_sensor_pixels = rig.line_camera.intrinsics.sensor_pixels;
+  rig_file.nominal_f_px = rig.line_camera.intrinsics.f;
+  rig_file.nominal_v0_px = rig.line_camera.intrinsics.v0;
+  if (Status s = write_file_atomically(*out + "/rig.yaml", rig_to_yaml(rig_file)); !s)
     return report_error("render", s.error());
   if (Status s = write_file_atomically(*out + "/pattern.yaml", pattern_to_yaml(rig.pattern)); !s)
     return report_error("render", s.error());

@@ -17,6 +17,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "lscal/acquire/calib_scene_renderer.h"
 #include "lscal/acquire/capture.h"
 #include "lscal/acquire/in_memory_gpio.h"
 #include "lscal/acquire/replay.h"
@@ -120,7 +121,7 @@ Status Daemon::open_devices() {
   context_ = {};
   context_.gpio = std::make_shared<acquire::InMemoryGpioChip>();
   if (truth_) {
-    context_.renderer = make_rendering_scene(*truth_, config_.simulation.render);
+    context_.renderer = std::make_shared<acquire::CalibSceneRenderer>(*truth_, config_.simulation.render);
     context_.scene_operator =
         std::make_shared<acquire::SimulatedOperator>(paper_poses(pattern_, config_.simulation.poses));
   }

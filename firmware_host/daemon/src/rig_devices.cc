@@ -1,7 +1,5 @@
 #include "lscal/daemon/rig_devices.h"
 
-#include <atomic>
-
 #include "lscal/acquire/trigger_output.h"
 
 namespace lscal::daemon {
@@ -14,40 +12,6 @@ SimulatedRig simulated_truth(const SimulationConfig& simulation, const Pattern& 
   rig.line_camera.intrinsics.distortion = LineDistortion::kPaperK;
   rig.line_camera.intrinsics.k = {0.0, simulation.line_k1, 0.0, 0.0};
   return rig;
-}
-
-namespace {
-
-class RenderingScene : public acquire::SceneRenderer {
- public:
-  RenderingScene(SimulatedRig truth, RenderOptions options) : truth_(std::move(truth)), options_(options) {}
-
-  Expected<cv::Mat> render_line(const Rigid3d& frame_from_pattern, int lines) override {
-    RenderOptions o = options_;
-    o.seed = options_.seed + 2 * captures_.fetch_add(1);
-    auto r = render_line_capture(truth_.line_camera, truth_.pattern, frame_from_pattern, lines, o);
-    if (!r) return r.error().with_context("simulated line camera");
-    return r->image;
-  }
-  Expected<cv::Mat> render_frame(const Rigid3d& frame_from_pattern) override {
-    RenderOptions o = options_;
-    o.seed = options_.seed + 2 * frames_.fetch_add(1) + 1;
-    auto r = lscal::render_frame(truth_.frame_camera, truth_.pattern, frame_from_pattern, o);
-    if (!r) return r.error().with_context("simulated frame camera");
-    return r->image;
-  }
-
- private:
-  const SimulatedRig truth_;
-  const RenderOptions options_;
-  std::atomic<uint64_t> captures_{0};
-  std::atomic<uint64_t> frames_{0};
-};
-
-}  // namespace
-
-std::shared_ptr<acquire::SceneRenderer> make_rendering_scene(const SimulatedRig& truth, const RenderOptions& options) {
-  return std::make_shared<RenderingScene>(truth, options);
 }
 
 RigFile simulated_rig_file(const SimulatedRig& truth, const std::string& rig_id) {

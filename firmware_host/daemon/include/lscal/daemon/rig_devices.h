@@ -1,6 +1,6 @@
 // The rig's devices, built by acquire's factory from the config's `devices` block, opened,
-// configured and streaming; and, for the simulated rig, the scene the simulated cameras see
-// (lscal::render_line_capture / render_frame of the simulated truth at the simulated operator's pose).
+// configured and streaming; and the simulated rig's truth (its scene is acquire's
+// CalibSceneRenderer over lscal/calib/render.h, at the simulated operator's pose).
 #pragma once
 
 #include <memory>
@@ -19,9 +19,6 @@ namespace lscal::daemon {
 
 // The simulated truth: paper_rig() with the config's line-camera truth and the config's pattern.
 SimulatedRig simulated_truth(const SimulationConfig& simulation, const Pattern& pattern);
-
-// A SceneRenderer over the physically based renderer; every capture gets a new noise seed.
-std::shared_ptr<acquire::SceneRenderer> make_rendering_scene(const SimulatedRig& truth, const RenderOptions& options);
 
 // The rig file a simulated rig starts from: the truth's frame camera (calibrated beforehand in a
 // real rig too), the line camera's sensor size and nominal f, v0 -- no line-scan calibration yet.

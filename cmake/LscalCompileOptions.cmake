@@ -16,4 +16,8 @@ if(LSCAL_SANITIZE)
   target_compile_options(lscal_compile_options INTERFACE
     -fsanitize=${LSCAL_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   target_link_options(lscal_compile_options INTERFACE -fsanitize=${LSCAL_SANITIZE})
+  # Eigen stops trusting glibc's 16-byte malloc alignment under ASan and switches to its own
+  # aligned allocator; libceres (not sanitized) keeps the plain one, so Eigen objects crossing the
+  # library boundary would be freed with the wrong scheme. Keep the scheme the libraries use.
+  target_compile_definitions(lscal_compile_options INTERFACE EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()

@@ -1,5 +1,4 @@
 // The printed sheet is exact: shapes at their millimetre coordinates, a valid one-page PDF.
-#include <regex>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -16,8 +15,8 @@ TEST(PatternPrint, SvgIsOneToOne) {
   EXPECT_NE(svg->find("width=\"297.000mm\" height=\"210.000mm\" viewBox=\"0 0 297.000 210.000\""), std::string::npos);
   // Triangle 0: (0,0), (w,0), (0,h) at the sheet origin (28.5, 55) mm.
   EXPECT_NE(svg->find("points=\"28.500,55.000 268.500,55.000 28.500,95.000\""), std::string::npos);
-  const std::regex polygon("<polygon ");
-  const auto count = std::distance(std::sregex_iterator(svg->begin(), svg->end(), polygon), std::sregex_iterator());
+  int count = 0;
+  for (size_t at = svg->find("<polygon "); at != std::string::npos; at = svg->find("<polygon ", at + 1)) ++count;
   EXPECT_EQ(count, 3 + 2 * 6 + 1);  // triangles, marker squares, scale bar
   EXPECT_NE(svg->find("w = 240.0 mm, h = 40.0 mm"), std::string::npos);
   EXPECT_NE(svg->find("100 mm"), std::string::npos);

@@ -67,4 +67,9 @@ Expected<int> Args::integer(const std::string& name, int fallback) const {
   return static_cast<int>(d);
 }
 
+Expected<Pattern> pattern_option(const Args& args) {
+  if (auto file = args.get("pattern")) return load_pattern(*file);
+  return Pattern::paper_real();
+}
+
 }  // namespace lscal::cli

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "lscal/calib/expected.h"
+#include "lscal/calib/pattern.h"
 
 namespace lscal::cli {
 
@@ -29,5 +30,8 @@ class Args {
   std::map<std::string, std::string> options_;
   std::vector<std::string> positional_;
 };
+
+// The pattern named by --pattern FILE, or the paper's real-data pattern when it is absent.
+Expected<Pattern> pattern_option(const Args& args);
 
 }  // namespace lscal::cli

@@ -60,12 +60,9 @@ int run_measure(const Argv& argv) {
     std::cout << kHelp;
     return kExitOk;
   }
-  Pattern pattern = Pattern::paper_real();
-  if (auto file = args->get("pattern")) {
-    auto p = load_pattern(*file);
-    if (!p) return report_error("measure", p.error());
-    pattern = *p;
-  }
+  auto loaded = pattern_option(*args);
+  if (!loaded) return report_error("measure", loaded.error());
+  Pattern pattern = *loaded;
   auto bits = args->integer("bit-depth", 0);
   if (!bits) return report_error("measure", bits.error());
   const auto frame_path = args->get("frame"), line_path = args->get("line");

@@ -31,12 +31,9 @@ int run_pattern(const Argv& argv) {
     std::cout << kHelp;
     return kExitOk;
   }
-  Pattern pattern = Pattern::paper_real();
-  if (auto file = args->get("pattern")) {
-    auto p = load_pattern(*file);
-    if (!p) return report_error("pattern", p.error());
-    pattern = *p;
-  }
+  auto loaded = pattern_option(*args);
+  if (!loaded) return report_error("pattern", loaded.error());
+  Pattern pattern = *loaded;
   PrintOptions options;
   auto bar = args->number("scale-bar", options.scale_bar_mm);
   if (!bar) return report_error("pattern", bar.error());

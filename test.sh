@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs what is missing, builds lscal with warnings as errors, and runs the whole test suite,
-# then builds and runs it again under AddressSanitizer + UndefinedBehaviorSanitizer.
+# then builds and runs it again under AddressSanitizer + UndefinedBehaviorSanitizer, then fuzzes the readers.
 set -euo pipefail
 cd "$(dirname "$0")"
 .ci/deps.sh
@@ -20,6 +20,9 @@ cmake -S . -B build/asan "${common[@]}" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_F
 cmake --build build/asan -j "$jobs"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build/asan --output-on-failure -j "$jobs"
+
+echo "== fuzzing: each reader's libFuzzer target for 30 s (tests/fuzz, clang + ASan + UBSan)" >&2
+tests/fuzz/run_fuzzers.sh 30
 
 echo "== calibration core alone, every hardware option OFF" >&2
 cmake -S . -B build/core -G Ninja -DLSCAL_WERROR=ON -DCMAKE_BUILD_TYPE=Release -DLSCAL_BUILD_BENCH=OFF \

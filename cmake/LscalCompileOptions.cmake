@@ -12,6 +12,18 @@ target_compile_options(lscal_compile_options INTERFACE
 if(LSCAL_WERROR)
   target_compile_options(lscal_compile_options INTERFACE -Werror)
 endif()
+# Fuzzing (tests/fuzz): every lscal target gets libFuzzer's coverage instrumentation and runs under
+# ASan + UBSan, so a finding in a reader is reported where it happens.
+if(LSCAL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "LSCAL_FUZZ=ON needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++ "
+                        "-DCMAKE_C_COMPILER=clang")
+  endif()
+  if(NOT LSCAL_SANITIZE)
+    set(LSCAL_SANITIZE "address,undefined")
+  endif()
+  target_compile_options(lscal_compile_options INTERFACE -fsanitize=fuzzer-no-link)
+endif()
 if(LSCAL_SANITIZE)
   target_compile_options(lscal_compile_options INTERFACE
     -fsanitize=${LSCAL_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)

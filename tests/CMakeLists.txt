@@ -56,6 +56,8 @@ add_dependencies(lscal_session_tests lscal)
 add_executable(lscal_make_replay_sessions support/make_replay_sessions.cc support/replay_sessions.cc support/session_support.cc)
 target_link_libraries(lscal_make_replay_sessions PRIVATE lscal_test_support yaml-cpp lscal::compile_options)
 target_sources(lscal_session_tests PRIVATE calib/replay_test.cc)
+# What the fuzzers (tests/fuzz) found in the readers, and their in-memory entry points.
+target_sources(lscal_session_tests PRIVATE calib/fuzz_regression_test.cc)
 target_link_libraries(lscal_session_tests PRIVATE yaml-cpp)
 
 # acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.

@@ -3,10 +3,14 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -51,6 +55,104 @@ Status check_complete(const std::vector<uchar>& b, const std::string& path) {
   return Status::ok();
 }
 
+// The declared size in the header of each format the loader accepts. Decoders allocate the whole
+// image from the header before they read any pixel data, so a 24-byte PGM declaring 2^20 x 1024
+// 16-bit pixels cost 2 GiB (tests/fuzz/fuzz_image): the declared size is checked first.
+struct ImageHeader {
+  const char* format = "";
+  uint64_t width = 0;
+  uint64_t height = 0;
+  uint64_t min_data_bytes = 0;  // for uncompressed formats: the pixel data the header promises
+};
+
+uint32_t be32(const std::vector<uchar>& b, size_t at) {
+  return (uint32_t{b[at]} << 24) | (uint32_t{b[at + 1]} << 16) | (uint32_t{b[at + 2]} << 8) | b[at + 3];
+}
+
+// nullopt: not a PNG, PGM/PPM, TIFF or JPEG file. A header that is cut short gives width 0.
+std::optional<ImageHeader> read_image_header(const std::vector<uchar>& b) {
+  const size_t n = b.size();
+  static const uchar kPng[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  if (n >= 8 && std::equal(kPng, kPng + 8, b.begin())) {
+    ImageHeader h{"PNG"};
+    if (n >= 24 && std::equal(b.begin() + 12, b.begin() + 16, "IHDR")) {
+      h.width = be32(b, 16);
+      h.height = be32(b, 20);
+    }
+    return h;
+  }
+  if (n >= 2 && b[0] == 'P' && b[1] >= '1' && b[1] <= '6') {
+    // Netpbm: magic, width, height[, maxval], whitespace-separated, '#' comments to the end of a line.
+    ImageHeader h{"PGM/PPM"};
+    const int kind = b[1] - '0';
+    const int fields = kind == 1 || kind == 4 ? 2 : 3;
+    uint64_t value[3] = {0, 0, 0};
+    size_t i = 2;
+    for (int f = 0; f < fields; ++f) {
+      while (i < n && (std::isspace(b[i]) || b[i] == '#')) {
+        if (b[i] == '#')
+          while (i < n && b[i] != '\n') ++i;
+        else
+          ++i;
+      }
+      if (i == n || !std::isdigit(b[i])) return h;
+      for (; i < n && std::isdigit(b[i]); ++i) value[f] = std::min<uint64_t>(value[f] * 10 + (b[i] - '0'), 1ULL << 40);
+    }
+    h.width = value[0];
+    h.height = value[1];
+    if (kind >= 4) {  // binary: one whitespace character, then the samples
+      const uint64_t bits = kind == 4 ? 1 : (value[2] > 255 ? 16 : 8) * (kind == 6 ? 3 : 1);
+      // Only used once width and height are known to be small, so the product does not overflow.
+      h.min_data_bytes = i + 1 + (kind == 4 ? (h.width + 7) / 8 * h.height : h.width * h.height * (bits / 8));
+    }
+    return h;
+  }
+  const bool le = n >= 4 && b[0] == 'I' && b[1] == 'I' && b[2] == 42 && b[3] == 0;
+  const bool be = n >= 4 && b[0] == 'M' && b[1] == 'M' && b[2] == 0 && b[3] == 42;
+  if (le || be) {
+    ImageHeader h{"TIFF"};
+    auto u16 = [&](size_t at) -> uint32_t { return le ? b[at] | (b[at + 1] << 8) : (b[at] << 8) | b[at + 1]; };
+    auto u32 = [&](size_t at) -> uint32_t {
+      return le ? u16(at) | (u16(at + 2) << 16) : (u16(at) << 16) | u16(at + 2);
+    };
+    if (n < 8) return h;
+    const size_t ifd = u32(4);
+    if (ifd > n - 2) return h;
+    const size_t entries = u16(ifd);
+    for (size_t e = 0; e < entries && ifd + 2 + 12 * (e + 1) <= n; ++e) {
+      const size_t at = ifd + 2 + 12 * e;
+      const uint32_t tag = u16(at), type = u16(at + 2);
+      const uint64_t v = type == 3 ? u16(at + 8) : type == 4 ? u32(at + 8) : 0;
+      if (tag == 256) h.width = v;
+      if (tag == 257) h.height = v;
+    }
+    return h;
+  }
+  if (n >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) {
+    // JPEG: walk the marker segments to the first start-of-frame (SOF0..SOF15 but DHT, JPG, DAC).
+    ImageHeader h{"JPEG"};
+    size_t i = 2;
+    while (i + 4 <= n && b[i] == 0xFF) {
+      const uchar m = b[i + 1];
+      if (m == 0xFF) { ++i; continue; }  // fill byte
+      if (m == 0xD8 || m == 0x01 || (m >= 0xD0 && m <= 0xD7)) { i += 2; continue; }  // no length
+      const size_t len = (size_t{b[i + 2]} << 8) | b[i + 3];
+      const bool sof = m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC;
+      if (sof) {
+        if (i + 9 <= n) {
+          h.height = (uint64_t{b[i + 5]} << 8) | b[i + 6];
+          h.width = (uint64_t{b[i + 7]} << 8) | b[i + 8];
+        }
+        return h;
+      }
+      if (m == 0xDA || len < 2) return h;  // scan data before any frame header
+      i += 2 + len;
+    }
+    return h;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 Status check_gray_image(const cv::Mat& image, const std::string& what) {
@@ -85,15 +187,26 @@ Expected<double> image_full_scale(const cv::Mat& image, int bit_depth, const std
   return fs;
 }
 
-Expected<cv::Mat> read_gray_image(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return Error(ErrorCode::kIo, path + ": no such file");
-  if (std::filesystem::is_directory(path, ec)) return Error(ErrorCode::kIo, path + ": is a directory, not an image");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error(ErrorCode::kIo, path + ": cannot be opened for reading (permissions?)");
-  std::vector<uchar> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+Expected<cv::Mat> decode_gray_image(const std::vector<unsigned char>& bytes, const std::string& path) {
   if (bytes.empty()) return Error(ErrorCode::kIo, path + ": zero-size file (an interrupted copy or capture?)");
+  const std::optional<ImageHeader> header = read_image_header(bytes);
+  if (!header)
+    return Error(ErrorCode::kParse, path + ": not a readable image (not a PNG, PGM/PPM, TIFF or JPEG file)");
   if (Status s = check_complete(bytes, path); !s) return s.error();
+  if (header->width == 0 || header->height == 0)
+    return Error(ErrorCode::kParse, path + ": not a readable image (the " + header->format +
+                                        " header is corrupt or has no image size)");
+  if (header->width > kMaxImageSide || header->height > kMaxImageSide ||
+      header->width * header->height > kMaxImagePixels)
+    return Error(ErrorCode::kInvalidArgument,
+                 path + ": the " + header->format + " header declares " + std::to_string(header->width) + " x " +
+                     std::to_string(header->height) + " pixels, more than lscal reads (" +
+                     std::to_string(kMaxImageSide) + " per side, " + std::to_string(kMaxImagePixels) +
+                     " in all): a corrupt file?");
+  if (header->min_data_bytes > bytes.size())
+    return Error(ErrorCode::kIo, path + ": truncated " + header->format + " (the header declares " +
+                                     std::to_string(header->width) + " x " + std::to_string(header->height) +
+                                     " pixels, the file ends before them); copy the file again");
   cv::Mat img;
   try {
     img = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
@@ -113,6 +226,16 @@ Expected<cv::Mat> read_gray_image(const std::string& path) {
     return Error(ErrorCode::kInvalidArgument, path + ": " + std::to_string(img.channels()) + " channels; grey or colour expected");
   }
   return img;
+}
+
+Expected<cv::Mat> read_gray_image(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return Error(ErrorCode::kIo, path + ": no such file");
+  if (std::filesystem::is_directory(path, ec)) return Error(ErrorCode::kIo, path + ": is a directory, not an image");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error(ErrorCode::kIo, path + ": cannot be opened for reading (permissions?)");
+  std::vector<uchar> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return decode_gray_image(bytes, path);
 }
 
 Status write_image(const std::string& path, const cv::Mat& image) {

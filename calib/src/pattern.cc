@@ -199,7 +199,9 @@ Expected<PatternCut> cut_from_edges(const Pattern& pattern, const std::vector<do
                                             : cut_from_edges_least_squares(pattern, v);
 }
 
-Expected<Pattern> parse_pattern_yaml(const std::string& text, const std::string& source) {
+namespace {
+
+Expected<Pattern> parse_pattern_document(const std::string& text, const std::string& source) {
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -236,7 +238,9 @@ Expected<Pattern> parse_pattern_yaml(const std::string& text, const std::string&
       }
     }
   }
-  if (const YAML::Node sheet = root["sheet"]) {
+  if (const YAML::Node sheet = root["sheet"]; sheet && !sheet.IsMap()) {
+    r.fail("sheet", "must be a mapping {width, height, origin: [x, y]}");
+  } else if (sheet) {
     p.sheet_width = r.required_double(sheet, "sheet.width", "width");
     p.sheet_height = r.required_double(sheet, "sheet.height", "height");
     if (const YAML::Node o = sheet["origin"]) {
@@ -250,6 +254,19 @@ Expected<Pattern> parse_pattern_yaml(const std::string& text, const std::string&
   if (r.failed()) return r.error();
   if (Status st = p.check(); !st) return st.error().with_context(source);
   return p;
+}
+
+}  // namespace
+
+Expected<Pattern> parse_pattern_yaml(const std::string& text, const std::string& source) {
+  // yaml-cpp throws where the document's shape is not what the reader checked for; that is bad input
+  // too. The fuzz target (tests/fuzz) treats reaching this as a finding: each such place gets its own
+  // check and a message naming the key.
+  try {
+    return parse_pattern_document(text, source);
+  } catch (const YAML::Exception& e) {
+    return Error(ErrorCode::kParse, source + ": " + detail::kUnexpectedYamlStructure + ": " + e.what());
+  }
 }
 
 Expected<Pattern> load_pattern(const std::string& path) {

@@ -44,7 +44,9 @@ Status RigFile::check() const {
   return Status::ok();
 }
 
-Expected<RigFile> parse_rig_yaml(const std::string& text, const std::string& source) {
+namespace {
+
+Expected<RigFile> parse_rig_document(const std::string& text, const std::string& source) {
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -81,7 +83,11 @@ Expected<RigFile> parse_rig_yaml(const std::string& text, const std::string& sou
         r.fail("frame_camera.distortion", "must be a mapping {k1, k2, p1, p2, k3[, k4, k5, k6]}");
       } else {
         for (const auto& kv : d) {
-          const std::string key = kv.first.as<std::string>();
+          if (!kv.first.IsScalar()) {
+            r.fail("frame_camera.distortion", "keys must be coefficient names (k1 k2 p1 p2 k3 k4 k5 k6)");
+            break;
+          }
+          const std::string key = kv.first.Scalar();
           bool known = false;
           for (int i = 0; i < 8; ++i) {
             if (key != kDistortionKeys[i]) continue;
@@ -98,7 +104,9 @@ Expected<RigFile> parse_rig_yaml(const std::string& text, const std::string& sou
     rig.line_camera_id = r.optional_string(lc, "id").value_or("");
     rig.line_sensor_pixels = r.required_int(lc, "line_camera.sensor_pixels", "sensor_pixels");
     rig.line_pixel_pitch_um = r.optional_double(lc, "line_camera.pixel_pitch_um", "pixel_pitch_um").value_or(0.0);
-    if (const YAML::Node nom = lc["nominal"]) {
+    if (const YAML::Node nom = lc["nominal"]; nom && !nom.IsMap()) {
+      r.fail("line_camera.nominal", "must be a mapping {f_px, v0_px}");
+    } else if (nom) {
       rig.nominal_f_px = r.optional_double(nom, "line_camera.nominal.f_px", "f_px");
       rig.nominal_v0_px = r.optional_double(nom, "line_camera.nominal.v0_px", "v0_px");
     }
@@ -140,6 +148,17 @@ Expected<RigFile> parse_rig_yaml(const std::string& text, const std::string& sou
   if (r.failed()) return r.error();
   if (Status s = rig.check(); !s) return s.error().with_context(source);
   return rig;
+}
+
+}  // namespace
+
+Expected<RigFile> parse_rig_yaml(const std::string& text, const std::string& source) {
+  // As parse_pattern_yaml: a yaml-cpp exception is bad input, and a finding for the fuzz target.
+  try {
+    return parse_rig_document(text, source);
+  } catch (const YAML::Exception& e) {
+    return Error(ErrorCode::kParse, source + ": " + detail::kUnexpectedYamlStructure + ": " + e.what());
+  }
 }
 
 Expected<RigFile> load_rig_file(const std::string& path) {

@@ -177,7 +177,20 @@ struct FieldReader {
       error = Error(ErrorCode::kInvalidArgument, where + ": field '" + key + "' must be an integer");
       return 0;
     }
+    if (f->is_number_unsigned() && f->get<uint64_t>() > static_cast<uint64_t>(INT64_MAX)) {
+      error = Error(ErrorCode::kInvalidArgument, where + ": field '" + key + "' is out of range (above 2^63 - 1)");
+      return 0;
+    }
     return f->get<int64_t>();
+  }
+  // An integer that must fit an int (sizes, counts, versions): a larger one is refused, not truncated.
+  int int32(const json& j, const char* key, bool required = false) {
+    const int64_t v = integer(j, key, required);
+    if (!error && (v < INT32_MIN || v > INT32_MAX)) {
+      error = Error(ErrorCode::kInvalidArgument, where + ": field '" + key + "' is out of range (" + std::to_string(v) + ")");
+      return 0;
+    }
+    return static_cast<int>(v);
   }
 };
 
@@ -222,18 +235,15 @@ Expected<SessionManifest> manifest_from_json(const json& j, const std::string& w
     return Error(ErrorCode::kInvalidArgument, where + ": field 'format' is '" + format + "', not '" +
                                                   kSessionFormatName + "': not an lscal session");
   SessionManifest m;
-  const json* version = r.get(j, "format_version", true);
-  if (version && !version->is_number_integer()) return Error(ErrorCode::kInvalidArgument, where + ": field 'format_version' must be an integer");
-  if (version) {
-    m.format_version = version->get<int>();
-    if (m.format_version > kSessionFormatVersion)
-      return Error(ErrorCode::kInvalidArgument,
-                   where + ": field 'format_version' is " + std::to_string(m.format_version) +
-                       ", newer than this lscal reads (" + std::to_string(kSessionFormatVersion) + "); upgrade lscal");
-    if (m.format_version < 1)
-      return Error(ErrorCode::kInvalidArgument, where + ": field 'format_version' must be >= 1 (got " +
-                                                    std::to_string(m.format_version) + ")");
-  }
+  m.format_version = r.int32(j, "format_version", true);
+  if (r.error) return *r.error;
+  if (m.format_version > kSessionFormatVersion)
+    return Error(ErrorCode::kInvalidArgument,
+                 where + ": field 'format_version' is " + std::to_string(m.format_version) +
+                     ", newer than this lscal reads (" + std::to_string(kSessionFormatVersion) + "); upgrade lscal");
+  if (m.format_version < 1)
+    return Error(ErrorCode::kInvalidArgument, where + ": field 'format_version' must be >= 1 (got " +
+                                                  std::to_string(m.format_version) + ")");
   m.software_version = r.string(j, "software_version");
   m.rig_id = r.string(j, "rig_id");
   m.created_utc = r.string(j, "created_utc");
@@ -246,16 +256,16 @@ Expected<SessionManifest> manifest_from_json(const json& j, const std::string& w
     if (!c.is_object()) return Error(ErrorCode::kInvalidArgument, where + ": field 'capture' must be an object");
     FieldReader cr{where + ": capture", {}};
     CaptureSettings& s = m.capture;
-    s.line_width_px = static_cast<int>(cr.integer(c, "line_width_px"));
-    s.lines_per_capture = static_cast<int>(cr.integer(c, "lines_per_capture"));
+    s.line_width_px = cr.int32(c, "line_width_px");
+    s.lines_per_capture = cr.int32(c, "lines_per_capture");
     s.line_rate_hz = cr.number(c, "line_rate_hz");
     s.line_exposure_us = cr.number(c, "line_exposure_us");
     s.line_gain_db = cr.number(c, "line_gain_db");
-    s.frame_width_px = static_cast<int>(cr.integer(c, "frame_width_px"));
-    s.frame_height_px = static_cast<int>(cr.integer(c, "frame_height_px"));
+    s.frame_width_px = cr.int32(c, "frame_width_px");
+    s.frame_height_px = cr.int32(c, "frame_height_px");
     s.frame_exposure_us = cr.number(c, "frame_exposure_us");
     s.frame_gain_db = cr.number(c, "frame_gain_db");
-    s.bit_depth = c.contains("bit_depth") ? static_cast<int>(cr.integer(c, "bit_depth")) : 8;
+    s.bit_depth = c.contains("bit_depth") ? cr.int32(c, "bit_depth") : 8;
     s.trigger = cr.string(c, "trigger", false);
     if (cr.error) return *cr.error;
     if (s.bit_depth != 8 && s.bit_depth != 16)
@@ -321,7 +331,7 @@ Expected<json> read_json_file(const fs::path& path) {
   if (!text) return text.error();
   try {
     return json::parse(*text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers like 1e400
     return Error(ErrorCode::kParse, path.string() + ": not valid JSON: " + e.what());
   }
 }
@@ -370,6 +380,49 @@ JournalText split_journal(const std::string& text) {
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
+// In-memory readers.
+
+Expected<SessionManifest> parse_session_manifest(const std::string& text, const std::string& source_name) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers like 1e400
+    return Error(ErrorCode::kParse, source_name + ": not valid JSON: " + e.what());
+  }
+  return manifest_from_json(j, source_name);
+}
+
+Expected<Journal> parse_journal(const std::string& text, const std::string& source_name) {
+  const JournalText lines = split_journal(text);
+  Journal journal;
+  journal.torn_tail = lines.torn_tail;
+  std::set<std::string> ids;
+  std::set<std::string> files;
+  for (size_t i = 0; i < lines.lines.size(); ++i) {
+    const std::string where = source_name + " line " + std::to_string(i + 1);
+    if (lines.lines[i].empty()) continue;
+    json j;
+    try {
+      j = json::parse(lines.lines[i]);
+    } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers like 1e400
+      return Error(ErrorCode::kParse, where + ": not valid JSON: " + e.what());
+    }
+    auto pose = pose_from_json(j, where);
+    if (!pose) return pose.error();
+    if (!ids.insert(pose->id).second)
+      return Error(ErrorCode::kInvalidArgument, where + ": field 'pose_id': '" + pose->id +
+                                                    "' is used by an earlier pose; pose ids must be unique");
+    for (const std::string& f : {pose->frame_image, pose->line_image}) {
+      if (!files.insert(f).second)
+        return Error(ErrorCode::kInvalidArgument, where + ": image file '" + f + "' is used by an earlier pose");
+    }
+    journal.poses.push_back(*pose);
+    journal.line_numbers.push_back(i + 1);
+  }
+  return journal;
+}
+
+// ---------------------------------------------------------------------------------------------
 // Reader.
 
 Expected<cv::Mat> read_pose_image(const Session& session, const PoseRecord& pose, PoseImage which) {
@@ -397,9 +450,9 @@ Expected<Session> load_session(const fs::path& directory, const SessionLoadOptio
   if (!fs::exists(manifest_path, ec))
     return Error(ErrorCode::kNotFound, manifest_path.string() + ": missing: not an lscal session (or one whose "
                                                                 "creation was interrupted)");
-  auto mj = read_json_file(manifest_path);
-  if (!mj) return mj.error();
-  auto manifest = manifest_from_json(*mj, manifest_path.string());
+  auto text = detail::read_text_file(manifest_path.string());
+  if (!text) return text.error();
+  auto manifest = parse_session_manifest(*text, manifest_path.string());
   if (!manifest) return manifest.error();
   session.manifest = *manifest;
 
@@ -411,36 +464,22 @@ Expected<Session> load_session(const fs::path& directory, const SessionLoadOptio
   session.pattern = *pattern;
 
   const fs::path journal_path = session.path_of(session.manifest.journal_file);
-  auto text = detail::read_text_file(journal_path.string());
-  if (!text) return Error(ErrorCode::kNotFound, journal_path.string() + ": missing or unreadable journal");
-  const JournalText journal = split_journal(*text);
-  if (journal.torn_tail)
+  auto journal_text = detail::read_text_file(journal_path.string());
+  if (!journal_text) return Error(ErrorCode::kNotFound, journal_path.string() + ": missing or unreadable journal");
+  auto journal = parse_journal(*journal_text, journal_path.string());
+  if (!journal) return journal.error();
+  if (journal->torn_tail)
     session.warnings.push_back(journal_path.string() + ": the last line is incomplete (a write interrupted by a crash); "
                                "that pose was not completed and is ignored");
-  std::set<std::string> ids;
-  std::set<std::string> files;
-  for (size_t i = 0; i < journal.lines.size(); ++i) {
-    const std::string where = journal_path.string() + " line " + std::to_string(i + 1);
-    if (journal.lines[i].empty()) continue;
-    json j;
-    try {
-      j = json::parse(journal.lines[i]);
-    } catch (const json::parse_error& e) {
-      return Error(ErrorCode::kParse, where + ": not valid JSON: " + e.what());
-    }
-    auto pose = pose_from_json(j, where);
-    if (!pose) return pose.error();
-    if (!ids.insert(pose->id).second)
-      return Error(ErrorCode::kInvalidArgument, where + ": field 'pose_id': '" + pose->id +
-                                                    "' is used by an earlier pose; pose ids must be unique");
-    for (const std::string& f : {pose->frame_image, pose->line_image}) {
-      if (!files.insert(f).second)
-        return Error(ErrorCode::kInvalidArgument, where + ": image file '" + f + "' is used by an earlier pose");
+  for (size_t i = 0; i < journal->poses.size(); ++i) {
+    const PoseRecord& pose = journal->poses[i];
+    const std::string where = journal_path.string() + " line " + std::to_string(journal->line_numbers[i]);
+    for (const std::string& f : {pose.frame_image, pose.line_image}) {
       if (!fs::is_regular_file(session.path_of(f), ec))
         return Error(ErrorCode::kNotFound, session.path_of(f).string() + ": missing (named by " + where + ")");
     }
-    session.poses.push_back(*pose);
   }
+  session.poses = std::move(journal->poses);
   if (options.check_images) {
     for (const PoseRecord& p : session.poses) {
       for (PoseImage which : {PoseImage::kFrame, PoseImage::kLine}) {

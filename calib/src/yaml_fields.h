@@ -12,6 +12,9 @@ namespace lscal::detail {
 
 Expected<std::string> read_text_file(const std::string& path);
 
+// The message of a yaml-cpp exception caught at a reader's boundary (a shape no check foresaw).
+inline constexpr const char* kUnexpectedYamlStructure = "unexpected YAML structure";
+
 // Collects the first error; later reads return defaults so parsing can finish without branches.
 class YamlReader {
  public:

@@ -3,7 +3,9 @@
 // measurement code as an empty cv::Mat.
 #pragma once
 
+#include <cstdint>
 #include <string>
+#include <vector>
 
 #include <opencv2/core/mat.hpp>
 
@@ -11,8 +13,17 @@
 
 namespace lscal {
 
-// An 8- or 16-bit single-channel image (colour is converted to grey). PNG, PGM/PPM, TIFF, JPEG.
+// The largest image the loader decodes: the header's size is checked before any pixel is
+// allocated, so a corrupt or hostile header cannot make lscal allocate GiBs. 2^27 pixels is a
+// 16384-pixel line sensor x 8192 lines, or a 128-megapixel frame camera.
+inline constexpr uint64_t kMaxImageSide = 1u << 20;
+inline constexpr uint64_t kMaxImagePixels = 1u << 27;
+
+// An 8- or 16-bit single-channel image (colour is converted to grey). PNG, PGM/PPM, TIFF, JPEG;
+// other formats are refused.
 Expected<cv::Mat> read_gray_image(const std::string& path);
+// The same from the file's bytes; `source_name` names it in errors.
+Expected<cv::Mat> decode_gray_image(const std::vector<unsigned char>& bytes, const std::string& source_name);
 
 // Writes atomically (temporary file, fsync, rename). PNG keeps 16-bit data.
 Status write_image(const std::string& path, const cv::Mat& image);

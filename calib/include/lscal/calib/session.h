@@ -105,6 +105,16 @@ struct SessionLoadOptions {
 // Reads and validates a session; errors name the file (and journal line) and the field at fault.
 Expected<Session> load_session(const std::filesystem::path& directory, const SessionLoadOptions& options = {});
 
+// The readers behind load_session, from memory (no file system): the manifest (session.json) and
+// the journal (journal.jsonl). `source_name` names the file in errors, as load_session does.
+Expected<SessionManifest> parse_session_manifest(const std::string& text, const std::string& source_name);
+struct Journal {
+  std::vector<PoseRecord> poses;     // journal order; ids and image file names are unique
+  std::vector<size_t> line_numbers;  // 1-based journal line of each pose
+  bool torn_tail = false;            // the last line had no '\n' (a crash mid-write); it is ignored
+};
+Expected<Journal> parse_journal(const std::string& text, const std::string& source_name);
+
 // A session image as stored (CV_8UC1 or CV_16UC1), checked against the rig: the frame image must
 // be frame_camera.width x height, the line capture line_sensor_pixels wide.
 enum class PoseImage { kFrame, kLine };

@@ -1,0 +1,38 @@
+# libFuzzer targets, one per reader (LSCAL_FUZZ=ON, clang). Seed corpora in corpus/<target>/,
+# dictionaries in dict/; run_fuzzers.sh builds and runs them (docs/reliability.md, "Fuzzing").
+#
+# The readers are compiled here from their own sources rather than by linking lscal::calib: the
+# whole calibration core (Ceres templates) takes ~20 min to build instrumented on 2 cores, the
+# readers a minute or two, and the fuzzers need nothing else.
+set(calib_src ${PROJECT_SOURCE_DIR}/calib/src)
+set(daemon_src ${PROJECT_SOURCE_DIR}/firmware_host/daemon/src)
+add_library(lscal_fuzz_readers STATIC
+  ${calib_src}/expected.cc
+  ${calib_src}/yaml_fields.cc
+  ${calib_src}/rigid.cc
+  ${calib_src}/frame_camera.cc
+  ${calib_src}/line_camera.cc
+  ${calib_src}/pattern.cc
+  ${calib_src}/rig_file.cc
+  ${calib_src}/session.cc
+  ${calib_src}/image_io.cc
+  ${daemon_src}/protocol.cc
+  ${daemon_src}/state_machine.cc
+)
+target_include_directories(lscal_fuzz_readers
+  PUBLIC ${PROJECT_SOURCE_DIR}/calib/include ${PROJECT_SOURCE_DIR}/firmware_host/daemon/include
+         ${CMAKE_CURRENT_SOURCE_DIR}
+  PRIVATE ${calib_src})
+target_link_libraries(lscal_fuzz_readers
+  PUBLIC Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json opencv_core
+  PRIVATE opencv_imgproc opencv_imgcodecs yaml-cpp lscal::compile_options)
+target_compile_definitions(lscal_fuzz_readers PUBLIC _USE_MATH_DEFINES)
+
+set(targets fuzz_pattern_yaml fuzz_rig_yaml fuzz_session_manifest fuzz_session_journal fuzz_image
+            fuzz_control_protocol)
+foreach(name IN LISTS targets)
+  add_executable(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE lscal_fuzz_readers lscal::compile_options)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+endforeach()
+add_custom_target(lscal_fuzzers DEPENDS ${targets})

@@ -20,6 +20,7 @@ add_library(lscal_acquire
   src/stereo_capture.cc
   src/trigger_output.cc
   src/sim/sim_cameras.cc
+  src/aravis/simulated_gige_camera.cc  # builds without Aravis too (start() then says how to enable it)
 )
 add_library(lscal::acquire ALIAS lscal_acquire)
 target_include_directories(lscal_acquire PUBLIC

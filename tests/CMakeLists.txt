@@ -76,7 +76,7 @@ gtest_discover_tests(lscal_acquire_tests PROPERTIES LABELS unit DISCOVERY_TIMEOU
 # The Aravis backend against Aravis's in-process fake GigE camera; the binary re-executes itself
 # in a private network namespace (unshare -n) and skips where that is impossible.
 if(LSCAL_WITH_ARAVIS)
-  add_executable(lscal_aravis_tests acquire/aravis_test.cc acquire/netns_main.cc)
+  add_executable(lscal_aravis_tests acquire/aravis_test.cc acquire/simulated_gige_camera_test.cc acquire/netns_main.cc)
   target_link_libraries(lscal_aravis_tests PRIVATE lscal::acquire PkgConfig::ARAVIS GTest::gtest lscal::compile_options)
   gtest_discover_tests(lscal_aravis_tests PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60)
 endif()

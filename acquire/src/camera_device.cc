@@ -16,7 +16,10 @@ Status CameraDevice::run_operation(DeviceOperation operation, const std::functio
   {
     std::lock_guard lock(mutex_);
     current = state_;
-    if (control_lost_ && operation != DeviceOperation::kStop && operation != DeviceOperation::kClose)
+    // After control is lost only stop and close are useful; open (allowed only when Closed)
+    // reconnects to a device that came back, and clears the loss.
+    if (control_lost_ && operation != DeviceOperation::kStop && operation != DeviceOperation::kClose &&
+        operation != DeviceOperation::kOpen)
       return control_lost_->with_context(std::string("cannot ") + to_string(operation));
   }
   const Transition t = transition(current, operation);

@@ -9,6 +9,7 @@
 #include "lscal/acquire/in_memory_gpio.h"
 #include "lscal/acquire/replay.h"
 #include "lscal/acquire/scene_renderer.h"
+#include "lscal/acquire/simulated_gige_camera.h"
 #include "sim/in_memory_devices.h"
 #include "sim/sim_cameras.h"
 #ifdef LSCAL_WITH_ARAVIS
@@ -151,9 +152,38 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
   const Settings& s = spec.settings;
 #ifdef LSCAL_WITH_ARAVIS
   if (spec.backend == "aravis") {
-    Status known = s.check_known(keys({&kLineConfigKeys}, {"address", "id", "watchdog_ms"}));
+    Status known = s.check_known(keys({&kLineConfigKeys}, {"address", "id", "watchdog_ms", "simulated_camera",
+                                                           "trigger_line"}));
     if (!known) return known.error();
-    return AravisLineScanCamera::create(spec);
+    auto simulated = s.boolean_or("simulated_camera", false);
+    if (!simulated) return simulated.error();
+    if (!*simulated) {
+      if (s.has("trigger_line"))
+        return s.error(ErrorCode::kInvalidArgument, "trigger_line", "only a simulated camera (simulated_camera: true) has one");
+      return AravisLineScanCamera::create(spec, nullptr);
+    }
+    // The real backend on Aravis's fake camera, started here, rendering the simulated scene.
+    if (s.has("id"))
+      return s.error(ErrorCode::kInvalidArgument, "id", "a simulated camera is opened by 'address' (default 127.0.0.1)");
+    Status ok = need(context.renderer && context.scene_operator, spec, "a renderer and a simulated operator");
+    if (!ok) return ok.error();
+    SimulatedGigeCameraOptions options;
+    options.address = s.string_or("address", options.address);
+    options.trigger_line = s.string_or("trigger_line", options.trigger_line);
+    std::shared_ptr<SimulatedGigeCamera> camera = context.simulated ? context.simulated->line_camera : nullptr;
+    if (camera && camera->address() != options.address) {
+      return s.error(ErrorCode::kInvalidArgument, "address",
+                     "the rig's simulated camera already runs on " + camera->address());
+    }
+    if (!camera) {
+      auto started = SimulatedGigeCamera::start(options, context.renderer, context.scene_operator, context.gpio);
+      if (!started) return started.error().with_context(s.context());
+      camera = *started;
+      if (context.simulated) context.simulated->line_camera = camera;
+    }
+    BackendSpec on_fake = spec;
+    on_fake.settings.set("address", options.address);
+    return AravisLineScanCamera::create(on_fake, camera);
   }
 #endif
   if (spec.backend == "simulated" || spec.backend == "replay") {

@@ -86,7 +86,8 @@ const char* arv_status_name(ArvBufferStatus s) {
 
 }  // namespace
 
-Expected<std::unique_ptr<LineScanCameraDevice>> AravisLineScanCamera::create(const BackendSpec& spec) {
+Expected<std::unique_ptr<LineScanCameraDevice>> AravisLineScanCamera::create(const BackendSpec& spec,
+                                                                             std::shared_ptr<void> companion) {
   const Settings& s = spec.settings;
   const std::string address = s.string_or("address", "");
   const std::string id = s.string_or("id", "");
@@ -99,6 +100,7 @@ Expected<std::unique_ptr<LineScanCameraDevice>> AravisLineScanCamera::create(con
   if (!watchdog) return watchdog.error();
   auto cam = std::unique_ptr<AravisLineScanCamera>(new AravisLineScanCamera(spec.role + " (aravis " + device + ")", device));
   cam->watchdog_ns_ = *watchdog * 1000000;
+  cam->companion_ = std::move(companion);
   return std::unique_ptr<LineScanCameraDevice>(std::move(cam));
 }
 
@@ -134,7 +136,9 @@ Status AravisLineScanCamera::do_open() {
   }
   control_lost_handler_ = g_signal_connect(arv_camera_get_device(camera_), "control-lost",
                                            G_CALLBACK(&AravisLineScanCamera::on_control_lost), this);
+  // A reopened camera (after control lost, or power-cycled) starts its frame ids again.
   have_frame_id_ = false;
+  frame_id_base_ = 0;
   return Status::ok();
 }
 

@@ -23,7 +23,9 @@ namespace lscal::acquire {
 
 class AravisLineScanCamera final : public LineScanCameraDevice {
  public:
-  static Expected<std::unique_ptr<LineScanCameraDevice>> create(const BackendSpec& spec);
+  // `companion` is kept alive as long as the device (the simulated camera it talks to, if any).
+  static Expected<std::unique_ptr<LineScanCameraDevice>> create(const BackendSpec& spec,
+                                                                std::shared_ptr<void> companion);
   ~AravisLineScanCamera() override;
 
  protected:
@@ -54,6 +56,7 @@ class AravisLineScanCamera final : public LineScanCameraDevice {
   uint64_t last_frame_id_ = 0;
   uint64_t frame_id_base_ = 0;
   int64_t watchdog_ns_ = 1000000000;  // no buffer for this long: probe the camera
+  std::shared_ptr<void> companion_;   // destroyed after close() in the destructor
 };
 
 }  // namespace lscal::acquire

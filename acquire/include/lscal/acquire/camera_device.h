@@ -43,7 +43,9 @@ class CameraDevice {
   size_t discard_pending();
 
   CaptureStats stats() const;
-  // Set when the backend detected that the device went away (cable, power, heartbeat).
+  // Set when the backend detected that the device went away (cable, power, heartbeat). Then
+  // every operation but stop and close is refused; close() and open() again reconnect to a
+  // device that came back (open clears the loss).
   std::optional<Error> control_lost() const;
 
  protected:

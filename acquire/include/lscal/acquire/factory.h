@@ -11,7 +11,7 @@
 //   button:       { backend: gpiod, line: CAPTURE_BUTTON, active_low: true, debounce_ms: 20 }
 //   status_led:   { backend: gpiod, chip: gpiochip0, offset: 5 }
 //
-// Backends: line_camera {aravis, simulated, replay}; frame_camera {v4l2, simulated, replay};
+// Backends: line_camera {aravis (optionally on a simulated GigE camera), simulated, replay}; frame_camera {v4l2, simulated, replay};
 // trigger, button, status_led {gpiod, in_memory}.
 #pragma once
 
@@ -33,6 +33,7 @@ class SceneRenderer;
 class SimulatedOperator;
 class InMemoryGpioChip;
 class ReplaySource;
+class SimulatedGigeCamera;
 
 struct BackendSpec {
   std::string role;      // "line_camera", "frame_camera", "trigger", "button", "status_led"
@@ -58,6 +59,13 @@ struct BackendContext {
   std::shared_ptr<SimulatedOperator> scene_operator;
   std::shared_ptr<InMemoryGpioChip> gpio;
   std::shared_ptr<ReplaySource> replay;
+  // Fault-injection handles of simulated hardware that the factory starts, shared by every copy
+  // of the context: make_line_scan_camera() leaves the simulated GigE camera here (line_camera
+  // `backend: aravis` + `simulated_camera: true`) and reuses it when the device is made again.
+  struct Simulated {
+    std::shared_ptr<SimulatedGigeCamera> line_camera;
+  };
+  std::shared_ptr<Simulated> simulated = std::make_shared<Simulated>();
 };
 
 // The backends this build has, e.g. {"aravis", "simulated", "replay"} for line cameras.

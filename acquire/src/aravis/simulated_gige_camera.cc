@@ -1,0 +1,302 @@
+#include "lscal/acquire/simulated_gige_camera.h"
+
+#include <net/if.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstring>
+#include <mutex>
+#include <thread>
+
+#include "lscal/acquire/in_memory_gpio.h"
+#include "lscal/acquire/scene_renderer.h"
+
+#ifdef LSCAL_WITH_ARAVIS
+#include <arv.h>
+#include <opencv2/core.hpp>
+#endif
+
+namespace lscal::acquire {
+
+Status SimulatedGigeCameraOptions::check() const {
+  if (address.rfind("127.", 0) != 0) {
+    return Error(ErrorCode::kInvalidArgument, "simulated GigE camera: address '" + address +
+                                                  "' is not a loopback address (use 127.0.0.1)");
+  }
+  if (serial.empty()) return Error(ErrorCode::kInvalidArgument, "simulated GigE camera: empty serial");
+  return Status::ok();
+}
+
+Status check_private_loopback_network(const std::string& who) {
+  const std::string how =
+      " (run it in a private network namespace: unshare -n sh -c 'ip link set lo up; exec <command>')";
+  struct if_nameindex* names = if_nameindex();
+  if (names == nullptr) return Error(ErrorCode::kUnavailable, who + ": cannot list the network interfaces" + how);
+  const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  std::string others;
+  bool loopback_up = false;
+  for (struct if_nameindex* n = names; n->if_index != 0 && n->if_name != nullptr; ++n) {
+    struct ifreq req {};
+    std::strncpy(req.ifr_name, n->if_name, IFNAMSIZ - 1);
+    const bool known = fd >= 0 && ioctl(fd, SIOCGIFFLAGS, &req) == 0;
+    if (known && (req.ifr_flags & IFF_LOOPBACK) != 0) {
+      loopback_up = loopback_up || (req.ifr_flags & IFF_UP) != 0;
+    } else {
+      others += (others.empty() ? "" : ", ") + std::string(n->if_name);
+    }
+  }
+  if (fd >= 0) ::close(fd);
+  if_freenameindex(names);
+  if (!others.empty()) {
+    return Error(ErrorCode::kUnavailable,
+                 who + ": refusing to start the fake GigE Vision camera: this network namespace has interfaces "
+                       "other than loopback (" + others + "), and the fake answers discovery broadcasts" + how);
+  }
+  if (!loopback_up) return Error(ErrorCode::kUnavailable, who + ": the loopback interface is down" + how);
+  return Status::ok();
+}
+
+#ifdef LSCAL_WITH_ARAVIS
+
+struct SimulatedGigeCamera::Impl {
+  SimulatedGigeCameraOptions options;
+  std::shared_ptr<SceneRenderer> renderer;
+  std::shared_ptr<SimulatedOperator> scene_operator;
+  std::shared_ptr<InMemoryGpioLine> trigger_line;
+  int listener_id = 0;
+
+  // Guards `fake`: unplug/replug against the Line0 worker. The fill callback runs on the fake's
+  // own thread and must not take it (the worker holds it while waiting for that thread).
+  mutable std::mutex mutex;
+  ArvGvFakeCamera* fake = nullptr;
+
+  std::atomic<uint64_t> rendered{0}, fired{0}, ignored{0};
+  mutable std::mutex error_mutex;
+  std::optional<Error> render_error;
+
+  // Line0 edges are handed from the GPIO listener (the trigger output's thread) to a worker.
+  std::mutex edge_mutex;
+  std::condition_variable edge_wake;
+  uint64_t pending_edges = 0;
+  bool stopping = false;
+  std::thread worker;
+
+  Status plug() {
+    std::lock_guard lock(mutex);
+    if (fake != nullptr) return Status::ok();
+    Status net = check_private_loopback_network("simulated GigE camera " + options.address);
+    if (!net) return net;
+    fake = arv_gv_fake_camera_new_full(options.address.c_str(), options.serial.c_str(),
+                                       options.genicam_file.empty() ? nullptr : options.genicam_file.c_str());
+    if (fake == nullptr || !arv_gv_fake_camera_is_running(fake)) {
+      g_clear_object(&fake);
+      return Error(ErrorCode::kUnavailable,
+                   "simulated GigE camera " + options.address +
+                       ": Aravis's fake camera did not start (is the address on an interface that is up, is "
+                       "port 3956 free" + std::string(options.genicam_file.empty() ? "" : ", is the GenICam file '" +
+                                                                                               options.genicam_file +
+                                                                                               "' readable") + "?)");
+    }
+    ArvFakeCamera* regs = arv_gv_fake_camera_get_fake_camera(fake);
+    arv_fake_camera_set_fill_pattern(regs, &Impl::fill, this);
+    // In trigger mode the fake checks its trigger register once per 1/trigger_frequency; the
+    // default 25 Hz would add up to 40 ms to every trigger.
+    arv_fake_camera_set_trigger_frequency(regs, 1000.0);
+    return Status::ok();
+  }
+
+  void unplug_locked() { g_clear_object(&fake); }  // joins the fake's thread, closes its sockets
+
+  static void fill(ArvBuffer* buffer, void* self, guint32 /*exposure_us*/, guint32 /*gain*/, ArvPixelFormat format) {
+    static_cast<Impl*>(self)->render_into(buffer, format);
+  }
+
+  void render_into(ArvBuffer* buffer, ArvPixelFormat format) {
+    // arv_buffer_get_data() reports size 0 inside the fill callback: bound writes by the geometry.
+    const int w = arv_buffer_get_image_width(buffer);
+    const int h = arv_buffer_get_image_height(buffer);
+    auto* data = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
+    const int bits = ARV_PIXEL_FORMAT_BIT_PER_PIXEL(format);
+    if (data == nullptr || w <= 0 || h <= 0 || (bits != 8 && bits != 16)) {
+      set_error(Error(ErrorCode::kInvalidArgument, "simulated GigE camera: cannot render pixel format 0x" +
+                                                       std::to_string(format) + " (" + std::to_string(bits) +
+                                                       " bits per pixel); use Mono8 or Mono16"));
+      return;
+    }
+    const int depth = bits == 8 ? CV_8U : CV_16U;
+    cv::Mat out(h, w, CV_MAKETYPE(depth, 1), data);  // the fake's buffer
+    out.setTo(0);
+    auto img = renderer->render_line(scene_operator->pose(), h);
+    if (!img) {
+      set_error(img.error().with_context("simulated GigE camera"));
+      return;
+    }
+    if (img->channels() != 1 || img->rows != h) {
+      set_error(Error(ErrorCode::kInternal, "simulated GigE camera: the renderer gave " + std::to_string(img->rows) +
+                                                " rows x " + std::to_string(img->channels()) + " channels for " +
+                                                std::to_string(h) + " lines"));
+      return;
+    }
+    // Columns beyond the rendered sensor stay black; an 8-bit render into Mono16 keeps its values,
+    // a 16-bit render into Mono8 keeps its high byte.
+    const int cols = std::min(w, img->cols);
+    const double scale = img->depth() == depth ? 1.0 : (depth == CV_8U ? 1.0 / 256.0 : 1.0);
+    (*img)(cv::Rect(0, 0, cols, h)).convertTo(out(cv::Rect(0, 0, cols, h)), depth, scale);
+    ++rendered;
+  }
+
+  void set_error(Error e) {
+    std::lock_guard lock(error_mutex);
+    render_error = std::move(e);
+  }
+
+  void on_edge() {
+    {
+      std::lock_guard lock(edge_mutex);
+      ++pending_edges;
+    }
+    edge_wake.notify_one();
+  }
+
+  void edge_loop() {
+    std::unique_lock edge_lock(edge_mutex);
+    while (true) {
+      edge_wake.wait(edge_lock, [this] { return stopping || pending_edges > 0; });
+      if (stopping) return;
+      --pending_edges;
+      edge_lock.unlock();
+      fire_line0();
+      edge_lock.lock();
+    }
+  }
+
+  // The electrical Line0 input the fake lacks: when the camera is set to TriggerMode=On,
+  // TriggerSource=Line0, one frame through the fake's software-trigger register (its source
+  // register is switched to Software for that frame and back: the host reads neither while
+  // streaming).
+  void fire_line0() {
+    std::lock_guard lock(mutex);
+    ArvFakeCamera* regs = fake != nullptr ? arv_gv_fake_camera_get_fake_camera(fake) : nullptr;
+    guint32 mode = 0, source = 0;
+    if (regs == nullptr || !arv_fake_camera_read_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_MODE, &mode) ||
+        !arv_fake_camera_read_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOURCE, &source) || mode != 1 ||
+        source != 0 || arv_fake_camera_get_acquisition_status(regs) == 0) {
+      ++ignored;
+      return;
+    }
+    arv_fake_camera_write_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOURCE, 1);
+    arv_fake_camera_write_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, 1);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    guint32 pending = 1;
+    while (arv_fake_camera_read_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, &pending) && pending != 0 &&
+           std::chrono::steady_clock::now() < deadline && !stopping_now())
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    arv_fake_camera_write_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOURCE, 0);
+    if (pending == 0) {
+      ++fired;
+    } else {
+      arv_fake_camera_write_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, 0);
+      ++ignored;  // the fake did not take it (acquisition stopped meanwhile)
+    }
+  }
+
+  bool stopping_now() {
+    std::lock_guard lock(edge_mutex);
+    return stopping;
+  }
+};
+
+Expected<std::shared_ptr<SimulatedGigeCamera>> SimulatedGigeCamera::start(const SimulatedGigeCameraOptions& options,
+                                                                          std::shared_ptr<SceneRenderer> renderer,
+                                                                          std::shared_ptr<SimulatedOperator> scene_operator,
+                                                                          std::shared_ptr<InMemoryGpioChip> gpio) {
+  if (Status s = options.check(); !s) return s.error();
+  if (!renderer || !scene_operator) {
+    return Error(ErrorCode::kInvalidArgument,
+                 "simulated GigE camera: needs a renderer and a simulated operator (BackendContext)");
+  }
+  auto impl = std::make_unique<Impl>();
+  impl->options = options;
+  impl->renderer = std::move(renderer);
+  impl->scene_operator = std::move(scene_operator);
+  if (Status s = impl->plug(); !s) return s.error();
+  Impl* raw = impl.get();
+  impl->worker = std::thread([raw] { raw->edge_loop(); });
+  if (gpio) {
+    impl->trigger_line = gpio->line(options.trigger_line);
+    impl->listener_id = impl->trigger_line->add_listener([raw](const GpioEdge& e) {
+      if (e.level) raw->on_edge();
+    });
+  }
+  return std::shared_ptr<SimulatedGigeCamera>(new SimulatedGigeCamera(std::move(impl)));
+}
+
+SimulatedGigeCamera::SimulatedGigeCamera(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+SimulatedGigeCamera::~SimulatedGigeCamera() {
+  if (impl_->trigger_line) impl_->trigger_line->remove_listener(impl_->listener_id);
+  {
+    std::lock_guard lock(impl_->edge_mutex);
+    impl_->stopping = true;
+  }
+  impl_->edge_wake.notify_all();
+  impl_->worker.join();
+  std::lock_guard lock(impl_->mutex);
+  impl_->unplug_locked();
+}
+
+const SimulatedGigeCameraOptions& SimulatedGigeCamera::options() const { return impl_->options; }
+
+Status SimulatedGigeCamera::unplug() {
+  std::lock_guard lock(impl_->mutex);
+  impl_->unplug_locked();
+  return Status::ok();
+}
+
+Status SimulatedGigeCamera::replug() { return impl_->plug(); }
+
+bool SimulatedGigeCamera::plugged() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->fake != nullptr;
+}
+
+uint64_t SimulatedGigeCamera::frames_rendered() const { return impl_->rendered; }
+uint64_t SimulatedGigeCamera::line_triggers_fired() const { return impl_->fired; }
+uint64_t SimulatedGigeCamera::line_triggers_ignored() const { return impl_->ignored; }
+
+std::optional<Error> SimulatedGigeCamera::last_render_error() const {
+  std::lock_guard lock(impl_->error_mutex);
+  return impl_->render_error;
+}
+
+#else  // !LSCAL_WITH_ARAVIS
+
+struct SimulatedGigeCamera::Impl {
+  SimulatedGigeCameraOptions options;
+};
+
+Expected<std::shared_ptr<SimulatedGigeCamera>> SimulatedGigeCamera::start(const SimulatedGigeCameraOptions&,
+                                                                          std::shared_ptr<SceneRenderer>,
+                                                                          std::shared_ptr<SimulatedOperator>,
+                                                                          std::shared_ptr<InMemoryGpioChip>) {
+  return Error(ErrorCode::kUnavailable,
+               "simulated GigE camera: this build has no Aravis backend (reconfigure with -DLSCAL_WITH_ARAVIS=ON)");
+}
+SimulatedGigeCamera::SimulatedGigeCamera(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+SimulatedGigeCamera::~SimulatedGigeCamera() = default;
+const SimulatedGigeCameraOptions& SimulatedGigeCamera::options() const { return impl_->options; }
+Status SimulatedGigeCamera::unplug() { return Status::ok(); }
+Status SimulatedGigeCamera::replug() { return start({}, nullptr, nullptr, nullptr).error(); }
+bool SimulatedGigeCamera::plugged() const { return false; }
+uint64_t SimulatedGigeCamera::frames_rendered() const { return 0; }
+uint64_t SimulatedGigeCamera::line_triggers_fired() const { return 0; }
+uint64_t SimulatedGigeCamera::line_triggers_ignored() const { return 0; }
+std::optional<Error> SimulatedGigeCamera::last_render_error() const { return std::nullopt; }
+
+#endif
+
+}  // namespace lscal::acquire

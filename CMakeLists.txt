@@ -26,7 +26,7 @@ include(GNUInstallDirs)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2.0 REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d imgcodecs)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d imgcodecs aruco)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 

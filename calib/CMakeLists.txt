@@ -1,5 +1,6 @@
-# lscal_calib: the calibration core. A pure library: Eigen, Ceres, OpenCV (core, calib3d) and
-# YAML/JSON readers only; nothing of hardware, daemons or systemd.
+# lscal_calib: the calibration core. A pure library: Eigen, Ceres, OpenCV (core, calib3d; aruco
+# from Debian's libopencv-contrib-dev for ChArUco boards) and YAML/JSON readers only; nothing of
+# hardware, daemons or systemd.
 add_library(lscal_calib
   src/calibrate.cc
   src/calibration_problem.cc
@@ -55,4 +56,7 @@ target_sources(lscal_calib PRIVATE
   src/report.cc
 )
 target_link_libraries(lscal_calib PUBLIC opencv_core PRIVATE opencv_imgcodecs)
+# ChArUco boards (calibrate-frame, the renderer): OpenCV contrib's aruco module, required (a
+# Debian 12 package, libopencv-contrib-dev, which libopencv-dev already depends on).
+target_link_libraries(lscal_calib PRIVATE opencv_aruco)
 set_property(SOURCE src/session.cc APPEND PROPERTY COMPILE_DEFINITIONS LSCAL_SOFTWARE_VERSION="${PROJECT_VERSION}")

@@ -32,6 +32,9 @@ add_executable(lscal_image_tests
   calib/image_bad_input_test.cc
 )
 target_link_libraries(lscal_image_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgproc opencv_imgcodecs lscal::compile_options)
+# calibrate-frame --charuco is also run as a command on rendered PNGs.
+target_compile_definitions(lscal_image_tests PRIVATE LSCAL_CLI_PATH="$<TARGET_FILE:lscal>")
+add_dependencies(lscal_image_tests lscal)
 gtest_discover_tests(lscal_image_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # Sessions, rig files, results, report, guidance and `lscal calibrate` (issue 4).

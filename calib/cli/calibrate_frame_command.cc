@@ -1,4 +1,4 @@
-// lscal calibrate-frame: Zhang's calibration of the frame camera from chessboard images.
+// lscal calibrate-frame: Zhang's calibration of the frame camera from chessboard or ChArUco images.
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
@@ -15,40 +15,82 @@ namespace lscal::cli {
 
 namespace {
 const char* kHelp = R"(usage: lscal calibrate-frame --board COLSxROWS --square M --out RIG.yaml IMAGE...
+       lscal calibrate-frame --charuco SQUARESXxSQUARESY --square M --marker M [--dictionary NAME]
+                             --out RIG.yaml IMAGE...
 
-Calibrates the frame camera (OpenCV: pinhole + k1 k2 p1 p2 [k3]) from chessboard images, prints
-the RMS, the per-view errors and the parameters' standard deviations, and writes the intrinsics as
-the frame_camera of the rig file RIG.yaml (created, or updated keeping everything else). Views with RMS above --max-view-rms are dropped and listed.
+Calibrates the frame camera (OpenCV: pinhole + k1 k2 p1 p2 [k3]) from chessboard or ChArUco images,
+prints the RMS, the per-view errors and the parameters' standard deviations, and writes the
+intrinsics as the frame_camera of the rig file RIG.yaml (created, or updated keeping everything
+else). Views with RMS above --max-view-rms are dropped and listed. A ChArUco board may be partly
+out of view or hidden: every identified corner counts.
 
 options:
-  --board CxR        inner corners per row x per column (e.g. 9x6)
-  --square M         square side, metres
-  --out FILE         YAML to write
-  --k3               also estimate k3
-  --max-view-rms PX  (default 2)
+  --board CxR         chessboard: inner corners per row x per column (e.g. 9x6)
+  --charuco SXxSY     ChArUco board (OpenCV 4.6 layout): squares per row x per column (e.g. 7x5)
+  --square M          square side, metres
+  --marker M          ChArUco marker side, metres
+  --dictionary NAME   ChArUco markers' dictionary (default DICT_5X5_100; DICT_4X4_50 ... DICT_7X7_1000,
+                      DICT_ARUCO_ORIGINAL, DICT_APRILTAG_16h5 ... 36h11)
+  --min-corners N     ChArUco: views with fewer identified corners are not used (default 8)
+  --out FILE          rig file to write
+  --line-sensor-pixels N  the line-scan sensor's pixel count, needed to create a new rig file
+  --k3                also estimate k3
+  --max-view-rms PX   (default 2)
 )";
 }  // namespace
 
 int run_calibrate_frame(const Argv& argv) {
-  auto args = Args::parse(argv, {"help", "k3"}, {"board", "square", "out", "max-view-rms"});
+  auto args = Args::parse(argv, {"help", "k3"},
+                          {"board", "charuco", "square", "marker", "dictionary", "min-corners", "out", "max-view-rms",
+                           "line-sensor-pixels"});
   if (!args) return report_error("calibrate-frame", args.error());
   if (args->flag("help")) {
     std::cout << kHelp;
     return kExitOk;
   }
   FrameCalibrationOptions o;
-  const std::string board = args->get_or("board", "");
-  if (std::sscanf(board.c_str(), "%dx%d", &o.target.inner_cols, &o.target.inner_rows) != 2)
-    return report_error("calibrate-frame", Error(ErrorCode::kInvalidArgument, "--board COLSxROWS is required, e.g. 9x6"));
+  auto bad = [](const std::string& what) {
+    return report_error("calibrate-frame", Error(ErrorCode::kInvalidArgument, what));
+  };
+  const auto board = args->get("board"), charuco = args->get("charuco");
+  if (board.has_value() == charuco.has_value())
+    return bad("give one of --board COLSxROWS (chessboard inner corners, e.g. 9x6) or --charuco SXxSY (ChArUco squares, e.g. 7x5)");
   auto square = args->number("square", 0.0);
   auto max_rms = args->number("max-view-rms", o.max_view_rms_px);
   if (!square) return report_error("calibrate-frame", square.error());
   if (!max_rms) return report_error("calibrate-frame", max_rms.error());
-  o.target.square = *square;
+  char tail = 0;
+  if (board) {
+    if (std::sscanf(board->c_str(), "%dx%d%c", &o.target.inner_cols, &o.target.inner_rows, &tail) != 2)
+      return bad("--board " + *board + ": COLSxROWS expected, e.g. 9x6");
+    o.target.square = *square;
+  } else {
+    o.kind = FrameTargetKind::kCharuco;
+    if (std::sscanf(charuco->c_str(), "%dx%d%c", &o.charuco.squares_x, &o.charuco.squares_y, &tail) != 2)
+      return bad("--charuco " + *charuco + ": SQUARESXxSQUARESY expected, e.g. 7x5");
+    auto marker = args->number("marker", 0.0);
+    auto min_corners = args->integer("min-corners", o.min_charuco_corners);
+    if (!marker) return report_error("calibrate-frame", marker.error());
+    if (!min_corners) return report_error("calibrate-frame", min_corners.error());
+    if (!args->get("marker")) return bad("--marker M (the ChArUco marker side, metres) is required with --charuco");
+    o.charuco.square = *square;
+    o.charuco.marker = *marker;
+    o.charuco.dictionary = args->get_or("dictionary", o.charuco.dictionary);
+    o.min_charuco_corners = *min_corners;
+  }
+  if (board && (args->get("marker") || args->get("dictionary") || args->get("min-corners")))
+    return bad("--marker, --dictionary and --min-corners are for ChArUco boards (--charuco), not --board");
   o.max_view_rms_px = *max_rms;
+  if (Status s = o.check(); !s) return report_error("calibrate-frame", s.error());
   o.fix_k3 = !args->flag("k3");
   const auto out = args->get("out");
   if (!out) return report_error("calibrate-frame", Error(ErrorCode::kInvalidArgument, "--out FILE is required"));
+  // A new rig file must be complete (docs/session-format.md): it needs the line sensor's size.
+  auto sensor_pixels = args->integer("line-sensor-pixels", 0);
+  if (!sensor_pixels) return report_error("calibrate-frame", sensor_pixels.error());
+  if (!std::filesystem::exists(*out) && *sensor_pixels <= 0)
+    return bad(*out + " does not exist: give --line-sensor-pixels N (the line-scan sensor's pixel count) to create it, "
+               "or --out an existing rig file");
   std::vector<cv::Mat> images;
   std::vector<std::string> ids;
   for (const auto& path : args->positional()) {
@@ -64,10 +106,13 @@ int run_calibrate_frame(const Argv& argv) {
   static const char* kNames[] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
   for (int i = 0; i < 9; ++i) std::printf("  %-3s %14.6f  +- %.6f\n", kNames[i], c.params[i], result->stddev[i]);
   for (const auto& v : result->views)
-    std::printf("  %s: %s\n", v.id.c_str(), v.used ? ("RMS " + std::to_string(v.rms_px) + " px").c_str() : ("not used: " + v.rejection).c_str());
+    std::printf("  %s: %s\n", v.id.c_str(),
+                v.used ? ("RMS " + std::to_string(v.rms_px) + " px over " + std::to_string(v.points) + " corners").c_str()
+                       : ("not used: " + v.rejection).c_str());
   // Into the rig file: an existing one keeps everything but its frame camera.
   RigFile rig;
   rig.rig_id = "rig";
+  rig.line_sensor_pixels = *sensor_pixels;
   if (std::filesystem::exists(*out)) {
     auto existing = load_rig_file(*out);
     if (!existing) return report_error("calibrate-frame", existing.error().with_context("not overwriting"));

@@ -1,18 +1,177 @@
 #include "lscal/calib/frame_calibration.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <sstream>
 
+#include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <yaml-cpp/yaml.h>
 
+#include "charuco_layout.h"
 #include "lscal/calib/image_io.h"
 
 namespace lscal {
+
+namespace {
+
+struct NamedDictionary {
+  const char* name;
+  cv::aruco::PREDEFINED_DICTIONARY_NAME id;
+  int size;  // markers in the dictionary
+};
+constexpr NamedDictionary kDictionaries[] = {
+    {"DICT_4X4_50", cv::aruco::DICT_4X4_50, 50},       {"DICT_4X4_100", cv::aruco::DICT_4X4_100, 100},
+    {"DICT_4X4_250", cv::aruco::DICT_4X4_250, 250},    {"DICT_4X4_1000", cv::aruco::DICT_4X4_1000, 1000},
+    {"DICT_5X5_50", cv::aruco::DICT_5X5_50, 50},       {"DICT_5X5_100", cv::aruco::DICT_5X5_100, 100},
+    {"DICT_5X5_250", cv::aruco::DICT_5X5_250, 250},    {"DICT_5X5_1000", cv::aruco::DICT_5X5_1000, 1000},
+    {"DICT_6X6_50", cv::aruco::DICT_6X6_50, 50},       {"DICT_6X6_100", cv::aruco::DICT_6X6_100, 100},
+    {"DICT_6X6_250", cv::aruco::DICT_6X6_250, 250},    {"DICT_6X6_1000", cv::aruco::DICT_6X6_1000, 1000},
+    {"DICT_7X7_50", cv::aruco::DICT_7X7_50, 50},       {"DICT_7X7_100", cv::aruco::DICT_7X7_100, 100},
+    {"DICT_7X7_250", cv::aruco::DICT_7X7_250, 250},    {"DICT_7X7_1000", cv::aruco::DICT_7X7_1000, 1000},
+    {"DICT_ARUCO_ORIGINAL", cv::aruco::DICT_ARUCO_ORIGINAL, 1024},
+    {"DICT_APRILTAG_16h5", cv::aruco::DICT_APRILTAG_16h5, 30},
+    {"DICT_APRILTAG_25h9", cv::aruco::DICT_APRILTAG_25h9, 35},
+    {"DICT_APRILTAG_36h10", cv::aruco::DICT_APRILTAG_36h10, 2320},
+    {"DICT_APRILTAG_36h11", cv::aruco::DICT_APRILTAG_36h11, 587},
+};
+
+const NamedDictionary* find_dictionary(const std::string& name) {
+  std::string want;
+  for (char c : name) want += static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  if (want.rfind("DICT_", 0) != 0) want = "DICT_" + want;
+  for (const auto& d : kDictionaries) {
+    std::string n;
+    for (const char* c = d.name; *c; ++c) n += static_cast<char>(std::toupper(static_cast<unsigned char>(*c)));
+    if (n == want) return &d;
+  }
+  return nullptr;
+}
+
+cv::Ptr<cv::aruco::CharucoBoard> make_board(const CharucoTarget& t) {
+  return cv::aruco::CharucoBoard::create(t.squares_x, t.squares_y, static_cast<float>(t.square),
+                                         static_cast<float>(t.marker),
+                                         cv::aruco::getPredefinedDictionary(find_dictionary(t.dictionary)->id));
+}
+
+// The detectors want 8 bits: 16-bit data are scaled by their maximum.
+cv::Mat to_gray8(const cv::Mat& image) {
+  if (image.depth() != CV_16U) return image;
+  double mx = 0;
+  cv::minMaxLoc(image, nullptr, &mx);
+  cv::Mat gray8;
+  image.convertTo(gray8, CV_8U, mx > 0 ? 255.0 / mx : 1.0);
+  return gray8;
+}
+
+}  // namespace
+
+std::vector<std::string> charuco_dictionary_names() {
+  std::vector<std::string> names;
+  for (const auto& d : kDictionaries) names.emplace_back(d.name);
+  return names;
+}
+
+Status CharucoTarget::check() const {
+  if (squares_x < 3 || squares_y < 3 || squares_x > 100 || squares_y > 100)
+    return Error(ErrorCode::kInvalidArgument, "charuco: squares must be 3..100 per side (got " + std::to_string(squares_x) +
+                                                  " x " + std::to_string(squares_y) + ")");
+  if (!(square > 0 && square < 1)) return Error(ErrorCode::kInvalidArgument, "charuco: square must be in (0, 1) m");
+  if (!(marker > 0.3 * square && marker < square))
+    return Error(ErrorCode::kInvalidArgument, "charuco: marker must be between 0.3 and 1 square (got " +
+                                                  std::to_string(marker) + " m for squares of " + std::to_string(square) + " m)");
+  const NamedDictionary* d = find_dictionary(dictionary);
+  if (!d) {
+    std::string all;
+    for (const auto& n : charuco_dictionary_names()) all += (all.empty() ? "" : ", ") + n;
+    return Error(ErrorCode::kInvalidArgument, "charuco: unknown dictionary '" + dictionary + "' (one of " + all + ")");
+  }
+  const int markers = (squares_x * squares_y) / 2;
+  if (markers > d->size)
+    return Error(ErrorCode::kInvalidArgument, "charuco: a " + std::to_string(squares_x) + " x " + std::to_string(squares_y) +
+                                                  " board needs " + std::to_string(markers) + " markers, " + d->name +
+                                                  " has " + std::to_string(d->size));
+  return Status::ok();
+}
+
+std::vector<Eigen::Vector3d> CharucoTarget::object_points() const {
+  std::vector<Eigen::Vector3d> pts;
+  for (int r = 0; r < corners_y(); ++r)
+    for (int c = 0; c < corners_x(); ++c) pts.emplace_back((c + 1) * square, (r + 1) * square, 0.0);
+  return pts;
+}
+
+namespace internal {
+
+Expected<CharucoLayout> charuco_layout(const CharucoTarget& t) {
+  if (Status s = t.check(); !s) return s.error();
+  const auto board = make_board(t);
+  const auto& dict = board->dictionary;
+  CharucoLayout out;
+  out.white.assign(static_cast<size_t>(t.squares_x * t.squares_y), 0);
+  for (size_t k = 0; k < board->objPoints.size(); ++k) {
+    const auto& c = board->objPoints[k];
+    CharucoLayout::Marker m;
+    m.id = board->ids[k];
+    m.origin = Eigen::Vector2d(c[0].x, c[0].y);
+    m.side = c[1].x - c[0].x;
+    // The 4.6 layout: corners clockwise from the top left in a y-down frame, axis-aligned.
+    if (!(c.size() == 4 && m.side > 0 && std::abs((c[3].y - c[0].y) - m.side) < 1e-6 && std::abs(c[3].x - c[0].x) < 1e-6))
+      return Error(ErrorCode::kInternal, "charuco: unexpected marker layout from this OpenCV version");
+    m.cells = dict->markerSize + 2;
+    const cv::Mat bits = cv::aruco::Dictionary::getBitsFromByteList(dict->bytesList.rowRange(m.id, m.id + 1), dict->markerSize);
+    m.black.assign(static_cast<size_t>(m.cells * m.cells), 1);
+    for (int r = 0; r < dict->markerSize; ++r)
+      for (int q = 0; q < dict->markerSize; ++q)
+        m.black[static_cast<size_t>((r + 1) * m.cells + q + 1)] = bits.at<uint8_t>(r, q) ? 0 : 1;
+    const int sx = static_cast<int>(std::floor((m.origin.x() + 0.5 * m.side) / t.square));
+    const int sy = static_cast<int>(std::floor((m.origin.y() + 0.5 * m.side) / t.square));
+    out.white[static_cast<size_t>(sy * t.squares_x + sx)] = 1;
+    out.markers.push_back(std::move(m));
+  }
+  return out;
+}
+
+}  // namespace internal
+
+Expected<CharucoDetection> detect_charuco(const cv::Mat& image, const CharucoTarget& target) {
+  if (Status s = target.check(); !s) return s.error();
+  if (Status s = check_gray_image(image, "ChArUco image"); !s) return s.error();
+  const cv::Mat gray8 = to_gray8(image);
+  const auto board = make_board(target);
+  CharucoDetection out;
+  try {
+    std::vector<std::vector<cv::Point2f>> marker_corners, rejected;
+    std::vector<int> marker_ids;
+    const auto params = cv::aruco::DetectorParameters::create();
+    cv::aruco::detectMarkers(gray8, board->dictionary, marker_corners, marker_ids, params, rejected);
+    // Markers the first pass missed, looked for where the board says they are.
+    if (!marker_ids.empty())
+      cv::aruco::refineDetectedMarkers(gray8, board, marker_corners, marker_ids, rejected);
+    out.markers = static_cast<int>(marker_ids.size());
+    if (marker_ids.empty())
+      return Error(ErrorCode::kNotFound, "no marker of the ChArUco board's dictionary (" + target.dictionary + ") found");
+    // Without camera parameters: each corner from the local homography of its neighbouring
+    // markers, then cornerSubPix.
+    std::vector<cv::Point2f> corners;
+    std::vector<int> ids;
+    cv::aruco::interpolateCornersCharuco(marker_corners, marker_ids, gray8, board, corners, ids);
+    // OpenCV 4.6's interpolateCornersCharuco puts pixel centres at (0.5, 0.5) (opencv_contrib
+    // PR 3024); lscal, cornerSubPix, findChessboardCorners and projectPoints put them at (0, 0).
+    // Measured on rendered boards: a (+0.50, +0.50) px bias without this shift (docs/measurement.md).
+    for (size_t i = 0; i < ids.size(); ++i) {
+      out.ids.push_back(ids[i]);
+      out.pixels.emplace_back(corners[i].x - 0.5, corners[i].y - 0.5);
+    }
+  } catch (const cv::Exception& e) {
+    return Error(ErrorCode::kInternal, std::string("ChArUco detection failed: ") + e.what());
+  }
+  return out;
+}
 
 Status ChessboardTarget::check() const {
   if (inner_cols < 3 || inner_rows < 3 || inner_cols > 100 || inner_rows > 100)
@@ -33,7 +192,13 @@ std::vector<Eigen::Vector3d> ChessboardTarget::object_points() const {
 }
 
 Status FrameCalibrationOptions::check() const {
-  if (Status s = target.check(); !s) return s;
+  if (kind == FrameTargetKind::kChessboard) {
+    if (Status s = target.check(); !s) return s;
+  } else {
+    if (Status s = charuco.check(); !s) return s;
+    if (min_charuco_corners < 6)
+      return Error(ErrorCode::kInvalidArgument, "frame calibration: min_charuco_corners must be >= 6");
+  }
   if (min_views < 3) return Error(ErrorCode::kInvalidArgument, "frame calibration: min_views must be >= 3");
   if (!(max_view_rms_px > 0)) return Error(ErrorCode::kInvalidArgument, "frame calibration: max_view_rms_px must be > 0");
   return Status::ok();
@@ -42,14 +207,7 @@ Status FrameCalibrationOptions::check() const {
 Expected<std::vector<Eigen::Vector2d>> detect_chessboard(const cv::Mat& image, const ChessboardTarget& target) {
   if (Status s = target.check(); !s) return s.error();
   if (Status s = check_gray_image(image, "chessboard image"); !s) return s.error();
-  cv::Mat gray8;
-  if (image.depth() == CV_16U) {
-    double mx = 0;
-    cv::minMaxLoc(image, nullptr, &mx);
-    image.convertTo(gray8, CV_8U, mx > 0 ? 255.0 / mx : 1.0);
-  } else {
-    gray8 = image;
-  }
+  const cv::Mat gray8 = to_gray8(image);
   const cv::Size size(target.inner_cols, target.inner_rows);
   std::vector<cv::Point2f> corners;
   bool found = false;
@@ -93,7 +251,9 @@ Expected<FrameCalibrationResult> calibrate_frame_camera(const std::vector<cv::Ma
   std::vector<std::vector<cv::Point3f>> object;
   std::vector<std::vector<cv::Point2f>> image_points;
   std::vector<size_t> view_of;
-  const auto obj = o.target.object_points();
+  const auto obj = o.kind == FrameTargetKind::kChessboard ? o.target.object_points() : o.charuco.object_points();
+  const auto charuco_board = o.kind == FrameTargetKind::kCharuco ? make_board(o.charuco) : nullptr;
+  const char* target_name = o.kind == FrameTargetKind::kChessboard ? "chessboard" : "ChArUco board";
   for (size_t i = 0; i < images.size(); ++i) {
     FrameCalibrationViewReport report;
     report.id = ids[i];
@@ -109,18 +269,43 @@ Expected<FrameCalibrationResult> calibrate_frame_camera(const std::vector<cv::Ma
       result.views.push_back(report);
       continue;
     }
-    auto corners = detect_chessboard(images[i], o.target);
-    if (!corners) {
-      report.rejection = corners.error().message;
-      result.views.push_back(report);
-      continue;
-    }
     std::vector<cv::Point3f> ob;
     std::vector<cv::Point2f> im;
-    for (size_t k = 0; k < obj.size(); ++k) {
-      ob.emplace_back(static_cast<float>(obj[k].x()), static_cast<float>(obj[k].y()), 0.0f);
-      im.emplace_back(static_cast<float>((*corners)[k].x()), static_cast<float>((*corners)[k].y()));
+    auto add = [&](const Eigen::Vector3d& X, const Eigen::Vector2d& x) {
+      ob.emplace_back(static_cast<float>(X.x()), static_cast<float>(X.y()), 0.0f);
+      im.emplace_back(static_cast<float>(x.x()), static_cast<float>(x.y()));
+    };
+    if (o.kind == FrameTargetKind::kChessboard) {
+      auto corners = detect_chessboard(images[i], o.target);
+      if (!corners) {
+        report.rejection = corners.error().message;
+        result.views.push_back(report);
+        continue;
+      }
+      for (size_t k = 0; k < obj.size(); ++k) add(obj[k], (*corners)[k]);
+    } else {
+      auto found = detect_charuco(images[i], o.charuco);
+      if (!found) {
+        report.rejection = found.error().message;
+        result.views.push_back(report);
+        continue;
+      }
+      report.points = static_cast<int>(found->ids.size());
+      if (report.points < o.min_charuco_corners) {
+        report.rejection = std::to_string(report.points) + " ChArUco corners identified (" + std::to_string(found->markers) +
+                           " markers), at least " + std::to_string(o.min_charuco_corners) + " needed";
+        result.views.push_back(report);
+        continue;
+      }
+      // Corners on one line (a single row of the board) leave the homography undetermined.
+      if (cv::aruco::testCharucoCornersCollinear(charuco_board, found->ids)) {
+        report.rejection = "the identified ChArUco corners are collinear";
+        result.views.push_back(report);
+        continue;
+      }
+      for (size_t k = 0; k < found->ids.size(); ++k) add(obj[static_cast<size_t>(found->ids[k])], found->pixels[k]);
     }
+    report.points = static_cast<int>(ob.size());
     object.push_back(ob);
     image_points.push_back(im);
     view_of.push_back(result.views.size());
@@ -128,7 +313,7 @@ Expected<FrameCalibrationResult> calibrate_frame_camera(const std::vector<cv::Ma
     result.views.push_back(report);
   }
   if (static_cast<int>(object.size()) < o.min_views)
-    return Error(ErrorCode::kDegenerate, "frame calibration: the chessboard was found in " + std::to_string(object.size()) +
+    return Error(ErrorCode::kDegenerate, "frame calibration: the " + std::string(target_name) + " was found in " + std::to_string(object.size()) +
                                              " image(s), at least " + std::to_string(o.min_views) + " are needed");
 
   int flags = 0;

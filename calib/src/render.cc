@@ -7,6 +7,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "charuco_layout.h"
 #include "lscal/calib/frame_calibration.h"
 
 namespace lscal {
@@ -59,6 +60,23 @@ Shade board_shade(const ChessboardTarget& b, double X, double Y) {
   return ((c + r) % 2 + 2) % 2 == 0 ? kBlack : kWhite;
 }
 
+// A ChArUco board on a white sheet with a one-square border: black squares, and in each white
+// square a marker's black cells.
+Shade charuco_shade(const CharucoTarget& b, const internal::CharucoLayout& layout, double X, double Y) {
+  const double q = b.square;
+  if (X < -q || Y < -q || X > (b.squares_x + 1) * q || Y > (b.squares_y + 1) * q) return kBackground;
+  if (X < 0 || Y < 0 || X >= b.squares_x * q || Y >= b.squares_y * q) return kWhite;
+  const int c = static_cast<int>(std::floor(X / q)), r = static_cast<int>(std::floor(Y / q));
+  if (!layout.white[static_cast<size_t>(r * b.squares_x + c)]) return kBlack;
+  for (const auto& m : layout.markers) {
+    const double u = (X - m.origin.x()) / m.side, v = (Y - m.origin.y()) / m.side;
+    if (u < 0 || v < 0 || u >= 1 || v >= 1) continue;
+    const int i = std::min(static_cast<int>(u * m.cells), m.cells - 1), j = std::min(static_cast<int>(v * m.cells), m.cells - 1);
+    return m.black[static_cast<size_t>(j * m.cells + i)] ? kBlack : kWhite;
+  }
+  return kWhite;
+}
+
 // The same targets as convex polygons, for the exact area of a pixel's footprint that each covers.
 using Polygon = std::vector<Eigen::Vector2d>;
 struct PlanarTarget {
@@ -89,6 +107,32 @@ PlanarTarget board_target(const ChessboardTarget& b) {
   for (int r = -1; r < b.inner_rows; ++r)
     for (int c = -1; c < b.inner_cols; ++c)
       if (((c + r) % 2 + 2) % 2 == 0) t.black.push_back(rectangle(c * q, r * q, (c + 1) * q, (r + 1) * q));
+  return t;
+}
+
+PlanarTarget charuco_target(const CharucoTarget& b, const internal::CharucoLayout& layout) {
+  PlanarTarget t;
+  const double q = b.square;
+  t.sheet = rectangle(-q, -q, (b.squares_x + 1) * q, (b.squares_y + 1) * q);
+  for (int r = 0; r < b.squares_y; ++r)
+    for (int c = 0; c < b.squares_x; ++c)
+      if (!layout.white[static_cast<size_t>(r * b.squares_x + c)]) t.black.push_back(rectangle(c * q, r * q, (c + 1) * q, (r + 1) * q));
+  // Each row of marker cells as runs of black cells: fewer polygons to clip against.
+  for (const auto& m : layout.markers) {
+    const double cell = m.side / m.cells;
+    for (int j = 0; j < m.cells; ++j)
+      for (int i = 0; i < m.cells;) {
+        if (!m.black[static_cast<size_t>(j * m.cells + i)]) {
+          ++i;
+          continue;
+        }
+        int e = i;
+        while (e < m.cells && m.black[static_cast<size_t>(j * m.cells + e)]) ++e;
+        t.black.push_back(rectangle(m.origin.x() + i * cell, m.origin.y() + j * cell, m.origin.x() + e * cell,
+                                    m.origin.y() + (j + 1) * cell));
+        i = e;
+      }
+  }
   return t;
 }
 
@@ -425,6 +469,38 @@ Expected<RenderedFrame> render_chessboard(const FrameCamera& camera, const Chess
     obs.pixel = camera.project(frame_from_board * pts[i]);
     obs.covariance.setZero();
     out.truth.push_back(obs);
+  }
+  return out;
+}
+
+Expected<RenderedCharuco> render_charuco(const FrameCamera& camera, const CharucoTarget& board,
+                                        const Rigid3d& frame_from_board, const RenderOptions& options) {
+  auto layout = internal::charuco_layout(board);
+  if (!layout) return layout.error();
+  auto img = render_planar(camera, frame_from_board, options,
+                           [&board, &l = *layout](double X, double Y) { return charuco_shade(board, l, X, Y); },
+                           charuco_target(board, *layout));
+  if (!img) return img.error();
+  RenderedCharuco out;
+  out.image = std::move(*img);
+  const auto pts = board.object_points();
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const Eigen::Vector3d x = frame_from_board * pts[i];
+    if (x.z() <= 0) continue;
+    MarkerObservation obs;
+    obs.id = static_cast<int>(i);
+    obs.pixel = camera.project(x);
+    obs.covariance.setZero();
+    // Only corners that land on the sensor are truth a detector can find.
+    if (obs.pixel.x() < -0.5 || obs.pixel.y() < -0.5 || obs.pixel.x() > camera.width - 0.5 || obs.pixel.y() > camera.height - 0.5)
+      continue;
+    out.truth.push_back(obs);
+  }
+  for (const auto& m : layout->markers) {
+    const Eigen::Vector3d c = frame_from_board * Eigen::Vector3d(m.origin.x() + 0.5 * m.side, m.origin.y() + 0.5 * m.side, 0);
+    if (c.z() <= 0) continue;
+    const Eigen::Vector2d p = camera.project(c);
+    if (p.x() >= 0 && p.y() >= 0 && p.x() <= camera.width - 1 && p.y() <= camera.height - 1) ++out.markers_in_view;
   }
   return out;
 }

@@ -83,4 +83,16 @@ struct ChessboardTarget;
 Expected<RenderedFrame> render_chessboard(const FrameCamera& camera, const ChessboardTarget& board,
                                           const Rigid3d& frame_from_board, const RenderOptions& options = {});
 
+// A ChArUco board (OpenCV's 4.6 layout, frame_calibration.h) on a white sheet with a one-square
+// white border. Truth: the corners (id = CharucoTarget corner id) whose pixels lie on the sensor;
+// the board may be partly out of view.
+struct CharucoTarget;
+struct RenderedCharuco {
+  cv::Mat image;
+  std::vector<MarkerObservation> truth;
+  int markers_in_view = 0;  // markers whose centre is on the sensor
+};
+Expected<RenderedCharuco> render_charuco(const FrameCamera& camera, const CharucoTarget& board,
+                                         const Rigid3d& frame_from_board, const RenderOptions& options = {});
+
 }  // namespace lscal

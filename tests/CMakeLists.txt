@@ -59,6 +59,8 @@ add_dependencies(lscal_session_tests lscal)
 add_executable(lscal_make_replay_sessions support/make_replay_sessions.cc support/replay_sessions.cc support/session_support.cc)
 target_link_libraries(lscal_make_replay_sessions PRIVATE lscal_test_support yaml-cpp lscal::compile_options)
 target_sources(lscal_session_tests PRIVATE calib/replay_test.cc)
+# Corrupted pose files in a copy of a replay session (issue 7): named, left out, the rest calibrated.
+target_sources(lscal_session_tests PRIVATE calib/corrupt_session_test.cc)
 target_link_libraries(lscal_session_tests PRIVATE yaml-cpp)
 
 # acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.

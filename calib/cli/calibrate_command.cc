@@ -90,11 +90,18 @@ int run_calibrate(const Argv& argv) {
   for (const Status& s : {options.check(), rejection.check(), quality.check(), guidance.check()})
     if (!s) return report_error("calibrate", s.error());
 
-  auto session = load_session(args->positional()[0]);
+  // A damaged pose (journal line, image) is named and left out; the rest is calibrated.
+  auto session = load_session(args->positional()[0], SessionLoadOptions{.check_images = true, .skip_bad_poses = true});
   if (!session) return report_error("calibrate", session.error());
   for (const auto& w : session->warnings) std::cerr << "lscal calibrate: warning: " << w << "\n";
+  for (const auto& b : session->bad_poses)
+    std::cerr << "lscal calibrate: warning: pose " << (b.id.empty() ? "at " + b.where : "'" + b.id + "'")
+              << " left out: " << b.reason << "\n";
   if (session->poses.empty())
-    return report_error("calibrate", Error(ErrorCode::kInvalidArgument, session->directory.string() + ": the session has no poses"));
+    return report_error("calibrate", Error(ErrorCode::kInvalidArgument,
+                                           session->directory.string() + ": the session has no " +
+                                               (session->bad_poses.empty() ? "poses" : "usable poses (" +
+                                                   std::to_string(session->bad_poses.size()) + " damaged, listed above)")));
 
   // Detections: from the cache, or measured and cached.
   PoseMeasurementSettings measurement;
@@ -109,17 +116,24 @@ int run_calibrate(const Argv& argv) {
       ++counts.cached;
     } else {
       auto m = measure_pose(*session, pose, measurement);
-      if (!m) return report_error("calibrate", m.error());
-      d = *m;
       ++counts.measured;
-      if (Status s = store_cached_detections(*session, *d); !s) return report_error("calibrate", s.error());
+      if (m) {
+        d = *m;
+        if (Status s = store_cached_detections(*session, *d); !s) return report_error("calibrate", s.error());
+      } else {
+        // The files changed or became unreadable since the session was loaded: that pose only.
+        d = CachedDetections{};
+        d->pose_id = pose.id;
+        d->failure = m.error().message;
+      }
     }
     if (!d->failure.empty()) ++counts.failed;
     detections.push_back(*d);
   }
   if (!quiet)
-    std::printf("%s: %zu poses (%d detections from the cache, %d measured, %d failed detection)\n",
-                session->directory.string().c_str(), session->poses.size(), counts.cached, counts.measured, counts.failed);
+    std::printf("%s: %zu poses (%d detections from the cache, %d measured, %d failed detection, %zu damaged and left out)\n",
+                session->directory.string().c_str(), session->poses.size() + session->bad_poses.size(), counts.cached,
+                counts.measured, counts.failed, session->bad_poses.size());
 
   CalibrationInput input;
   input.pattern = session->pattern;
@@ -127,6 +141,11 @@ int run_calibrate(const Argv& argv) {
   input.line_sensor_pixels = session->rig.line_sensor_pixels;
   std::vector<RejectedView> measurement_rejections;
   std::vector<ReportPose> report_poses;
+  for (const auto& b : session->bad_poses) {
+    const std::string id = b.id.empty() ? "(" + b.where + ")" : b.id;
+    // In result.json/yaml and the report's table of rejected views (stage "session").
+    measurement_rejections.push_back({id, "session", "damaged pose left out: " + b.reason, 0.0, 0, 0.0});
+  }
   for (const auto& d : detections) {
     report_poses.push_back({d.pose_id, d.line_profile, d.edges, d.failure});
     if (!d.failure.empty()) {
@@ -141,7 +160,7 @@ int run_calibrate(const Argv& argv) {
   if (result.session.empty()) result.session = session->directory.parent_path().filename().string();
   result.rig_id = session->manifest.rig_id;
   result.software_version = software_version();
-  result.num_poses = static_cast<int>(session->poses.size());
+  result.num_poses = static_cast<int>(session->poses.size() + session->bad_poses.size());
   {
     const std::time_t t = std::time(nullptr);
     std::tm tm{};

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <ctime>
 #include <fstream>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -386,6 +387,18 @@ Expected<cv::Mat> read_pose_image(const Session& session, const PoseRecord& pose
   return image;
 }
 
+namespace {
+
+// The pose id of a journal line too damaged to parse, when it can still be read, so that the
+// operator is told which pose was lost; "" when not.
+std::string guess_pose_id(const std::string& line) {
+  static const std::regex kId(R"re("pose_id"\s*:\s*"([A-Za-z0-9_-]{1,64})")re");
+  std::smatch m;
+  return std::regex_search(line, m, kId) ? m[1].str() : std::string();
+}
+
+}  // namespace
+
 Expected<Session> load_session(const fs::path& directory, const SessionLoadOptions& options) {
   std::error_code ec;
   if (!fs::is_directory(directory, ec))
@@ -419,6 +432,12 @@ Expected<Session> load_session(const fs::path& directory, const SessionLoadOptio
                                "that pose was not completed and is ignored");
   std::set<std::string> ids;
   std::set<std::string> files;
+  // One pose's fault: fatal, or (skip_bad_poses) that pose left out and named.
+  auto fault = [&](const std::string& id, const std::string& where, const Error& e) -> std::optional<Error> {
+    if (!options.skip_bad_poses) return e;
+    session.bad_poses.push_back({id, where, e.message});
+    return std::nullopt;
+  };
   for (size_t i = 0; i < journal.lines.size(); ++i) {
     const std::string where = journal_path.string() + " line " + std::to_string(i + 1);
     if (journal.lines[i].empty()) continue;
@@ -426,28 +445,57 @@ Expected<Session> load_session(const fs::path& directory, const SessionLoadOptio
     try {
       j = json::parse(journal.lines[i]);
     } catch (const json::parse_error& e) {
-      return Error(ErrorCode::kParse, where + ": not valid JSON: " + e.what());
+      if (auto err = fault(guess_pose_id(journal.lines[i]), where, Error(ErrorCode::kParse, where + ": not valid JSON: " + e.what())))
+        return *err;
+      continue;
     }
     auto pose = pose_from_json(j, where);
-    if (!pose) return pose.error();
-    if (!ids.insert(pose->id).second)
-      return Error(ErrorCode::kInvalidArgument, where + ": field 'pose_id': '" + pose->id +
-                                                    "' is used by an earlier pose; pose ids must be unique");
-    for (const std::string& f : {pose->frame_image, pose->line_image}) {
-      if (!files.insert(f).second)
-        return Error(ErrorCode::kInvalidArgument, where + ": image file '" + f + "' is used by an earlier pose");
-      if (!fs::is_regular_file(session.path_of(f), ec))
-        return Error(ErrorCode::kNotFound, session.path_of(f).string() + ": missing (named by " + where + ")");
+    if (!pose) {
+      if (auto err = fault(guess_pose_id(journal.lines[i]), where, pose.error())) return *err;
+      continue;
     }
+    if (ids.count(pose->id)) {
+      if (auto err = fault(pose->id, where, Error(ErrorCode::kInvalidArgument, where + ": field 'pose_id': '" + pose->id +
+                                                                            "' is used by an earlier pose; pose ids must be unique")))
+        return *err;
+      continue;
+    }
+    std::optional<Error> bad_file;
+    for (const std::string& f : {pose->frame_image, pose->line_image}) {
+      if (files.count(f)) {
+        bad_file = Error(ErrorCode::kInvalidArgument, where + ": image file '" + f + "' is used by an earlier pose");
+      } else if (!fs::is_regular_file(session.path_of(f), ec)) {
+        bad_file = Error(ErrorCode::kNotFound, session.path_of(f).string() + ": missing (named by " + where + ")");
+      }
+      if (bad_file) break;
+    }
+    if (bad_file) {
+      if (auto err = fault(pose->id, where, *bad_file)) return *err;
+      continue;
+    }
+    ids.insert(pose->id);
+    files.insert(pose->frame_image);
+    files.insert(pose->line_image);
     session.poses.push_back(*pose);
   }
   if (options.check_images) {
+    std::vector<PoseRecord> good;
     for (const PoseRecord& p : session.poses) {
+      std::optional<Error> bad_image;
       for (PoseImage which : {PoseImage::kFrame, PoseImage::kLine}) {
         auto image = read_pose_image(session, p, which);
-        if (!image) return image.error();
+        if (!image) {
+          bad_image = image.error();
+          break;
+        }
       }
+      if (bad_image) {
+        if (auto err = fault(p.id, session.path_of(session.manifest.journal_file).string(), *bad_image)) return *err;
+        continue;
+      }
+      good.push_back(p);
     }
+    session.poses = std::move(good);
   }
   return session;
 }

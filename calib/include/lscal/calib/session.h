@@ -84,6 +84,13 @@ struct PoseRecord {
   std::string note;
 };
 
+// A pose left out of a session loaded with skip_bad_poses: its journal line or images are bad.
+struct BadPose {
+  std::string id;      // "" when the journal line is too damaged to tell
+  std::string where;   // the journal file and line
+  std::string reason;  // the error, naming the file and field
+};
+
 struct Session {
   std::filesystem::path directory;
   SessionManifest manifest;
@@ -91,6 +98,7 @@ struct Session {
   Pattern pattern;
   std::vector<PoseRecord> poses;  // journal order
   std::vector<std::string> warnings;  // e.g. a torn last journal line from a crash, ignored
+  std::vector<BadPose> bad_poses;     // with SessionLoadOptions::skip_bad_poses: poses left out
 
   std::filesystem::path path_of(const std::string& relative) const { return directory / relative; }
   const PoseRecord* find_pose(const std::string& id) const;
@@ -100,6 +108,11 @@ struct SessionLoadOptions {
   // Decode every image and check its depth and size against the rig (slower, but finds a bad
   // session before calibration starts).
   bool check_images = true;
+  // A bad pose (journal line that is not valid JSON or has a bad field, a duplicate id, a
+  // missing, unreadable, truncated or wrongly sized image) is left out and listed in
+  // Session::bad_poses instead of failing the load: `lscal calibrate` calibrates the rest.
+  // The manifest, rig and pattern files are never skipped: without them nothing can be trusted.
+  bool skip_bad_poses = false;
 };
 
 // Reads and validates a session; errors name the file (and journal line) and the field at fault.

@@ -32,6 +32,9 @@ add_executable(lscal_image_tests
   calib/image_bad_input_test.cc
 )
 target_link_libraries(lscal_image_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgproc opencv_imgcodecs lscal::compile_options)
+# calibrate-frame --charuco is also run as a command on rendered PNGs.
+target_compile_definitions(lscal_image_tests PRIVATE LSCAL_CLI_PATH="$<TARGET_FILE:lscal>")
+add_dependencies(lscal_image_tests lscal)
 gtest_discover_tests(lscal_image_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # Sessions, rig files, results, report, guidance and `lscal calibrate` (issue 4).
@@ -56,6 +59,8 @@ add_dependencies(lscal_session_tests lscal)
 add_executable(lscal_make_replay_sessions support/make_replay_sessions.cc support/replay_sessions.cc support/session_support.cc)
 target_link_libraries(lscal_make_replay_sessions PRIVATE lscal_test_support yaml-cpp lscal::compile_options)
 target_sources(lscal_session_tests PRIVATE calib/replay_test.cc)
+# Corrupted pose files in a copy of a replay session (issue 7): named, left out, the rest calibrated.
+target_sources(lscal_session_tests PRIVATE calib/corrupt_session_test.cc)
 target_link_libraries(lscal_session_tests PRIVATE yaml-cpp)
 
 # acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.

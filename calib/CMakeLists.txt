@@ -53,6 +53,7 @@ target_sources(lscal_calib PRIVATE
   src/guidance.cc
   src/result_io.cc
   src/report.cc
+  src/pose_measurement.cc
 )
 target_link_libraries(lscal_calib PUBLIC opencv_core PRIVATE opencv_imgcodecs)
 set_property(SOURCE src/session.cc APPEND PROPERTY COMPILE_DEFINITIONS LSCAL_SOFTWARE_VERSION="${PROJECT_VERSION}")

@@ -14,4 +14,4 @@ target_link_libraries(lscal PRIVATE lscal::calib lscal::compile_options)
 install(TARGETS lscal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # `lscal calibrate` (issue 4): sessions -> image measurement -> calibration -> result files + report.
-target_sources(lscal PRIVATE calibrate_command.cc pose_measurement.cc)
+target_sources(lscal PRIVATE calibrate_command.cc)

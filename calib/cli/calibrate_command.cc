@@ -9,11 +9,11 @@
 #include "commands.h"
 #include "exit_codes.h"
 #include "lscal/calib/guidance.h"
+#include "lscal/calib/pose_measurement.h"
 #include "lscal/calib/report.h"
 #include "lscal/calib/result_io.h"
 #include "lscal/calib/session.h"
 #include "lscal/calib/view_rejection.h"
-#include "pose_measurement.h"
 
 namespace lscal::cli {
 
@@ -97,7 +97,7 @@ int run_calibrate(const Argv& argv) {
     return report_error("calibrate", Error(ErrorCode::kInvalidArgument, session->directory.string() + ": the session has no poses"));
 
   // Detections: from the cache, or measured and cached.
-  PoseMeasurementSettings measurement;
+  PoseMeasurementOptions measurement;
   measurement.l1_at_high_v = args->flag("l1-at-high-v");
   const std::string key = detector_key(measurement);
   Counts counts;

@@ -15,11 +15,6 @@ target_include_directories(lscal_daemon PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT
 target_link_libraries(lscal_daemon
   PUBLIC lscal::acquire lscal::calib nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp opencv_imgcodecs lscal::compile_options)
-# Marker detection comes with the image-measurement work (issue 3); until it is in the tree the
-# daemon reports every pose as "no marker detection in this build" instead of failing to link.
-if(EXISTS ${PROJECT_SOURCE_DIR}/calib/src/frame_measurement.cc)
-  set_property(SOURCE src/session_work.cc APPEND PROPERTY COMPILE_DEFINITIONS LSCAL_HAVE_FRAME_MEASUREMENT)
-endif()
 
 add_executable(lscald src/main.cc)
 target_link_libraries(lscald PRIVATE lscal_daemon lscal::compile_options)

@@ -6,8 +6,7 @@
 #include <sstream>
 
 #include "lscal/calib/calibrate.h"
-#include "lscal/calib/frame_measurement.h"
-#include "lscal/calib/line_measurement.h"
+#include "lscal/calib/pose_measurement.h"
 #include "lscal/calib/report.h"
 #include "lscal/calib/view_rejection.h"
 
@@ -19,10 +18,6 @@ nlohmann::json PoseQuality::to_json() const {
           {"markers_expected", markers_expected}, {"edges", edges},
           {"edges_expected", edges_expected}, {"sync_skew_us", sync_skew_us},
           {"problems", problems}};
-}
-
-std::string detector_key(bool l1_at_high_v) {
-  return std::string("markers:v1,edges:v1,order:") + (l1_at_high_v ? "high" : "low");
 }
 
 double sync_skew_us(int64_t line_device_ns, int64_t frame_device_ns, int64_t line_host_ns, int64_t frame_host_ns) {
@@ -41,47 +36,26 @@ std::string utc_now() {
   return buf;
 }
 
-CachedDetections detect(const Session& session, const PoseRecord& pose, const DaemonConfig& config) {
-  CachedDetections d;
-  d.pose_id = pose.id;
-  d.detector_key = detector_key(config.l1_at_high_v);
-  auto frame_digest = file_digest(session.path_of(pose.frame_image));
-  auto line_digest = file_digest(session.path_of(pose.line_image));
-  if (frame_digest) d.frame_image_digest = *frame_digest;
-  if (line_digest) d.line_image_digest = *line_digest;
-  auto frame = read_pose_image(session, pose, PoseImage::kFrame);
-  auto line = read_pose_image(session, pose, PoseImage::kLine);
-  if (!frame || !line) {
-    d.failure = (!frame ? frame.error() : line.error()).message;
-    return d;
-  }
-  MarkerDetectionOptions marker_options;
-  marker_options.require_all_markers = config.pose_quality.require_all_markers;
-#ifdef LSCAL_HAVE_FRAME_MEASUREMENT
-  auto markers = measure_frame(*frame, session.rig.frame_camera, session.pattern, marker_options);
-#else
-  // The image-measurement work (issue 3) is not in this tree yet: say so rather than guess.
-  Expected<FrameMeasurement> markers =
-      Error(ErrorCode::kUnavailable, "this build has no marker detection (calib/src/frame_measurement.cc missing)");
-#endif
-  EdgeDetectionOptions edge_options;
-  edge_options.order = config.l1_at_high_v ? EdgeOrder::kL1AtHighV : EdgeOrder::kL1AtLowV;
-  auto edges = measure_line(*line, session.pattern, edge_options);
-  if (edges) {
-    d.edges = edges->edges;
-    d.line_profile = edges->profile;
-    d.line_noise_dn = edges->line_noise_dn;
-  }
-  if (markers) d.markers = markers->markers;
-  if (!markers) d.failure = "frame image: " + markers.error().message;
-  else if (!edges) d.failure = "line capture: " + edges.error().message;
-  return d;
+PoseMeasurementOptions measurement_options(const DaemonConfig& config) {
+  PoseMeasurementOptions o;
+  o.l1_at_high_v = config.l1_at_high_v;
+  o.require_all_markers = config.pose_quality.require_all_markers;
+  return o;
 }
 
 // Measured detections of a pose: from the session's cache, or measured now and cached.
 CachedDetections detections_of(const Session& session, const PoseRecord& pose, const DaemonConfig& config) {
-  if (auto cached = load_cached_detections(session, pose, detector_key(config.l1_at_high_v))) return *cached;
-  CachedDetections d = detect(session, pose, config);
+  const PoseMeasurementOptions options = measurement_options(config);
+  if (auto cached = load_cached_detections(session, pose, detector_key(options))) return *cached;
+  auto measured = measure_pose(session, pose, options);
+  if (!measured) {
+    // Unreadable images: the pose is judged rejected with the reason; nothing to cache.
+    CachedDetections failed;
+    failed.pose_id = pose.id;
+    failed.failure = measured.error().message;
+    return failed;
+  }
+  CachedDetections d = std::move(*measured);
   // A cache that cannot be written costs only a re-measurement later.
   (void)store_cached_detections(session, d);
   return d;

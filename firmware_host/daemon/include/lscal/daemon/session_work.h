@@ -32,9 +32,6 @@ struct PoseQuality {
   nlohmann::json to_json() const;
 };
 
-// The detector identity shared with `lscal calibrate` (its cache entries then stay valid).
-std::string detector_key(bool l1_at_high_v);
-
 // Frame-vs-line sync skew of a pair, microseconds: from the cameras' own timestamps when both
 // report one (both answer the same trigger), else from the host completion times.
 double sync_skew_us(int64_t line_device_ns, int64_t frame_device_ns, int64_t line_host_ns, int64_t frame_host_ns);

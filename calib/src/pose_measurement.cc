@@ -1,20 +1,22 @@
-#include "pose_measurement.h"
+#include "lscal/calib/pose_measurement.h"
 
 #include "lscal/calib/frame_measurement.h"
 #include "lscal/calib/line_measurement.h"
 
-namespace lscal::cli {
+namespace lscal {
 
-std::string detector_key(const PoseMeasurementSettings& settings) {
+std::string detector_key(const PoseMeasurementOptions& options) {
   // Bump the version when the detectors or their defaults change, so that caches are redone.
-  return std::string("markers:v1,edges:v1,order:") + (settings.l1_at_high_v ? "high" : "low");
+  std::string key = std::string("markers:v1,edges:v1,order:") + (options.l1_at_high_v ? "high" : "low");
+  if (!options.require_all_markers) key += ",partial-markers";
+  return key;
 }
 
 Expected<CachedDetections> measure_pose(const Session& session, const PoseRecord& pose,
-                                        const PoseMeasurementSettings& settings) {
+                                        const PoseMeasurementOptions& options) {
   CachedDetections d;
   d.pose_id = pose.id;
-  d.detector_key = detector_key(settings);
+  d.detector_key = detector_key(options);
   auto fd = file_digest(session.path_of(pose.frame_image));
   auto ld = file_digest(session.path_of(pose.line_image));
   if (!fd) return fd.error();
@@ -27,8 +29,9 @@ Expected<CachedDetections> measure_pose(const Session& session, const PoseRecord
   if (!line) return line.error();
   // Session images are 8 or 16 bit (docs/session-format.md): the detectors take the depth from the image.
   MarkerDetectionOptions mo;
+  mo.require_all_markers = options.require_all_markers;
   EdgeDetectionOptions eo;
-  eo.order = settings.l1_at_high_v ? EdgeOrder::kL1AtHighV : EdgeOrder::kL1AtLowV;
+  eo.order = options.l1_at_high_v ? EdgeOrder::kL1AtHighV : EdgeOrder::kL1AtLowV;
   auto lm = measure_line(*line, session.pattern, eo);
   if (lm) {
     d.edges = lm->edges;
@@ -46,4 +49,4 @@ Expected<CachedDetections> measure_pose(const Session& session, const PoseRecord
   return d;
 }
 
-}  // namespace lscal::cli
+}  // namespace lscal

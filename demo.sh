@@ -25,7 +25,8 @@ run_isolated=()
 if unshare -n true 2>/dev/null; then run_isolated=(unshare -n)
 elif sudo -n unshare -n true 2>/dev/null; then run_isolated=(sudo -n --preserve-env=STATE_DIRECTORY,RUNTIME_DIRECTORY unshare -n)
 else echo "demo: cannot create a private network namespace; running lscald without one (the simulated rig uses no network)"; fi
-"${run_isolated[@]}" "$lscald" --config config/simulated.yaml 2> "$out/lscald.log" &
+config=${LSCAL_CONFIG:-config/simulated.yaml}
+"${run_isolated[@]}" "$lscald" --config "$config" 2> "$out/lscald.log" &
 daemon=$!
 trap 'kill "$daemon" 2>/dev/null || true; wait "$daemon" 2>/dev/null || true' EXIT
 for _ in $(seq 100); do ctl status >/dev/null 2>&1 && break; sleep 0.1; done
@@ -34,7 +35,10 @@ ctl status >/dev/null || { cat "$out/lscald.log"; exit 1; }
 session="demo-$(date -u +%Y%m%dT%H%M%SZ)"
 ctl new-session "$session" >/dev/null
 echo "session $session: the simulated operator shows the pattern; lscald measures each pose at once"
-poses=$(ctl status | field 'print(d["result"]["operator"]["poses"])')
+# A guided operator follows the advice until the guidance says enough (at most 30 poses); a
+# listed one shows simulation.poses once.
+poses=$(ctl status | field 'o = d["result"]["operator"]; print(30 if o["mode"] == "guided" else o["poses"])')
+ctl status | field 'o = d["result"]["operator"]; print("  operator (%s) holds: %s" % (o["mode"], o["holding"]["instruction"]))'
 for i in $(seq "$poses"); do
   ctl capture | field '
 r = d.get("result") or {}
@@ -44,8 +48,12 @@ verdict = "good" if q["accepted"] else "REJECTED (" + "; ".join(q["problems"]) +
 sig = ""
 if p.get("sigma_f_px") is not None: sig = "  predicted sigma(f) %.2f px, sigma(v0) %.2f px" % (p["sigma_f_px"], p["sigma_v0_px"])
 print("  pose %-3s %s: %d/%d markers, %d/%d edges%s" % (q["pose"], verdict, q["markers"], q["markers_expected"], q["edges"], q["edges_expected"], sig))
-print("           next:", p.get("advice", ""))
-sys.exit(10 if p.get("enough") else 0)' && continue
+print("           advice:", p.get("advice", ""))
+if p.get("enough"): sys.exit(10)
+o = r.get("operator") or {}
+if o.get("source") == "advice": print("           the operator follows it")
+elif o: print("           the operator shows %s instead (simulation.poses)" % o["instruction"])
+sys.exit(0)' && continue
   echo "guidance: enough poses -- lscald calibrates on its own"; break
 done
 # Wait for the automatic calibration, or ask for one after the last pose.

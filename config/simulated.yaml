@@ -1,8 +1,8 @@
 # lscald's embedded default: the simulated rig. The line-scan and frame cameras are acquire's
 # simulated backends rendering the pattern with lscal's physically based renderer (render.h) at
-# the poses a simulated operator presents (the paper's poses, in order); trigger, button and LED
-# are in-memory GPIO lines wired like a harness. A real rig needs only another file like this one
-# (see rig.example.yaml).
+# the poses a simulated operator presents (the paper's first, then where the guidance advises);
+# trigger, button and LED are in-memory GPIO lines wired like a harness. A real rig needs only
+# another file like this one (see rig.example.yaml).
 #
 # $STATE_DIRECTORY and $RUNTIME_DIRECTORY are set by systemd (StateDirectory=lscal,
 # RuntimeDirectory=lscal); ./demo.sh sets them to a scratch directory.
@@ -63,7 +63,12 @@ watchdog_ms: 0
 min_free_mb: 64
 
 simulation:
+  # guided: the operator holds the pattern where the guidance advises next (with hand-held
+  # jitter); the listed paper poses are shown only until the guidance can advise (3 good poses).
+  # list: the listed poses in order.
+  operator: guided
   poses: [1, 2, 3, 4, 5, 6, 7, 8, 9, 10]
+  jitter: { translation_mm: 2.0, rotation_deg: 0.5 }   # sigma per axis, seeded by `seed`
   seed: 1
   blur_sigma_px: 1.0
   read_noise_dn: 2.0

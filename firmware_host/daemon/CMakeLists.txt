@@ -4,6 +4,7 @@ add_library(lscal_daemon
   src/config.cc
   src/control_client.cc
   src/daemon.cc
+  src/guided_operator.cc
   src/protocol.cc
   src/rig_devices.cc
   src/sd_notify.cc

@@ -24,6 +24,7 @@ TEST(DaemonConfig, ShippedSimulatedConfigLoads) {
   EXPECT_TRUE(c->simulation.enabled);
   EXPECT_EQ(c->control.mode, 0660u);
   EXPECT_EQ(c->simulation.poses.size(), 10u);
+  EXPECT_TRUE(c->simulation.guided);
 }
 
 TEST(DaemonConfig, UnsetStateDirectoryIsNamed) {
@@ -64,6 +65,8 @@ TEST(DaemonConfig, MistakesNameTheKey) {
       {"bad sync", [](YAML::Node& n) { n["capture"]["frame_sync"] = "maybe"; }, "capture.frame_sync: expected 'triggered'"},
       {"bad pose", [](YAML::Node& n) { n["simulation"]["poses"] = std::vector<int>{1, 11}; }, "simulation.poses: pose 11"},
       {"no simulation", [](YAML::Node& n) { n.remove("simulation"); }, "simulation: missing"},
+      {"bad operator", [](YAML::Node& n) { n["simulation"]["operator"] = "random"; }, "simulation.operator: must be 'guided'"},
+      {"jitter out of range", [](YAML::Node& n) { n["simulation"]["jitter"]["rotation_deg"] = 45; }, "simulation.jitter.rotation_deg: must be in"},
       {"not a map", [](YAML::Node& n) { n["capture"] = 3; }, "capture: expected a map"},
       {"unknown nested key", [](YAML::Node& n) { n["calibration"]["automatic"] = true; }, "calibration.automatic: unknown key"},
   };

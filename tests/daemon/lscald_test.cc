@@ -1,5 +1,5 @@
 // lscald and lscalctl as processes, the way the unit and the demo run them: a full simulated
-// session through lscalctl, calibrated headless, checked against the simulated truth within its
+// session through lscalctl (the simulated operator following the guidance), calibrated headless, checked against the simulated truth within its
 // own 3 sigma, then replayed to the same result; and the failure modes: bad config, bad requests,
 // a second daemon on the same socket, a full session directory, refused operations.
 #include <signal.h>
@@ -223,30 +223,37 @@ TEST(Lscald, LostTriggerFailsOneCaptureAndTheDaemonStaysArmed) {
   EXPECT_EQ(d.stop(), 0);
 }
 
-TEST(Lscald, SimulatedSessionCalibratesWithinThreeSigmaAndReplaysToTheSameResult) {
+TEST(Lscald, GuidedSessionCalibratesWithinThreeSigmaAndReplaysToTheSameResult) {
   ScratchDir dir("session");
-  const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) {
-    n["calibration"]["auto"] = false;
-    n["simulation"]["poses"] = std::vector<int>{1, 2, 3, 4, 5, 6, 7, 8};
-  });
+  // The shipped guided operator: paper poses until the guidance can advise, then its advice.
+  const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) { n["calibration"]["auto"] = false; });
   DaemonProcess d(config, dir.path() / "d.log");
   const auto socket = dir.path() / "lscald.sock";
   ASSERT_TRUE(d.wait_ready(socket)) << testing::read_text(dir.path() / "d.log");
   ProcessRun r = run(ctl(socket) + "new-session sim1");
   ASSERT_EQ(r.exit_code, 0) << r.output;
 
-  int accepted = 0;
-  for (int i = 0; i < 8; ++i) {
+  int accepted = 0, followed = 0;
+  bool enough = false;
+  constexpr int kMaxPoses = 12;
+  for (int i = 0; i < kMaxPoses && !enough; ++i) {
     r = run(ctl(socket) + "capture");
     ASSERT_EQ(r.exit_code, 0) << r.output;
-    const auto q = reply_of(r)["result"]["quality"];
-    const auto problems = q.value("problems", nlohmann::json::array());
-    if (!problems.empty() && problems[0].get<std::string>().find("no marker detection") != std::string::npos)
-      GTEST_SKIP() << "this tree has no marker detection yet (frame_measurement.cc, issue 3): " << problems[0];
+    const auto result = reply_of(r)["result"];
+    const auto q = result["quality"];
     if (q["accepted"].get<bool>()) ++accepted;
     else ADD_FAILURE() << "pose " << i + 1 << " rejected: " << q.dump();
+    enough = result["progress"].value("enough", false);
+    if (!enough && result["operator"].value("source", "") == "advice") ++followed;
+    // Before three good poses there is no estimate to advise from: the operator shows the list.
+    if (i < 2) {
+      EXPECT_EQ(result["operator"].value("source", ""), "list") << result.dump();
+    }
   }
-  ASSERT_GE(accepted, 6);
+  EXPECT_TRUE(enough) << "the guidance never said enough in " << kMaxPoses << " poses";
+  EXPECT_GE(followed, 1) << "the operator never followed the guidance";
+  ASSERT_GE(accepted, 4);
+  std::printf("guided operator: enough after %d poses (%d placed by the guidance's advice)\n", accepted, followed);
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "sessions/sim1/journal.jsonl"));
 
   r = run(ctl(socket) + "calibrate");

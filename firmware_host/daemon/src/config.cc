@@ -145,8 +145,21 @@ Status parse_capture(const Block& b, acquire::StereoCaptureOptions& o) {
 }
 
 Status parse_simulation(const Block& b, SimulationConfig& sim) {
-  LSCAL_TRY(b.check_known({"poses", "seed", "blur_sigma_px", "read_noise_dn", "bit_depth", "truth"}));
+  LSCAL_TRY(b.check_known({"operator", "poses", "jitter", "seed", "blur_sigma_px", "read_noise_dn", "bit_depth", "truth"}));
   sim.enabled = true;
+  if (b.has("operator")) {
+    std::string mode;
+    LSCAL_TRY(b.read("operator", mode, "a string"));
+    if (mode != "guided" && mode != "list") return b.error("operator", "must be 'guided' (follow the guidance) or 'list' (simulation.poses in order)");
+    sim.guided = mode == "guided";
+  }
+  if (b.has("jitter")) {
+    auto jitter = b.child("jitter");
+    if (!jitter) return jitter.error();
+    LSCAL_TRY(jitter->check_known({"translation_mm", "rotation_deg"}));
+    LSCAL_TRY(jitter->number("translation_mm", sim.jitter_translation_mm, 0.0, 50.0));
+    LSCAL_TRY(jitter->number("rotation_deg", sim.jitter_rotation_deg, 0.0, 10.0));
+  }
   if (b.has("poses")) {
     LSCAL_TRY(b.read("poses", sim.poses, "a list of paper pose numbers 1..10"));
     if (sim.poses.empty()) return b.error("poses", "must list at least one pose");

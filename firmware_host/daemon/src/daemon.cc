@@ -122,8 +122,8 @@ Status Daemon::open_devices() {
   context_.gpio = std::make_shared<acquire::InMemoryGpioChip>();
   if (truth_) {
     context_.renderer = std::make_shared<acquire::CalibSceneRenderer>(*truth_, config_.simulation.render);
-    context_.scene_operator =
-        std::make_shared<acquire::SimulatedOperator>(paper_poses(pattern_, config_.simulation.poses));
+    operator_ = std::make_shared<GuidedOperator>(config_.simulation, pattern_);
+    context_.scene_operator = operator_->hands();
   }
   // The button thread reads the devices: stop it while they are replaced.
   const bool button_running = button_thread_.joinable();
@@ -461,8 +461,12 @@ nlohmann::json Daemon::status_json() const {
   if (truth_) {
     const auto& in = truth_->line_camera.intrinsics;
     j["truth"] = {{"f_px", in.f}, {"v0_px", in.v0}, {"k", in.k}, {"distortion_model", to_string(in.distortion)}};
-    if (context_.scene_operator)
-      j["operator"] = {{"pose_index", context_.scene_operator->pose_index()}, {"poses", context_.scene_operator->pose_count()}};
+    if (operator_) {
+      j["operator"] = {{"mode", config_.simulation.guided ? "guided" : "list"},
+                       {"pose_index", operator_->hands()->pose_index()},
+                       {"poses", operator_->hands()->pose_count()},
+                       {"holding", (last_move_ ? *last_move_ : operator_->first_move()).to_json()}};
+    }
   }
   return j;
 }
@@ -604,7 +608,7 @@ void Daemon::start_capture(std::optional<PendingReply> reply, const char* origin
   std::shared_ptr<SessionWriter> writer = writer_;
   RigDevices* devices = devices_.get();
   const DaemonConfig& config = config_;
-  auto scene_operator = context_.scene_operator;
+  std::shared_ptr<GuidedOperator> scene_operator = operator_;
   const std::string pose_id = "p" + std::to_string(writer->pose_ids().size() + 1);
   submit([this, reply, writer, devices, &config, scene_operator, pose_id] {
     auto pair = devices->capture();
@@ -639,8 +643,6 @@ void Daemon::start_capture(std::optional<PendingReply> reply, const char* origin
       });
       return;
     }
-    // The simulated operator moves on once the pair is taken, as a person would.
-    if (scene_operator) scene_operator->advance();
     post([this] { set_state(DaemonState::kMeasuring); });
     SessionLoadOptions load_options;
     load_options.check_images = false;
@@ -655,11 +657,16 @@ void Daemon::start_capture(std::optional<PendingReply> reply, const char* origin
     const PoseRecord* stored_pose = session->find_pose(pose_id);
     PoseQuality quality = measure_stored_pose(*session, *stored_pose, config);
     auto progress = evaluate_progress(*session, config);
-    post([this, reply, quality, progress] {
+    // The simulated operator moves on to the pose the guidance advises (or the next listed one).
+    std::optional<OperatorMove> moved;
+    if (scene_operator) moved = scene_operator->move_on(progress ? &*progress : nullptr);
+    post([this, reply, quality, progress, moved] {
       last_pose_ = quality;
       if (progress) progress_ = *progress;
+      if (moved) last_move_ = *moved;
       nlohmann::json j = {{"quality", quality.to_json()}};
       if (progress) j["progress"] = progress->to_json();
+      if (moved) j["operator"] = moved->to_json();
       publish("pose", j);
       reply_later(reply, j);
       if (!quality.accepted) show(acquire::LedPattern::kError, 2000);

@@ -31,13 +31,17 @@ class SimulatedOperator {
   Rigid3d pose() const;
   size_t pose_index() const;
   size_t pose_count() const { return poses_.size(); }
-  // Moves to the next pose; false (and stays) after the last one.
+  // Moves to the next pose of the list; false (and stays) after the last one.
   bool advance();
+  // Holds `frame_from_pattern` instead (an operator following the guidance); the list position
+  // is kept, so advance() goes on with the list's next pose.
+  void present(const Rigid3d& frame_from_pattern);
 
  private:
   const std::vector<Rigid3d> poses_;
   mutable std::mutex mutex_;
   size_t index_ = 0;
+  Rigid3d held_;
 };
 
 }  // namespace lscal::acquire

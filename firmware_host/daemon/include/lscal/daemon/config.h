@@ -33,10 +33,15 @@ struct PoseQualityConfig {
   bool require_all_markers = true;
 };
 
-// The simulated rig: truth, the poses the simulated operator shows, renderer settings.
+// The simulated rig: truth, the simulated operator (guided_operator.h), renderer settings.
 struct SimulationConfig {
   bool enabled = false;
+  // `operator: guided` (true): follow the guidance's advice, the list below only until it can
+  // advise; `operator: list` (false): show the list in order.
+  bool guided = true;
   std::vector<int> poses = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};  // paper_pose() indices, shown in order
+  double jitter_translation_mm = 2.0;  // hand-held jitter of a guided operator (sigma per axis)
+  double jitter_rotation_deg = 0.5;
   RenderOptions render;       // seed advances per capture
   double line_f_px = 5000.0;  // the simulated truth (paper_rig() unless overridden)
   double line_v0_px = 1024.0;

@@ -25,6 +25,7 @@
 #include "lscal/calib/pattern.h"
 #include "lscal/calib/session.h"
 #include "lscal/daemon/config.h"
+#include "lscal/daemon/guided_operator.h"
 #include "lscal/daemon/protocol.h"
 #include "lscal/daemon/rig_devices.h"
 #include "lscal/daemon/sd_notify.h"
@@ -107,6 +108,7 @@ class Daemon {
   Pattern pattern_;
   std::optional<SimulatedRig> truth_;
   acquire::BackendContext context_;
+  std::shared_ptr<GuidedOperator> operator_;  // the simulated rig only; moved by the worker thread
   std::unique_ptr<RigDevices> devices_;
 
   std::atomic<DaemonState> state_{DaemonState::kIdle};
@@ -116,6 +118,7 @@ class Daemon {
   std::string session_name_;
   std::optional<PoseQuality> last_pose_;
   std::optional<SessionProgress> progress_;
+  std::optional<OperatorMove> last_move_;
   std::optional<nlohmann::json> last_result_;  // summary of the current session's last calibration
   acquire::LedPattern led_base_ = acquire::LedPattern::kOff;
   int64_t led_restore_at_ns_ = 0;

@@ -84,8 +84,11 @@ endif()
 # V4L2 (vivid) + GPIO (gpio-sim) against the real kernel drivers in a qemu guest (tests/vm).
 # Only in unsanitized builds: the guest run costs about a minute of CI time.
 if(LSCAL_WITH_V4L2 AND LSCAL_WITH_GPIOD)
-  add_executable(lscal_vm_tests vm/vm_devices_test.cc)
-  target_link_libraries(lscal_vm_tests PRIVATE lscal::acquire GTest::gtest_main lscal::compile_options)
+  add_executable(lscal_vm_tests vm/vm_devices_test.cc vm/lscald_button_test.cc)
+  target_link_libraries(lscal_vm_tests PRIVATE lscal::acquire lscal::daemon GTest::gtest_main lscal::compile_options)
+  # lscald in the guest, on gpio-sim lines (tests/vm/lscald-gpio.yaml).
+  target_compile_definitions(lscal_vm_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LSCALD_PATH="$<TARGET_FILE:lscald>")
+  add_dependencies(lscal_vm_tests lscald)
   if(NOT LSCAL_SANITIZE)
     add_test(NAME vm_v4l2_gpio_guest
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vm/run_vm_tests.sh $<TARGET_FILE:lscal_vm_tests>

@@ -1,8 +1,41 @@
 #include "lscal/daemon/rig_devices.h"
 
+#include <set>
+#include <vector>
+
+#include "lscal/acquire/in_memory_gpio.h"
 #include "lscal/acquire/trigger_output.h"
 
 namespace lscal::daemon {
+namespace {
+
+// A simulated camera on a rig whose trigger output is a real GPIO line (e.g. gpio-sim in the VM
+// test): the simulated camera's trigger input is an in-memory line, so the pulse is driven on
+// both, as the harness wire from the trigger output to both cameras would carry it.
+class WiredTriggerOutput final : public acquire::TriggerOutput {
+ public:
+  WiredTriggerOutput(std::unique_ptr<acquire::TriggerOutput> real,
+                     std::vector<std::shared_ptr<acquire::InMemoryGpioLine>> wires)
+      : TriggerOutput(real->name(), std::chrono::microseconds(0)), real_(std::move(real)), wires_(std::move(wires)) {}
+
+ protected:
+  Status do_open() override { return real_->open(); }
+  Status do_set_active(bool active) override {
+    for (auto& wire : wires_) wire->set_level(active);
+    if (!active) return Status::ok();
+    // The real line's pulse (its own width); the wire falls when the outer pulse ends.
+    auto p = real_->pulse();
+    if (!p) return p.error();
+    return Status::ok();
+  }
+  Status do_close() override { return real_->close(); }
+
+ private:
+  std::unique_ptr<acquire::TriggerOutput> real_;
+  std::vector<std::shared_ptr<acquire::InMemoryGpioLine>> wires_;
+};
+
+}  // namespace
 
 SimulatedRig simulated_truth(const SimulationConfig& simulation, const Pattern& pattern) {
   SimulatedRig rig = paper_rig();
@@ -37,6 +70,15 @@ Expected<std::unique_ptr<RigDevices>> RigDevices::open(const acquire::RigConfig&
   auto trigger = acquire::make_trigger_output(config.trigger, context);
   if (!trigger) return trigger.error();
   d->trigger_ = std::move(*trigger);
+  // Simulated cameras listen to an in-memory line; a real trigger output is wired to it too.
+  if (config.trigger.backend != "in_memory" && context.gpio) {
+    std::set<std::string> lines;
+    for (const acquire::BackendSpec* camera : {&config.line_camera, &config.frame_camera})
+      if (camera->backend == "simulated") lines.insert(camera->settings.string_or("trigger_line", "trigger"));
+    std::vector<std::shared_ptr<acquire::InMemoryGpioLine>> wires;
+    for (const auto& name : lines) wires.push_back(context.gpio->line(name));
+    if (!wires.empty()) d->trigger_ = std::make_unique<WiredTriggerOutput>(std::move(d->trigger_), std::move(wires));
+  }
   auto button = acquire::make_button_input(config.button, context);
   if (!button) return button.error();
   d->button_ = std::move(*button);

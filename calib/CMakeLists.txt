@@ -54,6 +54,7 @@ target_sources(lscal_calib PRIVATE
   src/guidance.cc
   src/result_io.cc
   src/report.cc
+  src/pose_measurement.cc
 )
 target_link_libraries(lscal_calib PUBLIC opencv_core PRIVATE opencv_imgcodecs)
 # ChArUco boards (calibrate-frame, the renderer): OpenCV contrib's aruco module, required (a

@@ -18,3 +18,8 @@ if(LSCAL_WITH_ARAVIS)
   add_executable(lscal_acquire_bench acquire_bench.cc)
   target_link_libraries(lscal_acquire_bench PRIVATE lscal::acquire benchmark::benchmark lscal::compile_options)
 endif()
+
+# Soak: >= 10,000 trigger -> pair -> measure cycles on the simulated rig as lscald builds it;
+# prints lost / mispaired pairs, resident memory and file descriptors (docs/reliability.md).
+add_executable(lscal_soak_bench soak_bench.cc)
+target_link_libraries(lscal_soak_bench PRIVATE lscal::daemon lscal::compile_options)

@@ -8,6 +8,8 @@ control:
   socket: $RUNTIME_DIRECTORY/lscald.sock   # /run/lscal/lscald.sock under systemd
   group: lscal             # members may use lscalctl; the socket is mode 0660
   mode: "0660"
+  max_request_bytes: 65536   # a longer request line is refused and the connection closed
+  max_requests_per_s: 50     # per connection; more get a rate_limited error
 
 session_root: $STATE_DIRECTORY/sessions    # /var/lib/lscal/sessions
 rig_file: $STATE_DIRECTORY/rig.yaml        # frame camera calibrated beforehand; updated by good calibrations

@@ -11,6 +11,7 @@ control:
   socket: $RUNTIME_DIRECTORY/lscald.sock
   mode: "0660"
   max_request_bytes: 65536
+  max_requests_per_s: 50     # per connection; more get a rate_limited error
 
 session_root: $STATE_DIRECTORY/sessions
 rig_file: $STATE_DIRECTORY/rig.yaml        # created from the simulated truth on first start

@@ -106,14 +106,23 @@ target_link_libraries(lscal_daemon_tests PRIVATE lscal::daemon yaml-cpp GTest::g
 target_compile_definitions(lscal_daemon_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(lscal_daemon_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
-add_executable(lscal_daemon_integration_tests daemon/watchdog_test.cc daemon/lscald_test.cc)
+add_executable(lscal_daemon_integration_tests daemon/watchdog_test.cc daemon/lscald_test.cc daemon/fault_test.cc
+  daemon/security_test.cc)
 target_link_libraries(lscal_daemon_integration_tests PRIVATE lscal::daemon yaml-cpp GTest::gtest_main lscal::compile_options)
 target_compile_definitions(lscal_daemon_integration_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   LSCALD_PATH="$<TARGET_FILE:lscald>" LSCALCTL_PATH="$<TARGET_FILE:lscalctl>")
 add_dependencies(lscal_daemon_integration_tests lscald lscalctl)
-gtest_discover_tests(lscal_daemon_integration_tests PROPERTIES LABELS integration TIMEOUT 600 DISCOVERY_TIMEOUT 60)
+# FaultInjection.KillNine...: 100 kill -9s (~3 min) in the release build; 20 under the sanitizers,
+# which run the same code paths several times slower.
+set(daemon_test_env "")
+if(LSCAL_SANITIZE)
+  set(daemon_test_env ENVIRONMENT LSCAL_KILL_ITERATIONS=20)
+endif()
+gtest_discover_tests(lscal_daemon_integration_tests PROPERTIES LABELS integration TIMEOUT 600 ${daemon_test_env}
+  DISCOVERY_TIMEOUT 60)
 
-# The unit file: systemd-analyze verify passes and the offline security exposure is <= 3.0.
+# The unit file: systemd-analyze verify passes and the offline security exposure is <= 1.5
+# (measured 1.4; docs/reliability.md lists what is left and why).
 add_test(NAME systemd_unit COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/daemon/check_unit.sh
-  ${PROJECT_SOURCE_DIR}/systemd/lscald.service $<TARGET_FILE:lscald> 3.0)
+  ${PROJECT_SOURCE_DIR}/systemd/lscald.service $<TARGET_FILE:lscald> 1.5)
 set_tests_properties(systemd_unit PROPERTIES LABELS unit SKIP_RETURN_CODE 77)

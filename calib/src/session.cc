@@ -529,6 +529,17 @@ Expected<SessionWriter> SessionWriter::resume(const fs::path& directory) {
     if (::truncate(journal_path.c_str(), static_cast<off_t>(journal.complete_bytes)) != 0)
       return io_error(journal_path, "cannot drop the incomplete last journal line");
   }
+  // Whatever an add_pose() that never committed left in poses/ (temporaries, or images without a
+  // journal line) is not part of the session: remove it, so the next pose starts clean.
+  std::set<fs::path> referenced;
+  for (const auto& p : session->poses) {
+    referenced.insert(session->path_of(p.frame_image).lexically_normal());
+    referenced.insert(session->path_of(p.line_image).lexically_normal());
+  }
+  std::error_code ec;
+  for (fs::directory_iterator it(directory / "poses", ec), end; !ec && it != end; it.increment(ec))
+    if (it->is_regular_file(ec) && !referenced.count(it->path().lexically_normal())) fs::remove(it->path(), ec);
+
   SessionWriter w;
   w.directory_ = directory;
   w.manifest_ = session->manifest;
@@ -562,19 +573,43 @@ Status SessionWriter::add_pose(PoseRecord record, const cv::Mat& frame_image, co
   if (!line_png) return line_png.error();
   std::error_code ec;
   fs::create_directories(directory_ / "poses", ec);
+  // A failed add_pose (disk full, I/O error) leaves no part of the pose behind: the images it
+  // stored are removed and the journal is cut back to its previous length, so the session looks
+  // exactly as before and the next pose can take the same id.
+  const auto drop_images = [&] {
+    ::unlink((directory_ / record.frame_image).c_str());
+    ::unlink((directory_ / record.line_image).c_str());
+  };
   if (Status s = write_file_atomically(directory_ / record.frame_image, *frame_png); !s) return s;
-  if (Status s = write_file_atomically(directory_ / record.line_image, *line_png); !s) return s;
+  if (Status s = write_file_atomically(directory_ / record.line_image, *line_png); !s) {
+    drop_images();
+    return s;
+  }
 
   // Commit: one write() of the whole line, then fdatasync. A crash before the '\n' is durable
   // leaves a torn line that readers ignore.
   const std::string line = to_json(record).dump() + "\n";
   const fs::path journal = directory_ / manifest_.journal_file;
   const int fd = ::open(journal.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
-  if (fd < 0) return io_error(journal, "cannot open the journal for appending");
+  if (fd < 0) {
+    Status s = io_error(journal, "cannot open the journal for appending");
+    drop_images();
+    return s;
+  }
+  struct stat before{};
+  const bool sized = ::fstat(fd, &before) == 0;
   Status s = write_all(fd, line.data(), line.size(), journal);
   if (s && ::fdatasync(fd) != 0) s = io_error(journal, "fdatasync failed");
+  if (!s && sized) {
+    // A short write (ENOSPC) would leave a line without its '\n', and the next pose's line would
+    // be glued to it: cut it off.
+    if (::ftruncate(fd, before.st_size) == 0) (void)::fdatasync(fd);
+  }
   if (::close(fd) != 0 && s) s = io_error(journal, "close failed");
-  if (!s) return s;
+  if (!s) {
+    drop_images();
+    return s;
+  }
   pose_ids_.push_back(record.id);
   sequences_.push_back(record.trigger_sequence);
   return Status::ok();

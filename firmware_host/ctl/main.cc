@@ -1,7 +1,7 @@
 // lscalctl: the control client of lscald.
 //
 //   lscalctl [--socket PATH] [--json] [--timeout SECONDS] COMMAND [ARGS]
-//     status | new-session NAME | capture [--no-wait] | discard-last | calibrate [--no-wait]
+//     status | new-session NAME [--resume] | capture [--no-wait] | discard-last | calibrate [--no-wait]
 //     result [SESSION] | watch [--count N] | replay SESSION | shutdown
 //
 // Prints the daemon's reply (JSON, indented; --json: one line). Exit codes: exit_codes.h (CtlExit).
@@ -23,7 +23,9 @@ constexpr const char* kUsage =
     "usage: lscalctl [--socket PATH] [--json] [--timeout SECONDS] COMMAND [ARGS]\n"
     "commands:\n"
     "  status                  the daemon's state, session, last pose, guidance\n"
-    "  new-session NAME        start recording a session (NAME: [A-Za-z0-9_.-])\n"
+    "  new-session NAME [--resume]\n"
+    "                          start recording a session (NAME: [A-Za-z0-9_.-]); --resume: append\n"
+    "                          to the existing session NAME (after a restart)\n"
     "  capture [--no-wait]     take one stereo pair; prints its quality and the guidance\n"
     "  discard-last            leave the last pose out of the calibration\n"
     "  calibrate [--no-wait]   calibrate the current session now\n"
@@ -85,6 +87,7 @@ int main(int argc, char** argv) {
   for (size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (a == "--no-wait" && (command == "capture" || command == "calibrate" || command == "replay")) wait = false;
+    else if (a == "--resume" && command == "new-session") request["resume"] = true;
     else if (a == "--count" && command == "watch" && i + 1 < args.size()) watch_count = std::atoi(args[++i].c_str());
     else if ((command == "new-session") && !request.contains("name")) request["name"] = a;
     else if ((command == "replay" || command == "result") && !request.contains("session")) request["session"] = a;

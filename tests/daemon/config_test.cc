@@ -60,6 +60,7 @@ TEST(DaemonConfig, MistakesNameTheKey) {
       {"wrong type", [](YAML::Node& n) { n["quality"]["min_accepted_views"] = "three"; }, "quality.min_accepted_views: expected an integer"},
       {"out of range", [](YAML::Node& n) { n["guidance"]["target_v0_px"] = -1; }, "guidance.target_v0_px: must be in"},
       {"bad mode", [](YAML::Node& n) { n["control"]["mode"] = "0666"; }, "control.mode: must not give access to others"},
+      {"rate limit out of range", [](YAML::Node& n) { n["control"]["max_requests_per_s"] = 0; }, "control.max_requests_per_s: must be in"},
       {"bad mode text", [](YAML::Node& n) { n["control"]["mode"] = "rw"; }, "control.mode: expected an octal mode"},
       {"bad sync", [](YAML::Node& n) { n["capture"]["frame_sync"] = "maybe"; }, "capture.frame_sync: expected 'triggered'"},
       {"bad pose", [](YAML::Node& n) { n["simulation"]["poses"] = std::vector<int>{1, 11}; }, "simulation.poses: pose 11"},

@@ -19,78 +19,19 @@
 #include <gtest/gtest.h>
 
 #include "daemon_fixture.h"
+#include "process_fixture.h"
 #include "lscal/daemon/control_client.h"
 
 namespace lscal::daemon {
 namespace {
 
+using testing::ctl;
+using testing::DaemonProcess;
+using testing::ProcessRun;
+using testing::reply_of;
+using testing::run;
 using testing::ScratchDir;
 using testing::write_simulated_config;
-
-struct ProcessRun {
-  int exit_code = -1;
-  std::string output;  // stdout + stderr
-};
-
-ProcessRun run(const std::string& command) {
-  ProcessRun r;
-  FILE* p = ::popen((command + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = std::fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  const int status = ::pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-class DaemonProcess {
- public:
-  explicit DaemonProcess(const std::filesystem::path& config, const std::filesystem::path& log) {
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      FILE* f = std::freopen(log.c_str(), "w", stderr);
-      (void)f;
-      ::execl(LSCALD_PATH, LSCALD_PATH, "--config", config.c_str(), static_cast<char*>(nullptr));
-      ::_exit(127);
-    }
-  }
-  ~DaemonProcess() { stop(); }
-  // Waits until the control socket answers (or the process died).
-  bool wait_ready(const std::filesystem::path& socket, int seconds = 30) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(seconds);
-    while (std::chrono::steady_clock::now() < end) {
-      if (ControlClient::connect(socket)) return true;
-      int status = 0;
-      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
-        pid_ = -1;
-        return false;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return false;
-  }
-  int stop() {
-    if (pid_ <= 0) return exit_code_;
-    ::kill(pid_, SIGTERM);
-    int status = 0;
-    ::waitpid(pid_, &status, 0);
-    pid_ = -1;
-    exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return exit_code_;
-  }
-
- private:
-  pid_t pid_ = -1;
-  int exit_code_ = -1;
-};
-
-std::string ctl(const std::filesystem::path& socket) { return std::string(LSCALCTL_PATH) + " --socket " + socket.string() + " --json "; }
-
-nlohmann::json reply_of(const ProcessRun& r) {
-  auto j = nlohmann::json::parse(r.output.substr(0, r.output.find('\n')), nullptr, false);
-  return j.is_discarded() ? nlohmann::json::object() : j;
-}
 
 TEST(Lscald, BadConfigExitsWithTheKeyNamed) {
   ScratchDir dir("badcfg");

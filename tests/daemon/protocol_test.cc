@@ -30,6 +30,12 @@ TEST(ControlProtocol, MalformedRequestsAreAnsweredWithErrors) {
       {R"({"cmd": "replay"})", kCodeBadRequest, "missing \"session\""},
       {R"({"cmd": "replay", "session": "x\\y"})", kCodeBadRequest, "path separators"},
       {R"({"cmd": "capture", "wait": "yes"})", kCodeBadRequest, "\"wait\" must be true or false"},
+      {R"({"cmd": "new-session", "name": "s", "resume": 1})", kCodeBadRequest, "\"resume\" must be true or false"},
+      {R"({"cmd": "capture", "resume": true})", kCodeBadRequest, "unexpected argument \"resume\""},
+      {R"({"cmd": "new-session", "name": "/etc"})", kCodeBadRequest, "path separators"},
+      {R"({"cmd": "new-session", "name": ".."})", kCodeBadRequest, "start with '.'"},
+      {R"({"cmd": "result", "session": "../other"})", kCodeBadRequest, "path separators"},
+      {R"({"cmd": "replay", "session": "/var/lib/x"})", kCodeBadRequest, "path separators"},
       {R"({"cmd": "status", "verbose": true})", kCodeBadRequest, "unexpected argument \"verbose\""},
       {R"({"cmd": "status", "id": [1]})", kCodeBadRequest, "\"id\" must be"},
   };
@@ -59,6 +65,11 @@ TEST(ControlProtocol, ValidRequestsParse) {
   EXPECT_EQ(p.request->operation, Operation::kNewSession);
   EXPECT_EQ(p.request->session, "bench-1.2_x");
   EXPECT_EQ(p.request->id, "a");
+
+  p = parse_request(R"({"cmd": "new-session", "name": "s", "resume": true})");
+  ASSERT_TRUE(p.request) << p.error->message;
+  EXPECT_TRUE(p.request->resume);
+  EXPECT_FALSE(p.request->wait);
 
   p = parse_request(R"({"cmd": "capture", "wait": true})");
   ASSERT_TRUE(p.request);

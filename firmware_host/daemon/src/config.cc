@@ -103,7 +103,7 @@ class Block {
   } while (false)
 
 Status parse_control(const Block& b, ControlConfig& c, const std::filesystem::path& base) {
-  LSCAL_TRY(b.check_known({"socket", "group", "mode", "max_request_bytes", "max_clients"}));
+  LSCAL_TRY(b.check_known({"socket", "group", "mode", "max_request_bytes", "max_clients", "max_requests_per_s"}));
   LSCAL_TRY(b.path("socket", c.socket, base));
   LSCAL_TRY(b.read("group", c.group, "a group name"));
   if (b.has("mode")) {
@@ -119,6 +119,7 @@ Status parse_control(const Block& b, ControlConfig& c, const std::filesystem::pa
   LSCAL_TRY(b.integer("max_request_bytes", max_bytes, 256, 16 << 20));
   c.max_request_bytes = static_cast<size_t>(max_bytes);
   LSCAL_TRY(b.integer("max_clients", c.max_clients, 1, 1024));
+  LSCAL_TRY(b.integer("max_requests_per_s", c.max_requests_per_s, 1, 100000));
   return Status::ok();
 }
 

@@ -12,6 +12,7 @@
 #include <sys/un.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <iostream>
@@ -28,6 +29,10 @@ namespace {
 constexpr int64_t kMs = 1000000;
 constexpr size_t kMaxClientOutput = 4u << 20;  // a watcher that does not read is dropped
 constexpr int kTickMs = 50;                    // the loop's timer: watchdog and LED holds
+// Re-opening lost devices: first after kRecoverFirstMs, then doubling up to kRecoverMaxMs, so a
+// camera that stays away costs one open attempt every half minute.
+constexpr int kRecoverFirstMs = 500;
+constexpr int kRecoverMaxMs = 30000;
 
 std::string errno_text() { return std::strerror(errno); }
 
@@ -52,6 +57,11 @@ void drain_eventfd(int fd) {
 }
 
 nlohmann::json error_json(const Error& e) { return {{"code", to_string(e.code)}, {"message", e.message}}; }
+
+// The session writer's I/O errors carry strerror(errno): the file system ran out of space (or quota).
+bool out_of_space(const Error& e) {
+  return e.message.find(std::strerror(ENOSPC)) != std::string::npos || e.message.find(std::strerror(EDQUOT)) != std::string::npos;
+}
 
 }  // namespace
 
@@ -270,6 +280,30 @@ void Daemon::on_timer() {
     led_restore_at_ns_ = 0;
     show(led_base_);
   }
+  if (recover_at_ns_ != 0 && now >= recover_at_ns_) try_recover(now);
+}
+
+void Daemon::try_recover(int64_t now_ns) {
+  recover_at_ns_ = 0;
+  if (state_.load() != DaemonState::kFault) return;  // new-session reopened them already
+  ++recover_attempts_;
+  // On the loop thread: nothing else uses the devices in Fault. An open that blocks for long would
+  // stop the watchdog feed; the backends' own timeouts are far below WatchdogSec.
+  Status s = open_devices();
+  if (!s) {
+    recover_delay_ms_ = std::min(kRecoverMaxMs, recover_delay_ms_ * 2);
+    recover_at_ns_ = now_ns + recover_delay_ms_ * kMs;
+    fault_ = s.error();
+    publish("recovery_failed", {{"attempt", recover_attempts_}, {"next_retry_ms", recover_delay_ms_}, {"error", error_json(s.error())}});
+    return;
+  }
+  const nlohmann::json j = {{"attempts", recover_attempts_}, {"session", session_name_.empty() ? nlohmann::json(nullptr) : nlohmann::json(session_name_)},
+                            {"poses", writer_ ? writer_->pose_ids().size() : 0}, {"was", fault_ ? error_json(*fault_) : nlohmann::json(nullptr)}};
+  log("lscald: devices back after " + std::to_string(recover_attempts_) + " attempt(s)");
+  fault_.reset();
+  recover_attempts_ = 0;
+  publish("recovered", j);
+  set_state(writer_ ? DaemonState::kArmed : DaemonState::kIdle, "devices back");
 }
 
 void Daemon::on_button() {
@@ -405,7 +439,24 @@ void Daemon::on_client(int fd, uint32_t events) {
   }
 }
 
+bool Daemon::take_token(Client& client) {
+  const double rate = config_.control.max_requests_per_s;
+  const int64_t now = acquire::monotonic_now_ns();
+  if (client.tokens < 0) client.tokens = rate;  // a full second's burst to start with
+  else client.tokens = std::min(rate, client.tokens + rate * static_cast<double>(now - client.tokens_ns) * 1e-9);
+  client.tokens_ns = now;
+  if (client.tokens < 1.0) return false;
+  client.tokens -= 1.0;
+  return true;
+}
+
 void Daemon::on_line(Client& client, const std::string& line) {
+  // Checked before parsing, so a flood costs one comparison per line.
+  if (!take_token(client))
+    return send(client.fd, reply_error(nullptr, kCodeRateLimited,
+                                       "more than " + std::to_string(config_.control.max_requests_per_s) +
+                                           " requests per second on this connection (control.max_requests_per_s): "
+                                           "request not executed; slow down"));
   ParsedRequest p = parse_request(line);
   if (p.error) return send(client.fd, reply_error(p.error->id, p.error->code, p.error->message));
   handle(client, *p.request);
@@ -437,10 +488,18 @@ void Daemon::show(acquire::LedPattern pattern, int hold_ms) {
   (void)devices_->led().set_pattern(pattern);
 }
 
-void Daemon::enter_fault(const Error& error) {
+void Daemon::enter_fault(const Error& error, bool device) {
   fault_ = error;
   log("lscald: fault: " + error.message);
-  publish("fault", error_json(error));
+  nlohmann::json j = error_json(error);
+  if (device) {
+    recover_delay_ms_ = kRecoverFirstMs;
+    recover_attempts_ = 0;
+    recover_at_ns_ = acquire::monotonic_now_ns() + recover_delay_ms_ * kMs;
+    j["recovery"] = "reopening the devices every " + std::to_string(kRecoverFirstMs) + ".." + std::to_string(kRecoverMaxMs) +
+                    " ms; the session and its poses are kept";
+  }
+  publish("fault", j);
   set_state(DaemonState::kFault, error.message);
 }
 
@@ -451,6 +510,9 @@ nlohmann::json Daemon::status_json() const {
                       {"simulated", truth_.has_value()}};
   if (writer_) j["session_dir"] = writer_->directory().string();
   if (fault_) j["fault"] = error_json(*fault_);
+  if (recover_at_ns_ != 0)
+    j["recovery"] = {{"attempts", recover_attempts_},
+                     {"next_retry_ms", std::max<int64_t>(0, (recover_at_ns_ - acquire::monotonic_now_ns()) / kMs)}};
   if (last_pose_) j["last_pose"] = last_pose_->to_json();
   if (progress_) j["progress"] = progress_->to_json();
   if (last_result_) j["result"] = *last_result_;
@@ -488,7 +550,7 @@ void Daemon::handle(Client& client, const Request& request) {
       running_ = false;
       return;
     case Operation::kNewSession: {
-      auto r = new_session(request.session);
+      auto r = new_session(request.session, request.resume);
       if (!r) return send(client.fd, reply_error(request.id, protocol_code(r.error()), r.error().message));
       return send(client.fd, reply_ok(request.id, *r));
     }
@@ -516,7 +578,9 @@ void Daemon::handle(Client& client, const Request& request) {
           return send(client.fd, reply_error(request.id, kCodeFailed, "no session: name one (result SESSION) or start one"));
       }
       const std::string name = request.session.empty() ? session_name_ : request.session;
-      auto r = load_result_summary(config_.session_root / name);
+      auto dir = session_dir(name, /*must_exist=*/true);
+      if (!dir) return send(client.fd, reply_error(request.id, protocol_code(dir.error()), dir.error().message));
+      auto r = load_result_summary(*dir);
       if (!r) return send(client.fd, reply_error(request.id, protocol_code(r.error()), r.error().message));
       return send(client.fd, reply_ok(request.id, *r));
     }
@@ -537,11 +601,27 @@ Status Daemon::check_free_space() const {
   return Status::ok();
 }
 
-Expected<nlohmann::json> Daemon::new_session(const std::string& name) {
+Expected<std::filesystem::path> Daemon::session_dir(const std::string& name, bool must_exist) const {
   if (Status s = check_session_name(name); !s) return s.error();
   const std::filesystem::path dir = config_.session_root / name;
-  if (std::filesystem::exists(dir))
-    return Error(ErrorCode::kInvalidArgument, "session '" + name + "' already exists in " + config_.session_root.string() + " (choose another name)");
+  std::error_code ec;
+  const auto st = std::filesystem::symlink_status(dir, ec);
+  if (st.type() == std::filesystem::file_type::symlink)
+    return Error(ErrorCode::kInvalidArgument, "session '" + name + "' in " + config_.session_root.string() +
+                                                  " is a symbolic link: refused (a session is a directory inside the session root)");
+  if (must_exist && st.type() != std::filesystem::file_type::directory)
+    return Error(ErrorCode::kNotFound, "no session '" + name + "' in " + config_.session_root.string());
+  return dir;
+}
+
+Expected<nlohmann::json> Daemon::new_session(const std::string& name, bool resume) {
+  auto checked = session_dir(name, /*must_exist=*/resume);
+  if (!checked) return checked.error();
+  const std::filesystem::path dir = *checked;
+  std::error_code ec;
+  if (!resume && std::filesystem::symlink_status(dir, ec).type() != std::filesystem::file_type::not_found)
+    return Error(ErrorCode::kInvalidArgument, "session '" + name + "' already exists in " + config_.session_root.string() +
+                                                  " (choose another name, or resume it: new-session " + name + " --resume)");
   if (Status s = check_free_space(); !s) return s.error();
   if (state_.load() == DaemonState::kFault) {
     if (Status s = open_devices(); !s) {
@@ -550,6 +630,29 @@ Expected<nlohmann::json> Daemon::new_session(const std::string& name) {
     }
     fault_.reset();
   }
+  if (resume) {
+    // After a crash or restart: the journal's complete lines are the session (a torn last line is
+    // dropped); pose ids continue after the last one.
+    auto writer = SessionWriter::resume(dir);
+    if (!writer) return writer.error().with_context("resuming session '" + name + "'");
+    writer_ = std::make_shared<SessionWriter>(std::move(*writer));
+  } else {
+    auto created = create_session_writer(dir);
+    if (!created) return created.error();
+    writer_ = std::move(*created);
+  }
+  session_name_ = name;
+  last_pose_.reset();
+  progress_.reset();
+  last_result_.reset();
+  set_state(DaemonState::kArmed, resume ? "resumed" : "");
+  nlohmann::json j = {{"session", name}, {"directory", dir.string()}, {"poses", writer_->pose_ids().size()}};
+  if (resume) j["resumed"] = true;
+  publish("session", j);
+  return j;
+}
+
+Expected<std::shared_ptr<SessionWriter>> Daemon::create_session_writer(const std::filesystem::path& dir) {
   auto rig = load_rig_file(config_.rig_file.string());
   if (!rig) return rig.error();
   SessionManifest m;
@@ -566,15 +669,7 @@ Expected<nlohmann::json> Daemon::new_session(const std::string& name) {
   m.capture.trigger = std::string(acquire::to_string(lc.trigger)) + " via " + config_.devices.trigger.backend;
   auto writer = SessionWriter::create(dir, m, *rig, pattern_);
   if (!writer) return writer.error();
-  writer_ = std::make_shared<SessionWriter>(std::move(*writer));
-  session_name_ = name;
-  last_pose_.reset();
-  progress_.reset();
-  last_result_.reset();
-  set_state(DaemonState::kArmed);
-  nlohmann::json j = {{"session", name}, {"directory", dir.string()}};
-  publish("session", j);
-  return j;
+  return std::make_shared<SessionWriter>(std::move(*writer));
 }
 
 void Daemon::submit(std::function<void()> job) {
@@ -612,7 +707,7 @@ void Daemon::start_capture(std::optional<PendingReply> reply, const char* origin
       post([this, reply, e = pair.error()] {
         publish("capture_failed", error_json(e));
         reply_later(reply, e);
-        if (e.code == ErrorCode::kUnavailable) enter_fault(e);
+        if (e.code == ErrorCode::kUnavailable) enter_fault(e, /*device=*/true);
         else {
           show(acquire::LedPattern::kError, 2000);
           set_state(DaemonState::kArmed, "capture failed");
@@ -633,6 +728,19 @@ void Daemon::start_capture(std::optional<PendingReply> reply, const char* origin
     record.frame_camera_id = devices->frame_camera_name();
     Status stored = writer->add_pose(record, pair->frame.image, pair->line.image);
     if (!stored) {
+      if (out_of_space(stored.error())) {
+        // add_pose left nothing of the pose behind: the session is intact, and capturing works
+        // again once there is space. Not a fault.
+        const Error e(ErrorCode::kIo, "pose " + pose_id + " not stored: the session root " + config.session_root.string() +
+                                          " is full (" + stored.error().message + "); the session is intact: free space and capture again");
+        post([this, reply, e] {
+          publish("capture_failed", error_json(e));
+          reply_later(reply, e);
+          show(acquire::LedPattern::kError, 2000);
+          set_state(DaemonState::kArmed, "session root full");
+        });
+        return;
+      }
       post([this, reply, e = stored.error()] {
         reply_later(reply, e);
         enter_fault(e.with_context("storing the pose"));
@@ -726,9 +834,9 @@ void Daemon::start_calibration(std::optional<PendingReply> reply, const char* or
 }
 
 void Daemon::start_replay(const Request& request, int fd) {
-  const std::filesystem::path source = config_.session_root / request.session;
-  if (!std::filesystem::is_directory(source))
-    return send(fd, reply_error(request.id, kCodeFailed, "no session '" + request.session + "' in " + config_.session_root.string()));
+  auto checked = session_dir(request.session, /*must_exist=*/true);
+  if (!checked) return send(fd, reply_error(request.id, protocol_code(checked.error()), checked.error().message));
+  const std::filesystem::path source = *checked;
   std::string name;
   for (int i = 1; name.empty() || std::filesystem::exists(config_.session_root / name); ++i)
     name = request.session + "-replay" + (i > 1 ? std::to_string(i) : "");

@@ -10,20 +10,20 @@ struct CommandSpec {
   Operation operation;
   std::set<std::string> string_args;  // allowed string arguments
   std::set<std::string> required;
-  bool takes_wait;
+  std::set<std::string> bool_args;  // "wait", "resume"
 };
 
 const std::map<std::string, CommandSpec>& commands() {
   static const std::map<std::string, CommandSpec> table = {
-      {"status", {Operation::kStatus, {}, {}, false}},
-      {"new-session", {Operation::kNewSession, {"name"}, {"name"}, false}},
-      {"capture", {Operation::kCapture, {}, {}, true}},
-      {"discard-last", {Operation::kDiscardLast, {}, {}, false}},
-      {"calibrate", {Operation::kCalibrate, {}, {}, true}},
-      {"result", {Operation::kResult, {"session"}, {}, false}},
-      {"replay", {Operation::kReplay, {"session"}, {"session"}, true}},
-      {"watch", {Operation::kWatch, {}, {}, false}},
-      {"shutdown", {Operation::kShutdown, {}, {}, false}},
+      {"status", {Operation::kStatus, {}, {}, {}}},
+      {"new-session", {Operation::kNewSession, {"name"}, {"name"}, {"resume"}}},
+      {"capture", {Operation::kCapture, {}, {}, {"wait"}}},
+      {"discard-last", {Operation::kDiscardLast, {}, {}, {}}},
+      {"calibrate", {Operation::kCalibrate, {}, {}, {"wait"}}},
+      {"result", {Operation::kResult, {"session"}, {}, {}}},
+      {"replay", {Operation::kReplay, {"session"}, {"session"}, {"wait"}}},
+      {"watch", {Operation::kWatch, {}, {}, {}}},
+      {"shutdown", {Operation::kShutdown, {}, {}, {}}},
   };
   return table;
 }
@@ -78,9 +78,9 @@ ParsedRequest parse_request(const std::string& line) {
   r.operation = spec.operation;
   for (const auto& [key, value] : j.items()) {
     if (key == "id" || key == "cmd") continue;
-    if (key == "wait" && spec.takes_wait) {
-      if (!value.is_boolean()) return fail(kCodeBadRequest, cmd + ": \"wait\" must be true or false", id);
-      r.wait = value.get<bool>();
+    if (spec.bool_args.count(key)) {
+      if (!value.is_boolean()) return fail(kCodeBadRequest, cmd + ": \"" + key + "\" must be true or false", id);
+      (key == "wait" ? r.wait : r.resume) = value.get<bool>();
       continue;
     }
     if (!spec.string_args.count(key)) return fail(kCodeBadRequest, cmd + ": unexpected argument \"" + key + "\"", id);

@@ -123,7 +123,8 @@ class SessionWriter {
   // then renamed). manifest.software_version and created_utc are filled in when empty.
   static Expected<SessionWriter> create(const std::filesystem::path& directory, SessionManifest manifest,
                                         const RigFile& rig, const Pattern& pattern);
-  // Opens an existing session to append to it (e.g. after a crash); drops a torn last journal line.
+  // Opens an existing session to append to it (e.g. after a crash); drops a torn last journal line
+  // and removes files in poses/ that no journal line references (an add_pose that never committed).
   static Expected<SessionWriter> resume(const std::filesystem::path& directory);
 
   // Stores the pair as poses/<id>.frame.png and poses/<id>.line.png (record.frame_image and

@@ -24,6 +24,9 @@ struct ControlConfig {
   // Peers allowed besides the daemon's own uid and root: members of `group` (by gid).
   size_t max_request_bytes = 64 * 1024;  // a longer line is refused and the client dropped
   int max_clients = 16;
+  // Per connection: requests beyond this rate (a burst of one second's worth is allowed) get a
+  // `rate_limited` error and are not executed.
+  int max_requests_per_s = 50;
 };
 
 // Per-pose quality thresholds applied at once after each capture (a pose failing them is kept in the

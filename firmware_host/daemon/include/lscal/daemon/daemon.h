@@ -60,6 +60,8 @@ class Daemon {
     std::string out;
     bool watching = false;
     bool closing = false;  // close once `out` is flushed
+    double tokens = -1;    // rate limit (token bucket); < 0: not started
+    int64_t tokens_ns = 0;
   };
   struct PendingReply {
     int client_fd;
@@ -84,7 +86,10 @@ class Daemon {
   void publish(const std::string& event, const nlohmann::json& data);
 
   void set_state(DaemonState state, const std::string& detail = "");
-  void enter_fault(const Error& error);
+  // `device`: a device was lost; the loop then re-opens the devices with back-off and, once they
+  // are back, returns to Armed (the session kept) or Idle. Other faults wait for new-session.
+  void enter_fault(const Error& error, bool device = false);
+  void try_recover(int64_t now_ns);
   void show(acquire::LedPattern pattern, int hold_ms = 0);
   nlohmann::json status_json() const;
 
@@ -93,7 +98,12 @@ class Daemon {
   void start_discard(const Request& request, int fd);
   void start_calibration(std::optional<PendingReply> reply, const char* origin);
   void start_replay(const Request& request, int fd);
-  Expected<nlohmann::json> new_session(const std::string& name);
+  Expected<nlohmann::json> new_session(const std::string& name, bool resume);
+  // SESSION_ROOT/name for a name from a request: a checked name, and never a symbolic link (which
+  // could lead out of the session root). `must_exist`: also a directory that exists.
+  Expected<std::filesystem::path> session_dir(const std::string& name, bool must_exist) const;
+  bool take_token(Client& client);
+  Expected<std::shared_ptr<SessionWriter>> create_session_writer(const std::filesystem::path& dir);
   Status check_free_space() const;
   void reply_later(const std::optional<PendingReply>& reply, const Expected<nlohmann::json>& result);
 
@@ -120,6 +130,9 @@ class Daemon {
   acquire::LedPattern led_base_ = acquire::LedPattern::kOff;
   int64_t led_restore_at_ns_ = 0;
   int64_t last_watchdog_ns_ = 0;
+  int64_t recover_at_ns_ = 0;  // 0: no device recovery pending
+  int recover_delay_ms_ = 0;
+  int recover_attempts_ = 0;
 
   int listen_fd_ = -1, epoll_fd_ = -1, signal_fd_ = -1, timer_fd_ = -1, posted_fd_ = -1, button_fd_ = -1;
   std::map<int, Client> clients_;

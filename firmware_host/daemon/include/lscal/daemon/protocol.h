@@ -26,12 +26,14 @@ struct Request {
   Operation operation = Operation::kStatus;
   std::string session;  // new-session: the name; replay/result: the session (optional for result)
   bool wait = false;    // capture/calibrate: reply only when the work is done
+  bool resume = false;  // new-session: append to the existing session NAME (after a restart)
 };
 
 // Error codes of the protocol ("code" of an error reply).
 inline constexpr const char* kCodeBadRequest = "bad_request";        // malformed JSON, wrong types, bad names
 inline constexpr const char* kCodeUnknownCommand = "unknown_command";
 inline constexpr const char* kCodeTooLong = "request_too_long";
+inline constexpr const char* kCodeRateLimited = "rate_limited";      // too many requests on this connection
 inline constexpr const char* kCodeRefused = "refused";               // not allowed in the current state
 inline constexpr const char* kCodeFailed = "failed";                 // the operation ran and failed
 

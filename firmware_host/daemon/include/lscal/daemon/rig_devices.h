@@ -38,6 +38,7 @@ class RigDevices {
   // One trigger pulse -> one stereo pair (acquire/stereo_capture.h).
   Expected<acquire::StereoPair> capture();
 
+  const acquire::StereoStats& stats() const { return stereo_->stats(); }
   acquire::StatusLed& led() { return *led_; }
   acquire::ButtonInput& button() { return *button_; }
   const acquire::LineScanConfig& line_config() const { return line_config_; }

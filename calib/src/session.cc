@@ -377,6 +377,31 @@ JournalText split_journal(const std::string& text) {
   return out;
 }
 
+// The pose id of a journal line too damaged to parse, when it can still be read, so that the
+// operator is told which pose was lost; "" when not. The first `"pose_id" : "ID"` with ID of
+// [A-Za-z0-9_-]{1,64}, scanned by hand: std::regex recurses per character and overflowed the stack
+// on a line with a long run of spaces (found by tests/fuzz/fuzz_session_journal).
+std::string guess_pose_id(const std::string& line) {
+  static const std::string kKey = "\"pose_id\"";
+  auto space = [](char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\v' || c == '\f' || c == '\r'; };
+  auto id_char = [](char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+  };
+  const size_t n = line.size();
+  for (size_t at = line.find(kKey); at != std::string::npos; at = line.find(kKey, at + 1)) {
+    size_t i = at + kKey.size();
+    while (i < n && space(line[i])) ++i;
+    if (i == n || line[i] != ':') continue;
+    ++i;
+    while (i < n && space(line[i])) ++i;
+    if (i == n || line[i] != '"') continue;
+    const size_t start = ++i;
+    while (i < n && i - start <= 64 && id_char(line[i])) ++i;
+    if (i < n && line[i] == '"' && i > start && i - start <= 64) return line.substr(start, i - start);
+  }
+  return std::string();
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -392,12 +417,19 @@ Expected<SessionManifest> parse_session_manifest(const std::string& text, const 
   return manifest_from_json(j, source_name);
 }
 
-Expected<Journal> parse_journal(const std::string& text, const std::string& source_name) {
+Expected<Journal> parse_journal(const std::string& text, const std::string& source_name, bool skip_bad_poses,
+                                const std::function<Status(const std::string&, const std::string&)>& check_file) {
   const JournalText lines = split_journal(text);
   Journal journal;
   journal.torn_tail = lines.torn_tail;
   std::set<std::string> ids;
   std::set<std::string> files;
+  // One pose's fault: fatal, or (skip_bad_poses) that pose left out and named.
+  auto fault = [&](const std::string& id, const std::string& where, const Error& e) -> std::optional<Error> {
+    if (!skip_bad_poses) return e;
+    journal.bad_poses.push_back({id, where, e.message});
+    return std::nullopt;
+  };
   for (size_t i = 0; i < lines.lines.size(); ++i) {
     const std::string where = source_name + " line " + std::to_string(i + 1);
     if (lines.lines[i].empty()) continue;
@@ -405,17 +437,37 @@ Expected<Journal> parse_journal(const std::string& text, const std::string& sour
     try {
       j = json::parse(lines.lines[i]);
     } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers like 1e400
-      return Error(ErrorCode::kParse, where + ": not valid JSON: " + e.what());
+      if (auto err = fault(guess_pose_id(lines.lines[i]), where, Error(ErrorCode::kParse, where + ": not valid JSON: " + e.what())))
+        return *err;
+      continue;
     }
     auto pose = pose_from_json(j, where);
-    if (!pose) return pose.error();
-    if (!ids.insert(pose->id).second)
-      return Error(ErrorCode::kInvalidArgument, where + ": field 'pose_id': '" + pose->id +
-                                                    "' is used by an earlier pose; pose ids must be unique");
-    for (const std::string& f : {pose->frame_image, pose->line_image}) {
-      if (!files.insert(f).second)
-        return Error(ErrorCode::kInvalidArgument, where + ": image file '" + f + "' is used by an earlier pose");
+    if (!pose) {
+      if (auto err = fault(guess_pose_id(lines.lines[i]), where, pose.error())) return *err;
+      continue;
     }
+    if (ids.count(pose->id)) {
+      if (auto err = fault(pose->id, where, Error(ErrorCode::kInvalidArgument, where + ": field 'pose_id': '" + pose->id +
+                                                                            "' is used by an earlier pose; pose ids must be unique")))
+        return *err;
+      continue;
+    }
+    std::optional<Error> bad_file;
+    for (const std::string& f : {pose->frame_image, pose->line_image}) {
+      if (files.count(f)) {
+        bad_file = Error(ErrorCode::kInvalidArgument, where + ": image file '" + f + "' is used by an earlier pose");
+      } else if (check_file) {
+        if (Status st = check_file(f, where); !st) bad_file = st.error();
+      }
+      if (bad_file) break;
+    }
+    if (bad_file) {
+      if (auto err = fault(pose->id, where, *bad_file)) return *err;
+      continue;
+    }
+    ids.insert(pose->id);
+    files.insert(pose->frame_image);
+    files.insert(pose->line_image);
     journal.poses.push_back(*pose);
     journal.line_numbers.push_back(i + 1);
   }
@@ -466,27 +518,44 @@ Expected<Session> load_session(const fs::path& directory, const SessionLoadOptio
   const fs::path journal_path = session.path_of(session.manifest.journal_file);
   auto journal_text = detail::read_text_file(journal_path.string());
   if (!journal_text) return Error(ErrorCode::kNotFound, journal_path.string() + ": missing or unreadable journal");
-  auto journal = parse_journal(*journal_text, journal_path.string());
+  std::error_code file_ec;
+  auto journal = parse_journal(*journal_text, journal_path.string(), options.skip_bad_poses,
+                               [&](const std::string& f, const std::string& where) -> Status {
+                                 if (!fs::is_regular_file(session.path_of(f), file_ec))
+                                   return Error(ErrorCode::kNotFound, session.path_of(f).string() +
+                                                                          ": missing (named by " + where + ")");
+                                 return Status::ok();
+                               });
   if (!journal) return journal.error();
   if (journal->torn_tail)
     session.warnings.push_back(journal_path.string() + ": the last line is incomplete (a write interrupted by a crash); "
                                "that pose was not completed and is ignored");
-  for (size_t i = 0; i < journal->poses.size(); ++i) {
-    const PoseRecord& pose = journal->poses[i];
-    const std::string where = journal_path.string() + " line " + std::to_string(journal->line_numbers[i]);
-    for (const std::string& f : {pose.frame_image, pose.line_image}) {
-      if (!fs::is_regular_file(session.path_of(f), ec))
-        return Error(ErrorCode::kNotFound, session.path_of(f).string() + ": missing (named by " + where + ")");
-    }
-  }
   session.poses = std::move(journal->poses);
+  session.bad_poses = std::move(journal->bad_poses);
+  // A pose whose images are bad: fatal, or (skip_bad_poses) that pose left out and named.
+  auto fault = [&](const std::string& id, const std::string& where, const Error& e) -> std::optional<Error> {
+    if (!options.skip_bad_poses) return e;
+    session.bad_poses.push_back({id, where, e.message});
+    return std::nullopt;
+  };
   if (options.check_images) {
+    std::vector<PoseRecord> good;
     for (const PoseRecord& p : session.poses) {
+      std::optional<Error> bad_image;
       for (PoseImage which : {PoseImage::kFrame, PoseImage::kLine}) {
         auto image = read_pose_image(session, p, which);
-        if (!image) return image.error();
+        if (!image) {
+          bad_image = image.error();
+          break;
+        }
       }
+      if (bad_image) {
+        if (auto err = fault(p.id, session.path_of(session.manifest.journal_file).string(), *bad_image)) return *err;
+        continue;
+      }
+      good.push_back(p);
     }
+    session.poses = std::move(good);
   }
   return session;
 }
@@ -568,6 +637,17 @@ Expected<SessionWriter> SessionWriter::resume(const fs::path& directory) {
     if (::truncate(journal_path.c_str(), static_cast<off_t>(journal.complete_bytes)) != 0)
       return io_error(journal_path, "cannot drop the incomplete last journal line");
   }
+  // Whatever an add_pose() that never committed left in poses/ (temporaries, or images without a
+  // journal line) is not part of the session: remove it, so the next pose starts clean.
+  std::set<fs::path> referenced;
+  for (const auto& p : session->poses) {
+    referenced.insert(session->path_of(p.frame_image).lexically_normal());
+    referenced.insert(session->path_of(p.line_image).lexically_normal());
+  }
+  std::error_code ec;
+  for (fs::directory_iterator it(directory / "poses", ec), end; !ec && it != end; it.increment(ec))
+    if (it->is_regular_file(ec) && !referenced.count(it->path().lexically_normal())) fs::remove(it->path(), ec);
+
   SessionWriter w;
   w.directory_ = directory;
   w.manifest_ = session->manifest;
@@ -601,19 +681,43 @@ Status SessionWriter::add_pose(PoseRecord record, const cv::Mat& frame_image, co
   if (!line_png) return line_png.error();
   std::error_code ec;
   fs::create_directories(directory_ / "poses", ec);
+  // A failed add_pose (disk full, I/O error) leaves no part of the pose behind: the images it
+  // stored are removed and the journal is cut back to its previous length, so the session looks
+  // exactly as before and the next pose can take the same id.
+  const auto drop_images = [&] {
+    ::unlink((directory_ / record.frame_image).c_str());
+    ::unlink((directory_ / record.line_image).c_str());
+  };
   if (Status s = write_file_atomically(directory_ / record.frame_image, *frame_png); !s) return s;
-  if (Status s = write_file_atomically(directory_ / record.line_image, *line_png); !s) return s;
+  if (Status s = write_file_atomically(directory_ / record.line_image, *line_png); !s) {
+    drop_images();
+    return s;
+  }
 
   // Commit: one write() of the whole line, then fdatasync. A crash before the '\n' is durable
   // leaves a torn line that readers ignore.
   const std::string line = to_json(record).dump() + "\n";
   const fs::path journal = directory_ / manifest_.journal_file;
   const int fd = ::open(journal.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
-  if (fd < 0) return io_error(journal, "cannot open the journal for appending");
+  if (fd < 0) {
+    Status s = io_error(journal, "cannot open the journal for appending");
+    drop_images();
+    return s;
+  }
+  struct stat before{};
+  const bool sized = ::fstat(fd, &before) == 0;
   Status s = write_all(fd, line.data(), line.size(), journal);
   if (s && ::fdatasync(fd) != 0) s = io_error(journal, "fdatasync failed");
+  if (!s && sized) {
+    // A short write (ENOSPC) would leave a line without its '\n', and the next pose's line would
+    // be glued to it: cut it off.
+    if (::ftruncate(fd, before.st_size) == 0) (void)::fdatasync(fd);
+  }
   if (::close(fd) != 0 && s) s = io_error(journal, "close failed");
-  if (!s) return s;
+  if (!s) {
+    drop_images();
+    return s;
+  }
   pose_ids_.push_back(record.id);
   sequences_.push_back(record.trigger_sequence);
   return Status::ok();

@@ -108,6 +108,30 @@ TEST(FuzzRegression, NumberOverflowInJournalIsAnErrorNamingTheLine) {
   EXPECT_NE(error_of(found).find("found.jsonl line 1: not valid JSON"), std::string::npos) << error_of(found);
 }
 
+// Finding (merged code, confirmed with fuzz_session_journal): with skip_bad_poses, the id of a bad
+// journal line was guessed with std::regex, which recurses per character: a line with a long run of
+// spaces overflowed the stack (ASan: stack-overflow) and `lscal calibrate` crashed on that session.
+TEST(FuzzRegression, DamagedJournalLineWithLongSpaceRunIsNamedNotACrash) {
+  const std::string journal = read_file(kSession / "journal.jsonl");
+  const std::string damaged = "{\"pose_id\"" + std::string(200000, ' ') + ": \"t99\", \"trigger_sequence\": oops}\n";
+  const auto j = parse_journal(journal + damaged, "journal.jsonl", /*skip_bad_poses=*/true);
+  ASSERT_TRUE(j) << error_of(j);
+  ASSERT_EQ(j->bad_poses.size(), 1u);
+  EXPECT_EQ(j->bad_poses[0].id, "t99");
+  EXPECT_EQ(j->bad_poses[0].where, "journal.jsonl line 7");
+  EXPECT_EQ(j->poses.size(), 6u);
+
+  TempDir dir;
+  SessionLoadOptions options;
+  options.check_images = false;
+  options.skip_bad_poses = true;
+  const auto s = load_session(session_with(dir, "journal.jsonl", journal + damaged), options);
+  ASSERT_TRUE(s) << error_of(s);
+  ASSERT_EQ(s->bad_poses.size(), 1u);
+  EXPECT_EQ(s->bad_poses[0].id, "t99");
+  EXPECT_NE(s->bad_poses[0].reason.find("line 7: not valid JSON"), std::string::npos) << s->bad_poses[0].reason;
+}
+
 // Found reading the manifest reader while writing its fuzz target: integers were truncated to int,
 // so format_version 2^32 + 1 read as 1 and bit_depth 2^32 + 8 as 8. Now they are refused.
 TEST(FuzzRegression, IntegersBeyondIntAreRefusedNotTruncated) {

@@ -24,6 +24,7 @@ TEST(DaemonConfig, ShippedSimulatedConfigLoads) {
   EXPECT_TRUE(c->simulation.enabled);
   EXPECT_EQ(c->control.mode, 0660u);
   EXPECT_EQ(c->simulation.poses.size(), 10u);
+  EXPECT_TRUE(c->simulation.guided);
 }
 
 TEST(DaemonConfig, UnsetStateDirectoryIsNamed) {
@@ -60,10 +61,13 @@ TEST(DaemonConfig, MistakesNameTheKey) {
       {"wrong type", [](YAML::Node& n) { n["quality"]["min_accepted_views"] = "three"; }, "quality.min_accepted_views: expected an integer"},
       {"out of range", [](YAML::Node& n) { n["guidance"]["target_v0_px"] = -1; }, "guidance.target_v0_px: must be in"},
       {"bad mode", [](YAML::Node& n) { n["control"]["mode"] = "0666"; }, "control.mode: must not give access to others"},
+      {"rate limit out of range", [](YAML::Node& n) { n["control"]["max_requests_per_s"] = 0; }, "control.max_requests_per_s: must be in"},
       {"bad mode text", [](YAML::Node& n) { n["control"]["mode"] = "rw"; }, "control.mode: expected an octal mode"},
       {"bad sync", [](YAML::Node& n) { n["capture"]["frame_sync"] = "maybe"; }, "capture.frame_sync: expected 'triggered'"},
       {"bad pose", [](YAML::Node& n) { n["simulation"]["poses"] = std::vector<int>{1, 11}; }, "simulation.poses: pose 11"},
       {"no simulation", [](YAML::Node& n) { n.remove("simulation"); }, "simulation: missing"},
+      {"bad operator", [](YAML::Node& n) { n["simulation"]["operator"] = "random"; }, "simulation.operator: must be 'guided'"},
+      {"jitter out of range", [](YAML::Node& n) { n["simulation"]["jitter"]["rotation_deg"] = 45; }, "simulation.jitter.rotation_deg: must be in"},
       {"not a map", [](YAML::Node& n) { n["capture"] = 3; }, "capture: expected a map"},
       {"unknown nested key", [](YAML::Node& n) { n["calibration"]["automatic"] = true; }, "calibration.automatic: unknown key"},
   };

@@ -10,9 +10,24 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string source = "fuzz-journal.jsonl";
-  const auto journal = lscal::parse_journal(lscal::fuzz::as_string(data, size), source);
+  const std::string text = lscal::fuzz::as_string(data, size);
+  // As load_session with skip_bad_poses (lscal calibrate): never fails, bad lines are named.
+  const auto skipping = lscal::parse_journal(text, source, /*skip_bad_poses=*/true);
+  if (!skipping) {
+    std::fprintf(stderr, "skip_bad_poses failed: %s\n", skipping.error().message.c_str());
+    std::abort();
+  }
+  for (const lscal::BadPose& b : skipping->bad_poses) {
+    if (b.where.rfind(source + " line ", 0) != 0 || b.reason.find(source) == std::string::npos) {
+      std::fprintf(stderr, "a bad pose is not named by file and line: %s / %s\n", b.where.c_str(), b.reason.c_str());
+      std::abort();
+    }
+  }
+  const auto journal = lscal::parse_journal(text, source);
   lscal::fuzz::require_named_error(journal, source);
   if (!journal) return 0;
+  // Strict and skipping agree on a journal without bad lines.
+  if (!skipping->bad_poses.empty() || skipping->poses.size() != journal->poses.size()) std::abort();
   if (journal->poses.size() != journal->line_numbers.size()) std::abort();
   std::set<std::string> ids;
   std::set<std::string> files;

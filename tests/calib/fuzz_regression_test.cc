@@ -23,7 +23,6 @@ using testing::TempDir;
 const fs::path kSource = LSCAL_SOURCE_DIR;
 const fs::path kSession = kSource / "tests" / "data" / "sessions" / "tilts-8bit";
 
-std::string error_of(const Status& s) { return s ? std::string("(no error)") : s.error().message; }
 template <typename T>
 std::string error_of(const Expected<T>& e) {
   return e ? std::string("(no error)") : e.error().message;
@@ -204,13 +203,20 @@ TEST(FuzzRegression, ImageHeaderSizeIsCheckedBeforeDecoding) {
   EXPECT_NE(error_of(huge).find("capture.pgm: the PGM/PPM header declares 1048576 x 1024 pixels, more than lscal reads"),
             std::string::npos)
       << error_of(huge);
-  const auto no_data = decode(read_file(kSource / "tests/fuzz/corpus/fuzz_image/regress-header-without-data.pgm"));
+  const auto slow = decode(read_file(kSource / "tests/fuzz/corpus/fuzz_image/regress-header-without-data.pgm"));
+  ASSERT_FALSE(slow);
+  EXPECT_NE(error_of(slow).find("capture.pgm: the PGM/PPM header declares 30000 x 30000 pixels"), std::string::npos)
+      << error_of(slow);
+  // Within the limit, a binary PGM shorter than the pixels it declares is truncated, before decoding.
+  const auto no_data = decode("P5\n8000 8000\n65535\n\x01\x02");
   ASSERT_FALSE(no_data);
   EXPECT_NE(error_of(no_data).find("capture.pgm: truncated PGM/PPM"), std::string::npos) << error_of(no_data);
   // A PNG whose IHDR declares 2^17 x 2^17 pixels.
   std::string png = read_file(kSource / "tests/fuzz/corpus/fuzz_image/grey8.png");
-  png[16] = png[20] = 0;
-  png[17] = png[21] = 2;
+  for (const size_t at : {16u, 20u}) {  // IHDR width and height, big-endian
+    png[at] = png[at + 2] = png[at + 3] = 0;
+    png[at + 1] = 2;
+  }
   const auto big_png = decode(png);
   ASSERT_FALSE(big_png);
   EXPECT_NE(error_of(big_png).find("the PNG header declares 131072 x 131072 pixels"), std::string::npos)

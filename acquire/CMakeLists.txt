@@ -6,6 +6,7 @@ add_library(lscal_acquire
   src/button_input.cc
   src/calib_scene_renderer.cc
   src/camera_device.cc
+  src/capture_recorder.cc
   src/capture.cc
   src/device_state.cc
   src/factory.cc
@@ -13,6 +14,7 @@ add_library(lscal_acquire
   src/gpio_line.cc
   src/in_memory_gpio.cc
   src/line_scan_camera_device.cc
+  src/image_pool.cc
   src/replay.cc
   src/scene_renderer.cc
   src/settings.cc

@@ -3,11 +3,13 @@
 // through bench/run_acquire_bench.sh, which does the `unshare -n`.
 //
 //  BM_AravisRecordVsArvCameraTest/<lines>: arv-camera-test-0.8 alone, then the lscal Aravis
-//    backend free running with every capture appended to a file (fsync at the end), then
-//    arv-camera-test-0.8 again; counters: both rates, their ratio (target >= 0.95), lost buffers.
+//    backend free running with every capture recorded to a file by CaptureRecorder (its own
+//    thread; fsync + rename at the end), then arv-camera-test-0.8 again, three times over;
+//    counters: both rates, their ratio (target >= 0.95; also min and median of the rounds), lost buffers.
 //  BM_TriggerToPair: software trigger -> stereo pair (Aravis line capture + simulated free-running
 //    frame camera): median and p99 of the latency.
 #include <fcntl.h>
+#include <sys/resource.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -25,6 +27,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "lscal/acquire/capture_recorder.h"
 #include "lscal/acquire/factory.h"
 #include "lscal/acquire/in_memory_gpio.h"
 #include "lscal/acquire/scene_renderer.h"
@@ -43,11 +46,21 @@ BackendSpec spec(const std::string& role, const std::string& backend, std::map<s
 struct ToolRun {
   double fps = 0;
   long failures = -1;
+  double cpu_ms_per_frame = 0;  // the tool process's user + system time per completed buffer
 };
+
+// User + system CPU time of this process (RUSAGE_SELF, all threads) or of its reaped children, ms.
+double cpu_ms(int who) {
+  rusage u{};
+  getrusage(who, &u);
+  return 1e3 * (static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec)) +
+         1e-3 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
 ToolRun run_arv_camera_test(int lines) {
   const std::string cmd = "arv-camera-test-0.8 -n 127.0.0.1 -w 2048 -h " + std::to_string(lines) +
                           " -f 1000 --duration=" + std::to_string(static_cast<int>(kSeconds)) + " 2>&1";
   ToolRun r;
+  const double cpu0 = cpu_ms(RUSAGE_CHILDREN);
   FILE* p = popen(cmd.c_str(), "r");
   if (p == nullptr) return r;
   std::array<char, 512> line{};
@@ -59,17 +72,23 @@ ToolRun run_arv_camera_test(int lines) {
   }
   pclose(p);
   if (completed >= 0) r.fps = static_cast<double>(completed) / kSeconds;
+  if (completed > 0) r.cpu_ms_per_frame = (cpu_ms(RUSAGE_CHILDREN) - cpu0) / static_cast<double>(completed);
   return r;
 }
 
 struct BackendRun {
   double fps = 0;
-  uint64_t lost = 0;  // failed buffers + gaps in the frame ids + queue overflows
-  uint64_t failed = 0, overflowed = 0, id_gaps = 0;
+  uint64_t lost = 0;  // failed buffers + gaps in the frame ids + queue overflows + refused by the recorder
+  uint64_t failed = 0, overflowed = 0, id_gaps = 0, refused = 0, direct_writes = 0;
   double written_mib = 0;
+  double cpu_ms_per_frame = 0;  // this process (receive, stream, consumer and writer threads) per capture
+  bool ok = false;
 };
+// The consumer takes each capture and hands it to a CaptureRecorder, which writes it on its own
+// thread (O_DIRECT for the page-aligned pooled images) and fsyncs + renames at the end.
 BackendRun run_backend_recording(int lines) {
   BackendRun r;
+  const double cpu0 = cpu_ms(RUSAGE_SELF);
   auto cam = make_line_scan_camera(spec("line_camera", "aravis", {{"address", "127.0.0.1"}}));
   if (!cam || !(*cam)->open()) return r;
   LineScanConfig c;
@@ -80,51 +99,90 @@ BackendRun run_backend_recording(int lines) {
   c.buffer_count = 32;
   if (!(*cam)->configure(c) || !(*cam)->start()) return r;
   const auto path = std::filesystem::temp_directory_path() / ("lscal_bench_" + std::to_string(getpid()) + ".raw");
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  uint64_t good = 0, gaps = 0, last_seq = 0;
-  size_t bytes = 0;
+  auto recorder = CaptureRecorder::open(path);
+  if (!recorder) return r;
+  uint64_t good = 0, gaps = 0, last_seq = 0, refused = 0;
   const auto start = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() - start < std::chrono::duration<double>(kSeconds)) {
     auto cap = (*cam)->next_capture(std::chrono::milliseconds(500));
     if (!cap || !cap->ok()) continue;
     if (good > 0 && cap->sequence > last_seq + 1) gaps += cap->sequence - last_seq - 1;
     last_seq = cap->sequence;
-    const size_t n = cap->image.total() * cap->image.elemSize();
-    if (::write(fd, cap->image.data, n) == static_cast<ssize_t>(n)) bytes += n;
-    ++good;
+    if ((*recorder)->record(*cap)) ++good;
+    else ++refused;
   }
   const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   // Counted over the measured interval only: buffers that pile up after it are not losses.
   const CaptureStats st = (*cam)->stats();
-  ::fsync(fd);
-  ::close(fd);
-  std::filesystem::remove(path);
   (void)(*cam)->close();
+  const Status finished = (*recorder)->finish();
+  const RecorderStats rs = (*recorder)->stats();
+  if (rs.recorded > 0) r.cpu_ms_per_frame = (cpu_ms(RUSAGE_SELF) - cpu0) / static_cast<double>(rs.recorded);
+  std::filesystem::remove(path);
+  r.ok = static_cast<bool>(finished);
   r.fps = static_cast<double>(good) / elapsed;
   r.failed = st.failed();
   r.overflowed = st.overflowed;
   r.id_gaps = gaps;
-  r.lost = st.failed() + st.overflowed + gaps;
-  r.written_mib = static_cast<double>(bytes) / (1024.0 * 1024.0);
+  r.refused = refused;
+  r.direct_writes = rs.direct_writes;
+  r.lost = st.failed() + st.overflowed + gaps + refused;
+  r.written_mib = static_cast<double>(rs.bytes) / (1024.0 * 1024.0);
   return r;
 }
+
+// kRounds alternations tool, lscal, tool, ..., tool: each lscal run is compared with the mean of
+// the tool runs just before and after it, as the fake camera's rate drifts with the machine's load.
+constexpr int kRounds = 3;
 
 void BM_AravisRecordVsArvCameraTest(benchmark::State& state) {
   const int lines = static_cast<int>(state.range(0));
   for (auto _ : state) {
-    const ToolRun before = run_arv_camera_test(lines);
-    const BackendRun ours = run_backend_recording(lines);
-    const ToolRun after = run_arv_camera_test(lines);
-    const double tool_fps = 0.5 * (before.fps + after.fps);
-    state.counters["arv_camera_test_fps"] = tool_fps;
-    state.counters["lscal_record_fps"] = ours.fps;
-    state.counters["ratio"] = tool_fps > 0 ? ours.fps / tool_fps : 0.0;
-    state.counters["lscal_lost"] = static_cast<double>(ours.lost);
-    state.counters["lscal_failed"] = static_cast<double>(ours.failed);
-    state.counters["lscal_overflowed"] = static_cast<double>(ours.overflowed);
-    state.counters["lscal_id_gaps"] = static_cast<double>(ours.id_gaps);
-    state.counters["tool_failures"] = static_cast<double>(std::max(before.failures, 0L) + std::max(after.failures, 0L));
-    state.counters["written_MiB"] = ours.written_mib;
+    std::vector<double> ratios;
+    double tool_sum = 0, ours_sum = 0, mib = 0, tool_cpu = 0, ours_cpu = 0;
+    uint64_t lost = 0, failed = 0, overflowed = 0, gaps = 0, refused = 0, direct = 0;
+    long tool_failures = 0;
+    ToolRun before = run_arv_camera_test(lines);
+    tool_failures += std::max(before.failures, 0L);
+    for (int round = 0; round < kRounds; ++round) {
+      const BackendRun ours = run_backend_recording(lines);
+      const ToolRun after = run_arv_camera_test(lines);
+      tool_failures += std::max(after.failures, 0L);
+      const double tool_fps = 0.5 * (before.fps + after.fps);
+      ratios.push_back(tool_fps > 0 ? ours.fps / tool_fps : 0.0);
+      std::printf("  round %d: arv-camera-test %.1f fps (%.2f ms CPU/frame), lscal recording %.1f fps (%.2f ms CPU/frame), "
+                  "ratio %.3f, lost %llu%s\n",
+                  round + 1, tool_fps, after.cpu_ms_per_frame, ours.fps, ours.cpu_ms_per_frame, ratios.back(),
+                  static_cast<unsigned long long>(ours.lost), ours.ok ? "" : " (recording failed)");
+      tool_cpu += after.cpu_ms_per_frame;
+      ours_cpu += ours.cpu_ms_per_frame;
+      tool_sum += tool_fps;
+      ours_sum += ours.fps;
+      lost += ours.lost;
+      failed += ours.failed;
+      overflowed += ours.overflowed;
+      gaps += ours.id_gaps;
+      refused += ours.refused;
+      direct += ours.direct_writes;
+      mib += ours.written_mib;
+      before = after;
+    }
+    std::sort(ratios.begin(), ratios.end());
+    state.counters["arv_camera_test_fps"] = tool_sum / kRounds;
+    state.counters["lscal_record_fps"] = ours_sum / kRounds;
+    state.counters["ratio"] = tool_sum > 0 ? ours_sum / tool_sum : 0.0;
+    state.counters["ratio_min"] = ratios.front();
+    state.counters["ratio_median"] = ratios[ratios.size() / 2];
+    state.counters["lscal_lost"] = static_cast<double>(lost);
+    state.counters["lscal_failed"] = static_cast<double>(failed);
+    state.counters["lscal_overflowed"] = static_cast<double>(overflowed);
+    state.counters["lscal_id_gaps"] = static_cast<double>(gaps);
+    state.counters["lscal_refused"] = static_cast<double>(refused);
+    state.counters["direct_writes"] = static_cast<double>(direct);
+    state.counters["tool_failures"] = static_cast<double>(tool_failures);
+    state.counters["written_MiB"] = mib;
+    state.counters["tool_cpu_ms_per_frame"] = tool_cpu / kRounds;
+    state.counters["lscal_cpu_ms_per_frame"] = ours_cpu / kRounds;
   }
 }
 BENCHMARK(BM_AravisRecordVsArvCameraTest)->Arg(64)->Arg(1024)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();

@@ -61,6 +61,7 @@ target_link_libraries(lscal_session_tests PRIVATE yaml-cpp)
 # acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.
 add_executable(lscal_acquire_tests
   acquire/calib_renderer_rig_test.cc
+  acquire/capture_recorder_test.cc
   acquire/config_test.cc
   acquire/device_state_test.cc
   acquire/gpio_test.cc

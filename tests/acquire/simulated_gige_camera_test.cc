@@ -148,6 +148,41 @@ TEST_F(SimulatedGigeRig, StereoPairsCarryTheRenderedProfileThenSurviveUnplugAndR
   RecordProperty("line_latency_ms_after_replug", std::to_string(pair->line_latency_ns / 1e6));
 }
 
+// The backend copies each buffer into a pooled image (as many as stream buffers) that is reused
+// only once the consumer has dropped it: captures a consumer keeps are never overwritten.
+TEST_F(SimulatedGigeRig, CapturesKeptByTheConsumerAreNeverOverwritten) {
+  constexpr int kKept = 40;  // more than the 16 pooled images
+  auto coded = std::make_shared<testing::CodedRenderer>(testing::SimRig::kLineWidth, 8, 8);
+  BackendContext ctx;
+  ctx.renderer = coded;
+  ctx.scene_operator = std::make_shared<SimulatedOperator>(testing::coded_poses(kKept));
+  auto cam = make_line_scan_camera(
+      testing::spec("line_camera", "aravis", {{"simulated_camera", "true"}, {"watchdog_ms", "500"}}), ctx);
+  ASSERT_TRUE(cam) << cam.error().message;
+  LineScanConfig c = testing::SimRig::line_config(TriggerSource::kSoftware, 4);
+  ASSERT_TRUE(bring_up(**cam, c));
+  std::vector<Capture> kept;
+  for (int k = 0; k < kKept; ++k) {
+    ASSERT_TRUE((*cam)->trigger());
+    auto got = (*cam)->next_capture(milliseconds(5000));
+    ASSERT_TRUE(got) << got.error().message;
+    ASSERT_TRUE(got->ok()) << got->detail;
+    kept.push_back(std::move(*got));
+    ctx.scene_operator->advance();
+  }
+  for (int k = 0; k < kKept; ++k)
+    EXPECT_TRUE(testing::is_line_profile(kept[k].image, testing::CodedRenderer::code(testing::coded_poses(kKept)[k]), 4))
+        << "capture " << k;
+  kept.clear();
+  // Dropped images are recycled: the next captures still carry the right pose.
+  for (int k = 0; k < 20; ++k) {
+    ASSERT_TRUE((*cam)->trigger());
+    auto got = (*cam)->next_capture(milliseconds(5000));
+    ASSERT_TRUE(got && got->ok());
+    EXPECT_TRUE(testing::is_line_profile(got->image, testing::CodedRenderer::code(ctx.scene_operator->pose()), 4));
+  }
+}
+
 TEST_F(SimulatedGigeRig, FactoryErrorsNameTheSetting) {
   BackendSpec spec = config_.line_camera;
   BackendContext no_renderer;

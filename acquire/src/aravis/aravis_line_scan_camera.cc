@@ -4,6 +4,8 @@
 
 #include <cstring>
 
+#include "image_pool.h"
+
 namespace lscal::acquire {
 
 namespace {
@@ -209,6 +211,10 @@ Status AravisLineScanCamera::do_start() {
                  config_.socket_buffer_bytes, nullptr);
   }
   for (int i = 0; i < config_.buffer_count; ++i) arv_stream_push_buffer(stream_, arv_buffer_new(payload_, nullptr));
+  // As many capture images as stream buffers: enough while the consumer keeps up.
+  images_ = std::make_unique<ImagePool>(config_.lines_per_capture, config_.width,
+                                        bytes_per_pixel(config_.pixel_format) == 1 ? CV_8UC1 : CV_16UC1,
+                                        static_cast<size_t>(config_.buffer_count));
   receiving_ = true;
   receiver_ = std::thread([this] { receive_loop(); });
   arv_camera_start_acquisition(camera_, &e);
@@ -283,7 +289,7 @@ Capture AravisLineScanCamera::to_capture(ArvBuffer* buffer) {
                " bytes), configured " + std::to_string(config_.width) + "x" + std::to_string(config_.lines_per_capture);
     return c;
   }
-  c.image.create(config_.lines_per_capture, config_.width, bpp == 1 ? CV_8UC1 : CV_16UC1);
+  c.image = images_->take();
   std::memcpy(c.image.data, data, expected);
   return c;
 }

@@ -2,8 +2,9 @@
 //
 // Opened by IP address (unicast only) or by Aravis device id (which makes Aravis run discovery,
 // a broadcast: only on the camera's own network or in a private namespace). A receive thread
-// pops buffers from the Aravis stream, turns each into a Capture (copying the pixels, so the
-// buffer goes straight back to the pool) and delivers it; Aravis's "control-lost" signal (its
+// pops buffers from the Aravis stream, turns each into a Capture (copying the pixels into a
+// recycled image of an ImagePool, so the Aravis buffer goes straight back to the stream and a
+// consumer may keep captures as long as it likes) and delivers it; Aravis's "control-lost" signal (its
 // heartbeat failed) is reported through CameraDevice::report_control_lost.
 #pragma once
 
@@ -20,6 +21,8 @@ typedef struct _ArvStream ArvStream;
 typedef struct _ArvBuffer ArvBuffer;
 
 namespace lscal::acquire {
+
+class ImagePool;
 
 class AravisLineScanCamera final : public LineScanCameraDevice {
  public:
@@ -56,6 +59,7 @@ class AravisLineScanCamera final : public LineScanCameraDevice {
   uint64_t last_frame_id_ = 0;
   uint64_t frame_id_base_ = 0;
   int64_t watchdog_ns_ = 1000000000;  // no buffer for this long: probe the camera
+  std::unique_ptr<ImagePool> images_;  // made by do_start for the configured geometry
   std::shared_ptr<void> companion_;   // destroyed after close() in the destructor
 };
 

@@ -63,69 +63,66 @@ class GpiodLine {
   gpiod_line* line_ = nullptr;
 };
 
-Status request_output(const GpiodLine& line, bool active_low, const std::string& what) {
-  if (gpiod_line_request_output(line.get(), kConsumer, active_low ? 1 : 0) != 0) {
-    return Error(ErrorCode::kUnavailable,
-                 "cannot request " + what + " as output: " + errno_text() + " (is another program using it?)");
-  }
-  return Status::ok();
-}
-
-Status set_level(const GpiodLine& line, bool on, bool active_low) {
-  if (gpiod_line_set_value(line.get(), on != active_low ? 1 : 0) != 0)
-    return Error(ErrorCode::kUnavailable, std::string("cannot set the line: ") + errno_text());
-  return Status::ok();
-}
-
-class GpiodTriggerOutput final : public TriggerOutput {
+// An output line (trigger, LED), requested on open and released on close; the level is the
+// logical one, inverted here for active-low wiring.
+class GpiodOutputLine {
  public:
-  GpiodTriggerOutput(std::string name, std::chrono::microseconds width, GpioLineSpec spec)
-      : TriggerOutput(std::move(name), width), spec_(std::move(spec)) {}
-  ~GpiodTriggerOutput() override { (void)close(); }
-
- protected:
-  Status do_open() override {
-    auto l = GpiodLine::open(spec_, name());
+  explicit GpiodOutputLine(GpioLineSpec spec) : spec_(std::move(spec)) {}
+  Status open(const std::string& device) {
+    auto l = GpiodLine::open(spec_, device);
     if (!l) return l.error();
-    Status s = request_output(**l, spec_.active_low, "line " + spec_.describe());
-    if (!s) return s;
+    if (gpiod_line_request_output((*l)->get(), kConsumer, spec_.active_low ? 1 : 0) != 0) {
+      return Error(ErrorCode::kUnavailable, "cannot request line " + spec_.describe() + " as output: " +
+                                                errno_text() + " (is another program using it?)");
+    }
     line_ = std::move(*l);
     return Status::ok();
   }
-  Status do_set_active(bool active) override { return set_level(*line_, active, spec_.active_low); }
-  Status do_close() override {
-    line_.reset();
+  Status set(bool on) {
+    if (gpiod_line_set_value(line_->get(), on != spec_.active_low ? 1 : 0) != 0)
+      return Error(ErrorCode::kUnavailable, std::string("cannot set the line: ") + errno_text());
     return Status::ok();
   }
+  void close() { line_.reset(); }
 
  private:
   const GpioLineSpec spec_;
   std::unique_ptr<GpiodLine> line_;
 };
 
-class GpiodStatusLed final : public StatusLed {
+class GpiodTriggerOutput final : public TriggerOutput {
  public:
-  GpiodStatusLed(std::string name, GpioLineSpec spec) : StatusLed(std::move(name)), spec_(std::move(spec)) {}
-  ~GpiodStatusLed() override { (void)close(); }
+  GpiodTriggerOutput(std::string name, std::chrono::microseconds width, GpioLineSpec spec)
+      : TriggerOutput(std::move(name), width), line_(std::move(spec)) {}
+  ~GpiodTriggerOutput() override { (void)close(); }
 
  protected:
-  Status do_open() override {
-    auto l = GpiodLine::open(spec_, name());
-    if (!l) return l.error();
-    Status s = request_output(**l, spec_.active_low, "line " + spec_.describe());
-    if (!s) return s;
-    line_ = std::move(*l);
-    return Status::ok();
-  }
-  Status do_set_on(bool on) override { return set_level(*line_, on, spec_.active_low); }
+  Status do_open() override { return line_.open(name()); }
+  Status do_set_active(bool active) override { return line_.set(active); }
   Status do_close() override {
-    line_.reset();
+    line_.close();
     return Status::ok();
   }
 
  private:
-  const GpioLineSpec spec_;
-  std::unique_ptr<GpiodLine> line_;
+  GpiodOutputLine line_;
+};
+
+class GpiodStatusLed final : public StatusLed {
+ public:
+  GpiodStatusLed(std::string name, GpioLineSpec spec) : StatusLed(std::move(name)), line_(std::move(spec)) {}
+  ~GpiodStatusLed() override { (void)close(); }
+
+ protected:
+  Status do_open() override { return line_.open(name()); }
+  Status do_set_on(bool on) override { return line_.set(on); }
+  Status do_close() override {
+    line_.close();
+    return Status::ok();
+  }
+
+ private:
+  GpiodOutputLine line_;
 };
 
 // Both-edge events read on a thread; the kernel's event timestamps (CLOCK_MONOTONIC on the

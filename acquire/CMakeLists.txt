@@ -6,6 +6,7 @@ add_library(lscal_acquire
   src/button_input.cc
   src/calib_scene_renderer.cc
   src/camera_device.cc
+  src/capture_recorder.cc
   src/capture.cc
   src/device_state.cc
   src/factory.cc
@@ -13,6 +14,7 @@ add_library(lscal_acquire
   src/gpio_line.cc
   src/in_memory_gpio.cc
   src/line_scan_camera_device.cc
+  src/image_pool.cc
   src/replay.cc
   src/scene_renderer.cc
   src/settings.cc
@@ -20,6 +22,7 @@ add_library(lscal_acquire
   src/stereo_capture.cc
   src/trigger_output.cc
   src/sim/sim_cameras.cc
+  src/aravis/simulated_gige_camera.cc  # builds without Aravis too (start() then says how to enable it)
 )
 add_library(lscal::acquire ALIAS lscal_acquire)
 target_include_directories(lscal_acquire PUBLIC

@@ -61,6 +61,7 @@ target_link_libraries(lscal_session_tests PRIVATE yaml-cpp)
 # acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.
 add_executable(lscal_acquire_tests
   acquire/calib_renderer_rig_test.cc
+  acquire/capture_recorder_test.cc
   acquire/config_test.cc
   acquire/device_state_test.cc
   acquire/gpio_test.cc
@@ -76,7 +77,7 @@ gtest_discover_tests(lscal_acquire_tests PROPERTIES LABELS unit DISCOVERY_TIMEOU
 # The Aravis backend against Aravis's in-process fake GigE camera; the binary re-executes itself
 # in a private network namespace (unshare -n) and skips where that is impossible.
 if(LSCAL_WITH_ARAVIS)
-  add_executable(lscal_aravis_tests acquire/aravis_test.cc acquire/netns_main.cc)
+  add_executable(lscal_aravis_tests acquire/aravis_test.cc acquire/simulated_gige_camera_test.cc acquire/netns_main.cc)
   target_link_libraries(lscal_aravis_tests PRIVATE lscal::acquire PkgConfig::ARAVIS GTest::gtest lscal::compile_options)
   gtest_discover_tests(lscal_aravis_tests PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60)
 endif()

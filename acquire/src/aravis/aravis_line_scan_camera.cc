@@ -4,6 +4,8 @@
 
 #include <cstring>
 
+#include "image_pool.h"
+
 namespace lscal::acquire {
 
 namespace {
@@ -86,7 +88,8 @@ const char* arv_status_name(ArvBufferStatus s) {
 
 }  // namespace
 
-Expected<std::unique_ptr<LineScanCameraDevice>> AravisLineScanCamera::create(const BackendSpec& spec) {
+Expected<std::unique_ptr<LineScanCameraDevice>> AravisLineScanCamera::create(const BackendSpec& spec,
+                                                                             std::shared_ptr<void> companion) {
   const Settings& s = spec.settings;
   const std::string address = s.string_or("address", "");
   const std::string id = s.string_or("id", "");
@@ -99,6 +102,7 @@ Expected<std::unique_ptr<LineScanCameraDevice>> AravisLineScanCamera::create(con
   if (!watchdog) return watchdog.error();
   auto cam = std::unique_ptr<AravisLineScanCamera>(new AravisLineScanCamera(spec.role + " (aravis " + device + ")", device));
   cam->watchdog_ns_ = *watchdog * 1000000;
+  cam->companion_ = std::move(companion);
   return std::unique_ptr<LineScanCameraDevice>(std::move(cam));
 }
 
@@ -134,7 +138,9 @@ Status AravisLineScanCamera::do_open() {
   }
   control_lost_handler_ = g_signal_connect(arv_camera_get_device(camera_), "control-lost",
                                            G_CALLBACK(&AravisLineScanCamera::on_control_lost), this);
+  // A reopened camera (after control lost, or power-cycled) starts its frame ids again.
   have_frame_id_ = false;
+  frame_id_base_ = 0;
   return Status::ok();
 }
 
@@ -205,6 +211,10 @@ Status AravisLineScanCamera::do_start() {
                  config_.socket_buffer_bytes, nullptr);
   }
   for (int i = 0; i < config_.buffer_count; ++i) arv_stream_push_buffer(stream_, arv_buffer_new(payload_, nullptr));
+  // As many capture images as stream buffers: enough while the consumer keeps up.
+  images_ = std::make_unique<ImagePool>(config_.lines_per_capture, config_.width,
+                                        bytes_per_pixel(config_.pixel_format) == 1 ? CV_8UC1 : CV_16UC1,
+                                        static_cast<size_t>(config_.buffer_count));
   receiving_ = true;
   receiver_ = std::thread([this] { receive_loop(); });
   arv_camera_start_acquisition(camera_, &e);
@@ -279,7 +289,7 @@ Capture AravisLineScanCamera::to_capture(ArvBuffer* buffer) {
                " bytes), configured " + std::to_string(config_.width) + "x" + std::to_string(config_.lines_per_capture);
     return c;
   }
-  c.image.create(config_.lines_per_capture, config_.width, bpp == 1 ? CV_8UC1 : CV_16UC1);
+  c.image = images_->take();
   std::memcpy(c.image.data, data, expected);
   return c;
 }

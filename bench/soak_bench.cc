@@ -2,7 +2,12 @@
 // lscald builds it (acquire's factory through lscal_daemon's RigDevices, in-memory trigger line,
 // simulated cameras completing on their own threads). Prints figures; asserts nothing.
 //
-//   lscal_soak_bench [--cycles N (10000)] [--warmup N (500)] [--report-every N (1000)]
+//   lscal_soak_bench [--cycles N (10000)] [--warmup N (500)] [--report-every N (1000)] [--aravis]
+//
+// --aravis: the line camera is the real Aravis backend on acquire's simulated GigE Vision camera
+// (Aravis's fake camera on loopback, triggered on Line0 by the in-memory trigger line); it must run
+// in a private network namespace:
+//   unshare -n sh -c 'ip link set lo up; exec build/bench/lscal_soak_bench --aravis'
 //
 // Each cycle the simulated operator moves to the next pose (the paper's ten poses in turn). The line
 // camera renders the physically based line capture of lscal/calib/render.h for that pose (new
@@ -102,6 +107,12 @@ acquire::BackendSpec spec(const std::string& role, const std::string& backend, s
   return {role, backend, acquire::Settings(role + " (" + backend + ")", std::move(s))};
 }
 
+bool flag(int argc, char** argv, const char* name) {
+  for (int i = 1; i < argc; ++i)
+    if (std::strcmp(argv[i], name) == 0) return true;
+  return false;
+}
+
 long arg(int argc, char** argv, const char* name, long fallback) {
   for (int i = 1; i + 1 < argc; ++i)
     if (std::strcmp(argv[i], name) == 0) return std::atol(argv[i + 1]);
@@ -114,6 +125,7 @@ int main(int argc, char** argv) {
   const long cycles = arg(argc, argv, "--cycles", 10000);
   const long warmup = std::min(cycles, arg(argc, argv, "--warmup", 500));
   const long every = std::max(1L, arg(argc, argv, "--report-every", 1000));
+  const bool aravis = flag(argc, argv, "--aravis");
 
   SimulatedRig rig = paper_rig();
   RenderOptions render;
@@ -148,6 +160,14 @@ int main(int argc, char** argv) {
                          {"pixel_format", "Mono8"},
                          {"trigger", "Line0"},
                          {"latency_ms", "1"}});
+  if (aravis)
+    rc.line_camera = spec("line_camera", "aravis",
+                          {{"simulated_camera", "true"},
+                           {"width", std::to_string(rig.line_camera.intrinsics.sensor_pixels)},
+                           {"lines_per_capture", std::to_string(kLines)},
+                           {"pixel_format", "Mono8"},
+                           {"trigger", "Line0"},
+                           {"watchdog_ms", "1000"}});
   rc.frame_camera = spec("frame_camera", "simulated",
                          {{"width", std::to_string(kFrameWidth)},
                           {"height", std::to_string(kFrameHeight)},
@@ -218,7 +238,8 @@ int main(int argc, char** argv) {
   const long rss_end = resident_kib();
   const int fds_end = open_fds();
   const auto& stats = (*devices)->stats();
-  std::printf("soak: %ld cycles (trigger -> pair -> measure_line), %ld warm-up\n", cycles, warmup);
+  std::printf("soak: %ld cycles (trigger -> pair -> measure_line), %ld warm-up; line camera: %s\n", cycles, warmup,
+              aravis ? "Aravis backend on the simulated GigE camera" : "simulated backend");
   std::printf("  lost %ld, mispaired %ld (of which line measurement failed %ld)\n", lost, mispaired, edge_failures);
   std::printf("  stereo capture: %llu triggers, %llu pairs, %llu failed, %llu discarded buffers\n",
               static_cast<unsigned long long>(stats.triggers), static_cast<unsigned long long>(stats.pairs),

@@ -122,6 +122,16 @@ endif()
 gtest_discover_tests(lscal_daemon_integration_tests PROPERTIES LABELS integration TIMEOUT 600 ${daemon_test_env}
   DISCOVERY_TIMEOUT 60)
 
+# The line camera lost mid-session: lscald in-process with the Aravis backend on acquire's simulated
+# GigE camera (unplug/replug), in a private network namespace like the Aravis tests.
+if(LSCAL_WITH_ARAVIS)
+  add_executable(lscal_daemon_gige_tests daemon/gige_fault_test.cc acquire/netns_main.cc)
+  target_include_directories(lscal_daemon_gige_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/acquire)
+  target_link_libraries(lscal_daemon_gige_tests PRIVATE lscal::daemon yaml-cpp GTest::gtest lscal::compile_options)
+  target_compile_definitions(lscal_daemon_gige_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(lscal_daemon_gige_tests PROPERTIES LABELS integration TIMEOUT 300 DISCOVERY_TIMEOUT 60)
+endif()
+
 # The unit file: systemd-analyze verify passes and the offline security exposure is <= 1.5
 # (measured 1.4; docs/reliability.md lists what is left and why).
 add_test(NAME systemd_unit COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/daemon/check_unit.sh

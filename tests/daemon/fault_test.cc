@@ -221,7 +221,7 @@ TEST(FaultInjection, KillNineDuringCaptureLosesNoCompletedPose) {
 
   std::set<std::string> acknowledged;
   std::chrono::milliseconds capture_time{0};
-  int torn_or_orphaned = 0;
+  int torn_or_orphaned = 0, acknowledged_after_restart = 0;
   for (int i = 0; i <= kills; ++i) {
     DaemonProcess d(config, log, /*append_log=*/i > 0);
     ASSERT_TRUE(d.wait_ready(socket)) << "restart " << i << ":\n" << testing::read_text(log);
@@ -247,14 +247,14 @@ TEST(FaultInjection, KillNineDuringCaptureLosesNoCompletedPose) {
     }
 
     // Captures back to back until the kill: one is always in flight when it comes. Even kills come
-    // at a random moment of the capture cycle; odd ones within 0..20 ms of a file appearing in
+    // at a random moment within 0..3 capture times (so some captures complete first); odd ones within 0..20 ms of a file appearing in
     // poses/, i.e. while a pose is being written (a window the random ones rarely hit).
     const bool at_write = i % 2 == 1;
     const int watch_fd = at_write ? ::inotify_init1(IN_NONBLOCK | IN_CLOEXEC) : -1;
     if (at_write) {
       ASSERT_GE(::inotify_add_watch(watch_fd, (session_dir / "poses").c_str(), IN_CREATE | IN_MOVED_TO), 0);
     }
-    std::uniform_int_distribution<int64_t> when(0, capture_time.count() * 3 / 2);
+    std::uniform_int_distribution<int64_t> when(0, capture_time.count() * 3);
     std::uniform_int_distribution<int64_t> after_write(0, 20);
     auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(at_write ? 60000 : when(rng));
     ASSERT_TRUE(c->send_line(R"({"id": "cap", "cmd": "capture", "wait": true})").is_ok());
@@ -272,6 +272,7 @@ TEST(FaultInjection, KillNineDuringCaptureLosesNoCompletedPose) {
       if (m->value("id", nlohmann::json()) != "cap") continue;
       ASSERT_TRUE((*m)["ok"].get<bool>()) << m->dump();
       acknowledged.insert((*m)["result"]["quality"]["pose"].get<std::string>());
+      ++acknowledged_after_restart;
       ASSERT_TRUE(c->send_line(R"({"id": "cap", "cmd": "capture", "wait": true})").is_ok());
     }
     EXPECT_EQ(d.kill9(), 128 + SIGKILL);
@@ -289,7 +290,7 @@ TEST(FaultInjection, KillNineDuringCaptureLosesNoCompletedPose) {
   EXPECT_EQ(files_in(session_dir / "poses").size(), 2 * s->poses.size());
   EXPECT_GE(s->poses.size(), acknowledged.size());
   std::cout << "[ figures ] " << kills << " kills, each with a capture in flight; " << acknowledged.size()
-            << " acknowledged poses, all kept; session has " << s->poses.size() << " poses; " << torn_or_orphaned
+            << " acknowledged poses (" << acknowledged_after_restart << " of them after a restart), all kept; session has " << s->poses.size() << " poses; " << torn_or_orphaned
             << " kills left a torn journal line or uncommitted images (cleaned on resume); one capture took "
             << capture_time.count() << " ms\n";
 }

@@ -128,12 +128,16 @@ Daemon::~Daemon() {
 }
 
 Status Daemon::open_devices() {
-  context_ = {};
-  context_.gpio = std::make_shared<acquire::InMemoryGpioChip>();
-  if (truth_) {
-    context_.renderer = std::make_shared<acquire::CalibSceneRenderer>(*truth_, config_.simulation.render);
-    context_.scene_operator =
-        std::make_shared<acquire::SimulatedOperator>(paper_poses(pattern_, config_.simulation.poses));
+  // The context lives as long as the daemon: a re-open after a lost device finds the same
+  // simulated hardware (the GPIO lines, the operator's pose, a simulated GigE camera that was
+  // unplugged) as real hardware would be the same.
+  if (!context_.gpio) {
+    context_.gpio = std::make_shared<acquire::InMemoryGpioChip>();
+    if (truth_) {
+      context_.renderer = std::make_shared<acquire::CalibSceneRenderer>(*truth_, config_.simulation.render);
+      context_.scene_operator =
+          std::make_shared<acquire::SimulatedOperator>(paper_poses(pattern_, config_.simulation.poses));
+    }
   }
   // The button thread reads the devices: stop it while they are replaced.
   const bool button_running = button_thread_.joinable();

@@ -4,6 +4,7 @@ add_library(lscal_daemon
   src/config.cc
   src/control_client.cc
   src/daemon.cc
+  src/guided_operator.cc
   src/protocol.cc
   src/rig_devices.cc
   src/sd_notify.cc
@@ -15,11 +16,6 @@ target_include_directories(lscal_daemon PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT
 target_link_libraries(lscal_daemon
   PUBLIC lscal::acquire lscal::calib nlohmann_json::nlohmann_json
   PRIVATE yaml-cpp opencv_imgcodecs lscal::compile_options)
-# Marker detection comes with the image-measurement work (issue 3); until it is in the tree the
-# daemon reports every pose as "no marker detection in this build" instead of failing to link.
-if(EXISTS ${PROJECT_SOURCE_DIR}/calib/src/frame_measurement.cc)
-  set_property(SOURCE src/session_work.cc APPEND PROPERTY COMPILE_DEFINITIONS LSCAL_HAVE_FRAME_MEASUREMENT)
-endif()
 
 add_executable(lscald src/main.cc)
 target_link_libraries(lscald PRIVATE lscal_daemon lscal::compile_options)

@@ -142,7 +142,7 @@ int run_calibrate(const Argv& argv) {
   std::vector<RejectedView> measurement_rejections;
   std::vector<ReportPose> report_poses;
   for (const auto& b : session->bad_poses) {
-    const std::string id = b.id.empty() ? "(" + b.where + ")" : b.id;
+    const std::string id = b.id.empty() ? "(" + session->manifest.journal_file + " line " + std::to_string(b.journal_line) + ")" : b.id;
     // In result.json/yaml and the report's table of rejected views (stage "session").
     measurement_rejections.push_back({id, "session", "damaged pose left out: " + b.reason, 0.0, 0, 0.0});
   }

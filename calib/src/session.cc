@@ -433,30 +433,31 @@ Expected<Session> load_session(const fs::path& directory, const SessionLoadOptio
   std::set<std::string> ids;
   std::set<std::string> files;
   // One pose's fault: fatal, or (skip_bad_poses) that pose left out and named.
-  auto fault = [&](const std::string& id, const std::string& where, const Error& e) -> std::optional<Error> {
+  auto fault = [&](const std::string& id, const std::string& where, const Error& e, int line = 0) -> std::optional<Error> {
     if (!options.skip_bad_poses) return e;
-    session.bad_poses.push_back({id, where, e.message});
+    session.bad_poses.push_back({id, where, e.message, line});
     return std::nullopt;
   };
   for (size_t i = 0; i < journal.lines.size(); ++i) {
     const std::string where = journal_path.string() + " line " + std::to_string(i + 1);
+    const int line = static_cast<int>(i + 1);
     if (journal.lines[i].empty()) continue;
     json j;
     try {
       j = json::parse(journal.lines[i]);
     } catch (const json::parse_error& e) {
-      if (auto err = fault(guess_pose_id(journal.lines[i]), where, Error(ErrorCode::kParse, where + ": not valid JSON: " + e.what())))
+      if (auto err = fault(guess_pose_id(journal.lines[i]), where, Error(ErrorCode::kParse, where + ": not valid JSON: " + e.what()), line))
         return *err;
       continue;
     }
     auto pose = pose_from_json(j, where);
     if (!pose) {
-      if (auto err = fault(guess_pose_id(journal.lines[i]), where, pose.error())) return *err;
+      if (auto err = fault(guess_pose_id(journal.lines[i]), where, pose.error(), line)) return *err;
       continue;
     }
     if (ids.count(pose->id)) {
       if (auto err = fault(pose->id, where, Error(ErrorCode::kInvalidArgument, where + ": field 'pose_id': '" + pose->id +
-                                                                            "' is used by an earlier pose; pose ids must be unique")))
+                                                                            "' is used by an earlier pose; pose ids must be unique"), line))
         return *err;
       continue;
     }
@@ -470,7 +471,7 @@ Expected<Session> load_session(const fs::path& directory, const SessionLoadOptio
       if (bad_file) break;
     }
     if (bad_file) {
-      if (auto err = fault(pose->id, where, *bad_file)) return *err;
+      if (auto err = fault(pose->id, where, *bad_file, line)) return *err;
       continue;
     }
     ids.insert(pose->id);

@@ -3,6 +3,7 @@
 // session tilts-8bit (six poses); the other five must calibrate within its expected.yaml.
 #include <sys/wait.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
@@ -117,6 +118,9 @@ TEST_P(DamagedPose, CalibrateNamesTheBadPoseAndCalibratesTheRest) {
   ASSERT_TRUE(lenient.has_value()) << lenient.error().message;
   ASSERT_EQ(lenient->bad_poses.size(), 1u);
   EXPECT_EQ(lenient->bad_poses[0].id, c.pose);
+  if (c.name.rfind("journal", 0) == 0) {
+    EXPECT_GT(lenient->bad_poses[0].journal_line, 0);
+  }
   EXPECT_EQ(lenient->poses.size(), 5u);
 
   const int rc = run("calibrate " + dir.string(), tmp.path() / "log");
@@ -137,7 +141,7 @@ TEST_P(DamagedPose, CalibrateNamesTheBadPoseAndCalibratesTheRest) {
   ASSERT_EQ(session_stage.size(), 1u) << r.at("rejected_views").dump();
   EXPECT_LE(r.at("rejected_views").size(), 2u) << r.at("rejected_views").dump();
   const json& rv = session_stage[0];
-  EXPECT_EQ(rv.at("id").get<std::string>(), c.pose.empty() ? "(" + (dir / "journal.jsonl").string() + " line 2)" : c.pose);
+  EXPECT_EQ(rv.at("id").get<std::string>(), c.pose.empty() ? "(journal.jsonl line 2)" : c.pose);
   EXPECT_NE(rv.at("reason").get<std::string>().find(c.reason), std::string::npos) << rv.dump();
   EXPECT_EQ(r.at("accepted_views").size() + r.at("rejected_views").size(), 6u);
   EXPECT_GE(r.at("accepted_views").size(), 4u);
@@ -149,6 +153,9 @@ TEST_P(DamagedPose, CalibrateNamesTheBadPoseAndCalibratesTheRest) {
   }
   EXPECT_NE(testing::read_file(dir / "result.yaml").find("damaged pose left out"), std::string::npos);
 
+  std::printf("%s: left out %s; %zu views used, %zu rejected; f = %.3f px, v0 = %.3f px\n", c.name.c_str(),
+              rv.at("id").get<std::string>().c_str(), r.at("accepted_views").size(), r.at("rejected_views").size(),
+              r.at("line_camera").at("f").get<double>(), r.at("line_camera").at("v0").get<double>());
   const YAML::Node expected = YAML::LoadFile((dir / "expected.yaml").string());
   EXPECT_NEAR(r.at("line_camera").at("f").get<double>(), expected["truth"]["f_px"].as<double>(),
               expected["tolerance"]["f_px"].as<double>()) << log;

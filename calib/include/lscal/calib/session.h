@@ -86,9 +86,10 @@ struct PoseRecord {
 
 // A pose left out of a session loaded with skip_bad_poses: its journal line or images are bad.
 struct BadPose {
-  std::string id;      // "" when the journal line is too damaged to tell
-  std::string where;   // the journal file and line
-  std::string reason;  // the error, naming the file and field
+  std::string id;        // "" when the journal line is too damaged to tell
+  std::string where;     // the journal file (and line)
+  std::string reason;    // the error, naming the file and field
+  int journal_line = 0;  // 1-based; 0 when the fault is in an image
 };
 
 struct Session {

@@ -81,7 +81,7 @@ gtest_discover_tests(lscal_acquire_tests PROPERTIES LABELS unit DISCOVERY_TIMEOU
 # The Aravis backend against Aravis's in-process fake GigE camera; the binary re-executes itself
 # in a private network namespace (unshare -n) and skips where that is impossible.
 if(LSCAL_WITH_ARAVIS)
-  add_executable(lscal_aravis_tests acquire/aravis_test.cc acquire/netns_main.cc)
+  add_executable(lscal_aravis_tests acquire/aravis_test.cc acquire/simulated_gige_camera_test.cc acquire/netns_main.cc)
   target_link_libraries(lscal_aravis_tests PRIVATE lscal::acquire PkgConfig::ARAVIS GTest::gtest lscal::compile_options)
   gtest_discover_tests(lscal_aravis_tests PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60)
 endif()
@@ -89,8 +89,11 @@ endif()
 # V4L2 (vivid) + GPIO (gpio-sim) against the real kernel drivers in a qemu guest (tests/vm).
 # Only in unsanitized builds: the guest run costs about a minute of CI time.
 if(LSCAL_WITH_V4L2 AND LSCAL_WITH_GPIOD)
-  add_executable(lscal_vm_tests vm/vm_devices_test.cc)
-  target_link_libraries(lscal_vm_tests PRIVATE lscal::acquire GTest::gtest_main lscal::compile_options)
+  add_executable(lscal_vm_tests vm/vm_devices_test.cc vm/lscald_button_test.cc)
+  target_link_libraries(lscal_vm_tests PRIVATE lscal::acquire lscal::daemon GTest::gtest_main lscal::compile_options)
+  # lscald in the guest, on gpio-sim lines (tests/vm/lscald-gpio.yaml).
+  target_compile_definitions(lscal_vm_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LSCALD_PATH="$<TARGET_FILE:lscald>")
+  add_dependencies(lscal_vm_tests lscald)
   if(NOT LSCAL_SANITIZE)
     add_test(NAME vm_v4l2_gpio_guest
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/vm/run_vm_tests.sh $<TARGET_FILE:lscal_vm_tests>
@@ -111,14 +114,23 @@ target_link_libraries(lscal_daemon_tests PRIVATE lscal::daemon yaml-cpp GTest::g
 target_compile_definitions(lscal_daemon_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(lscal_daemon_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
-add_executable(lscal_daemon_integration_tests daemon/watchdog_test.cc daemon/lscald_test.cc)
+add_executable(lscal_daemon_integration_tests daemon/watchdog_test.cc daemon/lscald_test.cc daemon/fault_test.cc
+  daemon/security_test.cc)
 target_link_libraries(lscal_daemon_integration_tests PRIVATE lscal::daemon yaml-cpp GTest::gtest_main lscal::compile_options)
 target_compile_definitions(lscal_daemon_integration_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   LSCALD_PATH="$<TARGET_FILE:lscald>" LSCALCTL_PATH="$<TARGET_FILE:lscalctl>")
 add_dependencies(lscal_daemon_integration_tests lscald lscalctl)
-gtest_discover_tests(lscal_daemon_integration_tests PROPERTIES LABELS integration TIMEOUT 600 DISCOVERY_TIMEOUT 60)
+# FaultInjection.KillNine...: 100 kill -9s (~3 min) in the release build; 20 under the sanitizers,
+# which run the same code paths several times slower.
+set(daemon_test_env "")
+if(LSCAL_SANITIZE)
+  set(daemon_test_env ENVIRONMENT LSCAL_KILL_ITERATIONS=20)
+endif()
+gtest_discover_tests(lscal_daemon_integration_tests PROPERTIES LABELS integration TIMEOUT 600 ${daemon_test_env}
+  DISCOVERY_TIMEOUT 60)
 
-# The unit file: systemd-analyze verify passes and the offline security exposure is <= 3.0.
+# The unit file: systemd-analyze verify passes and the offline security exposure is <= 1.5
+# (measured 1.4; docs/reliability.md lists what is left and why).
 add_test(NAME systemd_unit COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/daemon/check_unit.sh
-  ${PROJECT_SOURCE_DIR}/systemd/lscald.service $<TARGET_FILE:lscald> 3.0)
+  ${PROJECT_SOURCE_DIR}/systemd/lscald.service $<TARGET_FILE:lscald> 1.5)
 set_tests_properties(systemd_unit PROPERTIES LABELS unit SKIP_RETURN_CODE 77)

@@ -3,7 +3,9 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "args.h"
 #include "commands.h"
@@ -12,12 +14,15 @@
 #include "lscal/calib/pose_measurement.h"
 #include "lscal/calib/report.h"
 #include "lscal/calib/result_io.h"
+#include "lscal/calib/rig_file.h"
 #include "lscal/calib/session.h"
 #include "lscal/calib/view_rejection.h"
 
 namespace lscal::cli {
 
 namespace {
+
+namespace fs = std::filesystem;
 
 const char* kHelp = R"(usage: lscal calibrate SESSION [options]
 
@@ -37,6 +42,11 @@ options:
   --max-sigma-v0 PX      quality: largest acceptable sigma(v0) (default 25 px)
   --l1-at-high-v         the sensor's high-v end sees feature line L1 (default: low-v end)
   --redetect             ignore cached detections
+  --update-rig           write the line camera calibration into the session's rig file
+                         (SESSION/rig.yaml), only if the result passes its quality checks
+  --rig-out FILE         the same into FILE: an existing rig file of the same rig (rig_id and
+                         line sensor size must match) keeps everything but its calibration; a new
+                         one is the session's rig file plus the calibration
   --quiet                print only errors
 
 exit codes: 0 calibrated and passed its quality checks; 2 bad input (unreadable or invalid
@@ -51,8 +61,9 @@ struct Counts {
 }  // namespace
 
 int run_calibrate(const Argv& argv) {
-  auto args = Args::parse(argv, {"advise", "redetect", "quiet", "help", "l1-at-high-v"},
-                          {"estimator", "target-f-rel", "target-v0", "alpha", "min-views", "max-sigma-f-rel", "max-sigma-v0"});
+  auto args = Args::parse(argv, {"advise", "redetect", "quiet", "help", "l1-at-high-v", "update-rig"},
+                          {"estimator", "target-f-rel", "target-v0", "alpha", "min-views", "max-sigma-f-rel", "max-sigma-v0",
+                           "rig-out"});
   if (!args) return report_error("calibrate", args.error());
   if (args->flag("help")) {
     std::cout << kHelp;
@@ -97,6 +108,27 @@ int run_calibrate(const Argv& argv) {
   for (const auto& b : session->bad_poses)
     std::cerr << "lscal calibrate: warning: pose " << (b.id.empty() ? "at " + b.where : "'" + b.id + "'")
               << " left out: " << b.reason << "\n";
+  // The rig file to update, checked before the work so that a wrong one fails fast.
+  std::optional<fs::path> rig_out;
+  RigFile rig_base = session->rig;
+  if (args->flag("update-rig") && args->get("rig-out"))
+    return report_error("calibrate", Error(ErrorCode::kInvalidArgument, "give --update-rig or --rig-out FILE, not both"));
+  if (args->flag("update-rig")) rig_out = session->path_of(session->manifest.rig_file);
+  if (auto f = args->get("rig-out")) {
+    rig_out = *f;
+    std::error_code ec;
+    if (fs::exists(*rig_out, ec)) {
+      auto existing = load_rig_file(rig_out->string());
+      if (!existing) return report_error("calibrate", existing.error().with_context("--rig-out"));
+      if (existing->rig_id != session->rig.rig_id || existing->line_sensor_pixels != session->rig.line_sensor_pixels)
+        return report_error("calibrate", Error(ErrorCode::kInvalidArgument,
+                                               "--rig-out " + rig_out->string() + ": the rig file of rig '" + existing->rig_id + "' (" +
+                                                   std::to_string(existing->line_sensor_pixels) + "-pixel line sensor), but the session was "
+                                                   "recorded on rig '" + session->rig.rig_id + "' (" +
+                                                   std::to_string(session->rig.line_sensor_pixels) + " pixels)"));
+      rig_base = *existing;
+    }
+  }
   if (session->poses.empty())
     return report_error("calibrate", Error(ErrorCode::kInvalidArgument,
                                            session->directory.string() + ": the session has no " +
@@ -200,6 +232,13 @@ int run_calibrate(const Argv& argv) {
   if (Status s = write_file_atomically(session->directory / "report.html", render_report_html(result, report_poses)); !s)
     return report_error("calibrate", s.error());
 
+  std::optional<RigUpdate> rig_update;
+  if (rig_out) {
+    auto u = update_rig_file(*rig_out, rig_base, result);
+    if (!u) return report_error("calibrate", u.error());
+    rig_update = *u;
+  }
+
   if (!quiet) {
     const CalibrationResult& r = result.calibration.result;
     std::printf("estimator %s, distortion %s: f = %.3f +- %.3f px, v0 = %.3f +- %.3f px; edge RMS %.4f px, marker RMS %.4f px\n",
@@ -213,6 +252,8 @@ int run_calibrate(const Argv& argv) {
     if (result.guidance) std::printf("guidance: %s\n", result.guidance->summary.c_str());
     std::printf("wrote %s/{result.yaml,result.json,report.html}\n", session->directory.string().c_str());
   }
+  // Said even with --quiet: a script must know whether its rig file changed.
+  if (rig_update) std::printf("%s\n", rig_update->message.c_str());
   return result.quality_passed ? kExitOk : kExitQualityFailed;
 }
 

@@ -245,4 +245,29 @@ Status write_result_files(const std::filesystem::path& directory, const SessionR
   return write_file_atomically(directory / "result.yaml", result_to_opencv_yaml(result));
 }
 
+RigCalibration rig_calibration_of(const SessionResult& result) {
+  const CalibrationResult& r = result.calibration.result;
+  RigCalibration cal;
+  cal.camera = r.state.camera;
+  cal.f_stddev_px = r.parameters.stddev("f");
+  cal.v0_stddev_px = r.parameters.stddev("v0");
+  cal.session = result.session;
+  cal.calibrated_utc = result.created_utc;
+  return cal;
+}
+
+Expected<RigUpdate> update_rig_file(const std::filesystem::path& path, RigFile rig, const SessionResult& result) {
+  RigUpdate u;
+  if (!result.quality_passed) {
+    u.message = "rig file not updated: the result failed its quality checks";
+    return u;
+  }
+  rig.calibration = rig_calibration_of(result);
+  if (Status s = rig.check(); !s) return s.error().with_context("rig file " + path.string());
+  if (Status s = write_file_atomically(path, rig_to_yaml(rig)); !s) return s.error().with_context("rig file " + path.string());
+  u.updated = true;
+  u.message = "rig file " + path.string() + " updated";
+  return u;
+}
+
 }  // namespace lscal

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "lscal/calib/rig_file.h"
 #include "lscal/calib/session.h"
 #include "support/session_support.h"
 
@@ -144,6 +145,55 @@ TEST(CalibrateCommand, ExitCodesForBadInputAndFailedQuality) {
   const LscalRun bad = run_lscal("calibrate " + dir.string(), tmp.path());
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.out.find("session.json"), std::string::npos) << bad.out;
+}
+
+// --update-rig / --rig-out: the calibration reaches a rig file only when it passed its quality
+// checks (update_rig_file(), shared with lscald), atomically, keeping the rest of the file.
+TEST(CalibrateCommand, UpdateRigOnlyWhenQualityPasses) {
+  testing::TempDir tmp;
+  const fs::path dir = write_cached_session(tmp.path() / "session", -1);
+  const std::string before = testing::read_file(dir / "rig.yaml");
+  const LscalRun failed = run_lscal("calibrate " + dir.string() + " --quiet --update-rig --max-sigma-v0 1e-6", tmp.path());
+  EXPECT_EQ(failed.exit_code, 3) << failed.out;
+  EXPECT_NE(failed.out.find("rig file not updated: the result failed its quality checks"), std::string::npos) << failed.out;
+  EXPECT_EQ(testing::read_file(dir / "rig.yaml"), before);
+
+  const LscalRun ok = run_lscal("calibrate " + dir.string() + " --quiet --update-rig", tmp.path());
+  ASSERT_EQ(ok.exit_code, 0) << ok.out;
+  EXPECT_NE(ok.out.find("rig file " + (dir / "rig.yaml").string() + " updated"), std::string::npos) << ok.out;
+  auto rig = load_rig_file((dir / "rig.yaml").string());
+  ASSERT_TRUE(rig) << rig.error().message;
+  ASSERT_TRUE(rig->calibration.has_value());
+  const json r = json::parse(testing::read_file(dir / "result.json"));
+  EXPECT_NEAR(rig->calibration->camera.intrinsics.f, r.at("line_camera").at("f").get<double>(), 1e-6);
+  EXPECT_EQ(rig->calibration->session, "session");
+  EXPECT_TRUE(load_session(dir)) << "the session still loads with its updated rig file";
+
+  // Into another file: new (the session's rig plus the calibration), or an existing one of the same rig.
+  const fs::path out = tmp.path() / "bench-rig.yaml";
+  ASSERT_EQ(run_lscal("calibrate " + dir.string() + " --quiet --rig-out " + out.string(), tmp.path()).exit_code, 0);
+  auto created = load_rig_file(out.string());
+  ASSERT_TRUE(created) << created.error().message;
+  EXPECT_TRUE(created->calibration.has_value());
+  RigFile mine = *created;
+  mine.calibration.reset();
+  mine.line_pixel_pitch_um = 7.0;  // something only this file knows
+  ASSERT_TRUE(write_file_atomically(out, rig_to_yaml(mine)));
+  ASSERT_EQ(run_lscal("calibrate " + dir.string() + " --quiet --rig-out " + out.string(), tmp.path()).exit_code, 0);
+  auto kept = load_rig_file(out.string());
+  ASSERT_TRUE(kept) << kept.error().message;
+  EXPECT_TRUE(kept->calibration.has_value());
+  EXPECT_EQ(kept->line_pixel_pitch_um, 7.0);
+
+  // A rig file of another rig is refused before anything is done, and left as it was.
+  mine.rig_id = "other-rig";
+  ASSERT_TRUE(write_file_atomically(out, rig_to_yaml(mine)));
+  const std::string other = testing::read_file(out);
+  const LscalRun wrong = run_lscal("calibrate " + dir.string() + " --quiet --rig-out " + out.string(), tmp.path());
+  EXPECT_EQ(wrong.exit_code, 2) << wrong.out;
+  EXPECT_NE(wrong.out.find("the rig file of rig 'other-rig'"), std::string::npos) << wrong.out;
+  EXPECT_EQ(testing::read_file(out), other);
+  EXPECT_EQ(run_lscal("calibrate " + dir.string() + " --update-rig --rig-out " + out.string(), tmp.path()).exit_code, 2);
 }
 
 }  // namespace

@@ -257,21 +257,12 @@ Expected<CalibrationOutcome> calibrate_session(const std::filesystem::path& sess
 
   if (!update_rig) {
     out.rig_message = "rig file not updated (replay)";
-  } else if (!s.quality_passed) {
-    out.rig_message = "rig file not updated: the result failed its quality checks";
   } else {
-    RigFile rig = session->rig;
-    RigCalibration cal;
-    cal.camera = s.calibration.result.state.camera;
-    cal.f_stddev_px = stddev_or_nan(s.calibration.result, "f");
-    cal.v0_stddev_px = stddev_or_nan(s.calibration.result, "v0");
-    cal.session = s.session;
-    cal.calibrated_utc = s.created_utc;
-    rig.calibration = cal;
-    Status w = write_file_atomically(config.rig_file, rig_to_yaml(rig));
-    if (!w) return w.error().with_context("rig file " + config.rig_file.string());
-    out.rig_updated = true;
-    out.rig_message = "rig file " + config.rig_file.string() + " updated";
+    // Only a result that passed its quality checks reaches the rig file (shared with `lscal calibrate --update-rig`).
+    auto u = update_rig_file(config.rig_file, session->rig, s);
+    if (!u) return u.error();
+    out.rig_updated = u->updated;
+    out.rig_message = u->message;
   }
   return out;
 }

@@ -14,6 +14,7 @@
 #include "lscal/calib/expected.h"
 #include "lscal/calib/guidance.h"
 #include "lscal/calib/observations.h"
+#include "lscal/calib/rig_file.h"
 #include "lscal/calib/view_rejection.h"
 
 namespace lscal {
@@ -70,5 +71,17 @@ nlohmann::json result_to_json(const SessionResult& result);
 std::string result_to_opencv_yaml(const SessionResult& result);
 // result.yaml and result.json into `directory`, each written atomically.
 Status write_result_files(const std::filesystem::path& directory, const SessionResult& result);
+
+// The line camera calibration of a result, as a rig file keeps it (rig_file.h).
+RigCalibration rig_calibration_of(const SessionResult& result);
+
+// Writes `rig` with `result`'s calibration to `path` atomically (temporary file, fsync, rename),
+// only when the result passed its quality checks: a rig file never receives a calibration that
+// failed them. `lscal calibrate --update-rig` and lscald both update rig files through this.
+struct RigUpdate {
+  bool updated = false;
+  std::string message;  // for the operator: what was written, or why not
+};
+Expected<RigUpdate> update_rig_file(const std::filesystem::path& path, RigFile rig, const SessionResult& result);
 
 }  // namespace lscal

@@ -124,16 +124,7 @@ TEST(BadOptions, ChecksNameTheOption) {
 }
 
 // The CLI: usage errors exit 2 with a message naming the option.
-std::pair<int, std::string> run(const std::string& args) {
-  const std::string cmd = std::string(LSCAL_CLI_PATH) + " " + args + " 2>&1";
-  std::string out;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return {-1, ""};
-  std::array<char, 512> buf{};
-  while (fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+std::pair<int, std::string> run(const std::string& args) { return testing::run_command(std::string(LSCAL_CLI_PATH) + " " + args); }
 
 TEST(BadCli, UsageErrorsExitTwo) {
   auto [c1, o1] = run("simulate --runs zero");

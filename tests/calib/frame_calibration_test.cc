@@ -1,8 +1,5 @@
 // Zhang's calibration on rendered chessboards recovers the frame camera that rendered them.
-#include <sys/wait.h>
-
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -15,6 +12,7 @@
 #include "lscal/calib/image_io.h"
 #include "lscal/calib/render.h"
 #include "lscal/calib/rig_file.h"
+#include "support/test_support.h"
 
 namespace lscal {
 namespace {
@@ -203,14 +201,7 @@ TEST(FrameCalibration, CharucoBadBoardsAndImagesWithoutTheBoard) {
 
 // The command: ChArUco PNGs in, a rig file with the frame camera out; usage errors name the option.
 std::pair<int, std::string> run_cli(const std::string& args) {
-  const std::string cmd = std::string(LSCAL_CLI_PATH) + " " + args + " 2>&1";
-  std::string out;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return {-1, ""};
-  std::array<char, 512> buf{};
-  while (fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+  return testing::run_command(std::string(LSCAL_CLI_PATH) + " " + args);
 }
 
 TEST(FrameCalibration, CalibrateFrameCommandWithCharuco) {

@@ -1,6 +1,10 @@
 #include "support/test_support.h"
 
+#include <sys/wait.h>
+
+#include <array>
 #include <cmath>
+#include <cstdio>
 
 namespace lscal::testing {
 
@@ -16,6 +20,16 @@ CalibrationInput paper_input(const SimulatedRig& rig, const std::vector<int>& po
   const double bound = tol * std::max(std::abs(b), scale);
   if (std::abs(a - b) <= bound) return ::testing::AssertionSuccess();
   return ::testing::AssertionFailure() << a << " vs " << b << ": |diff| = " << std::abs(a - b) << " > " << bound;
+}
+
+std::pair<int, std::string> run_command(const std::string& command) {
+  std::string out;
+  FILE* p = popen((command + " 2>&1").c_str(), "r");
+  if (!p) return {-1, ""};
+  std::array<char, 512> buf{};
+  while (fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
 
 void expect_camera_near(const LineScanCamera& got, const LineScanCamera& truth, double tol) {

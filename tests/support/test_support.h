@@ -2,6 +2,8 @@
 #pragma once
 
 #include <random>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -18,6 +20,10 @@ CalibrationInput paper_input(const SimulatedRig& rig, const std::vector<int>& po
 
 // |a - b| <= tol * max(|b|, scale): relative where the value is large, absolute at `scale` near 0.
 ::testing::AssertionResult near_relative(double a, double b, double tol, double scale);
+
+// Runs a shell command with stderr merged into stdout: its exit status (-1 if it did not exit)
+// and everything it printed.
+std::pair<int, std::string> run_command(const std::string& command);
 
 // Compares f, v0, k and line_from_frame of `got` with `truth`.
 void expect_camera_near(const LineScanCamera& got, const LineScanCamera& truth, double tol);

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <functional>
+#include <ostream>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -57,6 +58,9 @@ struct Corruption {
   std::string reason;  // a part of the reason that must be given
   std::function<void(const fs::path&)> apply;
 };
+
+// gtest prints a parameter with this (else as raw bytes, in ctest's test list too).
+void PrintTo(const Corruption& c, std::ostream* os) { *os << c.name; }
 
 std::vector<Corruption> corruptions() {
   return {

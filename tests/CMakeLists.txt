@@ -62,6 +62,7 @@ target_link_libraries(lscal_session_tests PRIVATE yaml-cpp)
 add_executable(lscal_acquire_tests
   acquire/calib_renderer_rig_test.cc
   acquire/capture_recorder_test.cc
+  acquire/replay_session_test.cc
   acquire/config_test.cc
   acquire/device_state_test.cc
   acquire/gpio_test.cc
@@ -69,6 +70,7 @@ add_executable(lscal_acquire_tests
   acquire/stereo_capture_test.cc
 )
 target_link_libraries(lscal_acquire_tests PRIVATE lscal::acquire opencv_imgcodecs GTest::gtest_main lscal::compile_options)
+target_compile_definitions(lscal_acquire_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # tests/data/sessions
 if(LSCAL_WITH_ARAVIS)
   target_compile_definitions(lscal_acquire_tests PRIVATE LSCAL_WITH_ARAVIS)
 endif()

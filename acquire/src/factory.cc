@@ -86,6 +86,20 @@ std::set<std::string> keys(std::initializer_list<const std::set<std::string>*> s
   return out;
 }
 
+// Replayed captures carry the recorded numbering and timing (replay.h says which field is what).
+sim::Restamp replay_restamp(std::shared_ptr<ReplaySource> replay, bool line) {
+  return [replay = std::move(replay), line](Capture& c) {
+    if (!c.trigger_sequence) return;
+    const auto e = replay->entry(*c.trigger_sequence);
+    if (!e) return;
+    const int64_t live_trigger_ns = c.device_timestamp_ns;
+    const int64_t buffer_ns = line ? e->line_buffer_ns : e->frame_buffer_ns;
+    c.sequence = e->trigger_sequence;
+    c.device_timestamp_ns = buffer_ns;
+    if (buffer_ns != 0 && e->trigger_ns != 0) c.host_timestamp_ns = live_trigger_ns + (buffer_ns - e->trigger_ns);
+  };
+}
+
 Expected<cv::Mat> read_image(const std::filesystem::path& path) {
   cv::Mat img = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
   if (img.empty()) return Error(ErrorCode::kIo, "replay: cannot read image '" + path.string() + "'");
@@ -209,7 +223,8 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
       };
     }
     return std::unique_ptr<LineScanCameraDevice>(
-        new sim::SimLineScanCamera(device_name(spec, ""), std::move(*plan), std::move(produce), wiring));
+        new sim::SimLineScanCamera(device_name(spec, ""), std::move(*plan), std::move(produce), wiring,
+                                   spec.backend == "replay" ? replay_restamp(context.replay, true) : sim::Restamp{}));
   }
   return unknown_backend(spec);
 }
@@ -244,7 +259,8 @@ Expected<std::unique_ptr<FrameCameraDevice>> make_frame_camera(const BackendSpec
       };
     }
     return std::unique_ptr<FrameCameraDevice>(
-        new sim::SimFrameCamera(device_name(spec, ""), std::move(*plan), std::move(produce), wiring));
+        new sim::SimFrameCamera(device_name(spec, ""), std::move(*plan), std::move(produce), wiring,
+                                spec.backend == "replay" ? replay_restamp(context.replay, false) : sim::Restamp{}));
   }
   return unknown_backend(spec);
 }

@@ -2,6 +2,8 @@
 
 #include <system_error>
 
+#include "lscal/calib/session.h"
+
 namespace lscal::acquire {
 
 Status ReplaySource::check() const {
@@ -15,6 +17,33 @@ Status ReplaySource::check() const {
     }
   }
   return Status::ok();
+}
+
+std::shared_ptr<ReplaySource> ReplaySource::from_session(const Session& session) {
+  std::vector<ReplayEntry> entries;
+  entries.reserve(session.poses.size());
+  for (const PoseRecord& p : session.poses) {
+    ReplayEntry e;
+    e.frame_image = session.path_of(p.frame_image);
+    e.line_image = session.path_of(p.line_image);
+    e.pose_id = p.id;
+    e.trigger_sequence = p.trigger_sequence;
+    e.trigger_ns = p.trigger_ns;
+    e.line_buffer_ns = p.line_buffer_ns;
+    e.frame_buffer_ns = p.frame_buffer_ns;
+    e.sync_skew_us = p.sync_skew_us;
+    entries.push_back(std::move(e));
+  }
+  return std::make_shared<ReplaySource>(std::move(entries));
+}
+
+Expected<std::shared_ptr<ReplaySource>> ReplaySource::load_session(const std::filesystem::path& directory) {
+  // The images are decoded (and checked against the rig) by the cameras as they replay.
+  auto session = lscal::load_session(directory, SessionLoadOptions{.check_images = false});
+  if (!session) return session.error().with_context("replay");
+  auto source = from_session(*session);
+  if (Status s = source->check(); !s) return s.error().with_context(directory.string());
+  return source;
 }
 
 std::optional<ReplayEntry> ReplaySource::entry(uint64_t sequence) const {

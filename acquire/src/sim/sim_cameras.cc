@@ -228,8 +228,12 @@ std::chrono::nanoseconds period_of(double rate_hz) {
 
 // --- SimLineScanCamera -----------------------------------------------------------------------
 
-SimLineScanCamera::SimLineScanCamera(std::string name, FaultPlan plan, LineProducer produce, SimWiring wiring)
-    : LineScanCameraDevice(std::move(name)), produce_(std::move(produce)), input_(std::move(plan), std::move(wiring)) {}
+SimLineScanCamera::SimLineScanCamera(std::string name, FaultPlan plan, LineProducer produce, SimWiring wiring,
+                                     Restamp restamp)
+    : LineScanCameraDevice(std::move(name)),
+      produce_(std::move(produce)),
+      restamp_(std::move(restamp)),
+      input_(std::move(plan), std::move(wiring)) {}
 
 SimLineScanCamera::~SimLineScanCamera() { (void)close(); }
 
@@ -246,6 +250,7 @@ Status SimLineScanCamera::do_start() {
       mode_of(c.trigger), period_of(c.frame_rate_hz),
       [this, c](uint64_t seq) { return produce_(seq, c.lines_per_capture); },
       [this, c](Capture raw) {
+        if (restamp_) restamp_(raw);
         if (!raw.ok()) return deliver(std::move(raw));
         Capture conformed = conform(std::move(raw.image), c.lines_per_capture, c.width,
                                     c.pixel_format == LinePixelFormat::kMono8 ? CV_8U : CV_16U);
@@ -268,8 +273,12 @@ Status SimLineScanCamera::do_software_trigger() {
 
 // --- SimFrameCamera --------------------------------------------------------------------------
 
-SimFrameCamera::SimFrameCamera(std::string name, FaultPlan plan, FrameProducer produce, SimWiring wiring)
-    : FrameCameraDevice(std::move(name)), produce_(std::move(produce)), input_(std::move(plan), std::move(wiring)) {}
+SimFrameCamera::SimFrameCamera(std::string name, FaultPlan plan, FrameProducer produce, SimWiring wiring,
+                               Restamp restamp)
+    : FrameCameraDevice(std::move(name)),
+      produce_(std::move(produce)),
+      restamp_(std::move(restamp)),
+      input_(std::move(plan), std::move(wiring)) {}
 
 SimFrameCamera::~SimFrameCamera() { (void)close(); }
 
@@ -297,6 +306,7 @@ Status SimFrameCamera::do_start() {
         raw.image = conformed.image;
         // Frame timestamps are exposure times (as V4L2 reports them), not delivery times.
         raw.host_timestamp_ns = raw.device_timestamp_ns;
+        if (restamp_) restamp_(raw);
         deliver(std::move(raw));
       });
 }

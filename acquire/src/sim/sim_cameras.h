@@ -37,6 +37,10 @@ struct FaultPlan {
 // Produces the image for a trigger (1-based sequence since start).
 using ImageProducer = std::function<Expected<cv::Mat>(uint64_t trigger_sequence)>;
 using Completion = std::function<void(Capture)>;
+// Rewrites a completed capture's numbering and timestamps (replay: the recorded ones). It gets
+// the capture as the scheduler made it: trigger_sequence and device_timestamp_ns = the live
+// trigger's sequence and time.
+using Restamp = std::function<void(Capture&)>;
 
 class TriggerScheduler {
  public:
@@ -118,7 +122,7 @@ class SimLineScanCamera final : public LineScanCameraDevice {
  public:
   // `produce(lines)` returns the capture for the current scene with `lines` rows.
   using LineProducer = std::function<Expected<cv::Mat>(uint64_t trigger_sequence, int lines)>;
-  SimLineScanCamera(std::string name, FaultPlan plan, LineProducer produce, SimWiring wiring);
+  SimLineScanCamera(std::string name, FaultPlan plan, LineProducer produce, SimWiring wiring, Restamp restamp = {});
   ~SimLineScanCamera() override;
 
  protected:
@@ -131,6 +135,7 @@ class SimLineScanCamera final : public LineScanCameraDevice {
 
  private:
   const LineProducer produce_;
+  const Restamp restamp_;
   SimTriggerInput input_;
   LineScanConfig config_;
 };
@@ -138,7 +143,7 @@ class SimLineScanCamera final : public LineScanCameraDevice {
 class SimFrameCamera final : public FrameCameraDevice {
  public:
   using FrameProducer = std::function<Expected<cv::Mat>(uint64_t trigger_sequence)>;
-  SimFrameCamera(std::string name, FaultPlan plan, FrameProducer produce, SimWiring wiring);
+  SimFrameCamera(std::string name, FaultPlan plan, FrameProducer produce, SimWiring wiring, Restamp restamp = {});
   ~SimFrameCamera() override;
 
  protected:
@@ -150,6 +155,7 @@ class SimFrameCamera final : public FrameCameraDevice {
 
  private:
   const FrameProducer produce_;
+  const Restamp restamp_;
   SimTriggerInput input_;
   FrameCameraConfig config_;
 };

@@ -8,6 +8,7 @@ const char* to_string(LinePixelFormat format) {
   switch (format) {
     case LinePixelFormat::kMono8: return "Mono8";
     case LinePixelFormat::kMono12: return "Mono12";
+    case LinePixelFormat::kMono12Packed: return "Mono12Packed";
     case LinePixelFormat::kMono16: return "Mono16";
   }
   return "?";
@@ -16,11 +17,18 @@ const char* to_string(LinePixelFormat format) {
 Expected<LinePixelFormat> parse_line_pixel_format(const std::string& text) {
   if (text == "Mono8") return LinePixelFormat::kMono8;
   if (text == "Mono12") return LinePixelFormat::kMono12;
+  if (text == "Mono12Packed") return LinePixelFormat::kMono12Packed;
   if (text == "Mono16") return LinePixelFormat::kMono16;
-  return Error(ErrorCode::kInvalidArgument, "unknown pixel format '" + text + "' (use Mono8, Mono12 or Mono16)");
+  return Error(ErrorCode::kInvalidArgument,
+               "unknown pixel format '" + text + "' (use Mono8, Mono12, Mono12Packed or Mono16)");
 }
 
 int bytes_per_pixel(LinePixelFormat format) { return format == LinePixelFormat::kMono8 ? 1 : 2; }
+
+size_t wire_bytes_per_line(LinePixelFormat format, int width) {
+  const size_t w = static_cast<size_t>(width);
+  return format == LinePixelFormat::kMono12Packed ? (w * 3 + 1) / 2 : w * static_cast<size_t>(bytes_per_pixel(format));
+}
 
 const char* to_string(TriggerSource source) {
   switch (source) {

@@ -80,6 +80,7 @@ class FakeCamera {
   bool running() const { return camera_ != nullptr && arv_gv_fake_camera_is_running(camera_); }
   void set_loss(double ratio) { g_object_set(camera_, "gvsp-lost-ratio", ratio, nullptr); }
   void stop() { g_clear_object(&camera_); }
+  ArvFakeCamera* registers() { return arv_gv_fake_camera_get_fake_camera(camera_); }
 
  private:
   ArvGvFakeCamera* camera_ = nullptr;
@@ -254,6 +255,33 @@ TEST_F(AravisFake, RefusedFeaturesNameTheDeviceAndSetting) {
   EXPECT_EQ(cam->state(), DeviceState::kOpen);  // a refused configuration leaves it unconfigured
   // And a good configuration still works after the refusals.
   EXPECT_TRUE(cam->configure(config(2048, 4, LinePixelFormat::kMono8)));
+}
+
+// Hardware trigger configuration, as far as the fake goes: its TriggerSource offers Line0 and
+// Software (no other lines), and it has no electrical input (tests/acquire/simulated_gige_camera_test.cc
+// drives Line0 through the simulated camera). The registers show what the backend set.
+TEST_F(AravisFake, HardwareTriggerConfiguresLine0AndRefusesAbsentLines) {
+  auto cam = open();
+  ASSERT_TRUE(cam);
+  ASSERT_TRUE(cam->configure(config(2048, 8, LinePixelFormat::kMono8, TriggerSource::kLine0)));
+  ArvFakeCamera* regs = fake_->registers();
+  guint32 mode = 0, source = 9;
+  ASSERT_TRUE(arv_fake_camera_read_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_MODE, &mode));
+  ASSERT_TRUE(arv_fake_camera_read_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOURCE, &source));
+  EXPECT_EQ(mode, 1u) << "TriggerMode=On";
+  EXPECT_EQ(source, 0u) << "TriggerSource=Line0";
+  ASSERT_TRUE(cam->start());
+  EXPECT_FALSE(cam->next_capture(milliseconds(300))) << "no frame without a pulse on Line0";
+  ASSERT_TRUE(cam->stop());
+  Status line1 = cam->configure(config(2048, 8, LinePixelFormat::kMono8, TriggerSource::kLine1));
+  ASSERT_FALSE(line1);
+  EXPECT_NE(line1.error().message.find("line_camera (aravis 127.0.0.1)"), std::string::npos) << line1.error().message;
+  EXPECT_NE(line1.error().message.find("'trigger'"), std::string::npos) << line1.error().message;
+  EXPECT_NE(line1.error().message.find("TriggerSource=Line1"), std::string::npos) << line1.error().message;
+  // Mono12Packed is not in the built-in fake's PixelFormat either.
+  Status packed = cam->configure(config(2048, 8, LinePixelFormat::kMono12Packed));
+  ASSERT_FALSE(packed);
+  EXPECT_NE(packed.error().message.find("PixelFormat=Mono12Packed"), std::string::npos) << packed.error().message;
 }
 
 TEST_F(AravisFake, MissingDeviceNamesTheAddress) {

@@ -183,6 +183,45 @@ TEST_F(SimulatedGigeRig, CapturesKeptByTheConsumerAreNeverOverwritten) {
   }
 }
 
+// Mono12 (unpacked, 2 bytes) and Mono12Packed (GigE Vision, 3 bytes per 2 pixels) end to end: the
+// fake sends the renderer's 12-bit capture in that format and the backend delivers the same values.
+TEST_F(SimulatedGigeRig, TwelveBitFormatsArriveByteExact) {
+  RenderOptions twelve = options_;
+  twelve.bit_depth = 12;
+  BackendContext ctx;
+  ctx.renderer = std::make_shared<CalibSceneRenderer>(rig_, twelve);
+  ctx.scene_operator = std::make_shared<SimulatedOperator>(poses_);
+  auto cam = make_line_scan_camera(
+      testing::spec("line_camera", "aravis", {{"simulated_camera", "true"}, {"watchdog_ms", "500"}}), ctx);
+  ASSERT_TRUE(cam) << cam.error().message;
+  uint64_t k = 0;
+  for (LinePixelFormat f : {LinePixelFormat::kMono12, LinePixelFormat::kMono12Packed}) {
+    SCOPED_TRACE(to_string(f));
+    LineScanConfig c;
+    c.width = 2048;
+    c.lines_per_capture = 8;
+    c.pixel_format = f;
+    c.trigger = TriggerSource::kSoftware;
+    ASSERT_TRUE(bring_up(**cam, c));
+    for (int i = 0; i < 3; ++i, ++k) {
+      ASSERT_TRUE((*cam)->trigger());
+      auto got = (*cam)->next_capture(milliseconds(5000));
+      ASSERT_TRUE(got) << got.error().message;
+      ASSERT_TRUE(got->ok()) << got->detail;
+      RenderOptions o = twelve;
+      o.seed = twelve.seed + k;
+      auto want = render_line_capture(rig_.line_camera, rig_.pattern, poses_[0], 8, o);
+      ASSERT_TRUE(want);
+      double max_value = 0;
+      cv::minMaxLoc(want->image, nullptr, &max_value);
+      EXPECT_GT(max_value, 255.0) << "a 12-bit render uses more than 8 bits";
+      EXPECT_LE(max_value, 4095.0);
+      EXPECT_TRUE(identical(got->image, want->image)) << "capture " << k;
+    }
+    ASSERT_TRUE((*cam)->close());
+  }
+}
+
 TEST_F(SimulatedGigeRig, FactoryErrorsNameTheSetting) {
   BackendSpec spec = config_.line_camera;
   BackendContext no_renderer;

@@ -86,6 +86,20 @@ const char* arv_status_name(ArvBufferStatus s) {
   }
 }
 
+// GigE Vision Mono12Packed, 2 pixels in 3 bytes: B0 = P0[11:4], B1 = P1[3:0] << 4 | P0[3:0],
+// B2 = P1[11:4]; each line starts on a byte (an odd width leaves half a byte pair unused).
+void unpack_mono12_packed(const uint8_t* src, size_t line_bytes, cv::Mat& dst) {
+  for (int r = 0; r < dst.rows; ++r) {
+    const uint8_t* in = src + line_bytes * static_cast<size_t>(r);
+    auto* out = dst.ptr<uint16_t>(r);
+    for (int v = 0; v + 1 < dst.cols; v += 2, in += 3) {
+      out[v] = static_cast<uint16_t>(in[0] << 4 | (in[1] & 0x0f));
+      out[v + 1] = static_cast<uint16_t>(in[2] << 4 | in[1] >> 4);
+    }
+    if (dst.cols % 2 == 1) out[dst.cols - 1] = static_cast<uint16_t>(in[0] << 4 | (in[1] & 0x0f));
+  }
+}
+
 }  // namespace
 
 Expected<std::unique_ptr<LineScanCameraDevice>> AravisLineScanCamera::create(const BackendSpec& spec,
@@ -190,12 +204,12 @@ Status AravisLineScanCamera::do_configure(const LineScanConfig& c) {
   }
   payload_ = arv_camera_get_payload(camera_, &e);
   if (e) return take(e, ErrorCode::kUnavailable, "reading PayloadSize");
-  const size_t expected = static_cast<size_t>(c.width) * static_cast<size_t>(c.lines_per_capture) *
-                          static_cast<size_t>(bytes_per_pixel(c.pixel_format));
+  const size_t expected = wire_bytes_per_line(c.pixel_format, c.width) * static_cast<size_t>(c.lines_per_capture);
   if (payload_ < expected) {
-    return Error(ErrorCode::kUnavailable, "PayloadSize " + std::to_string(payload_) + " is smaller than width x lines x " +
-                                              std::to_string(bytes_per_pixel(c.pixel_format)) + " bytes = " +
-                                              std::to_string(expected));
+    return Error(ErrorCode::kUnavailable, "PayloadSize " + std::to_string(payload_) + " is smaller than " +
+                                              std::to_string(c.lines_per_capture) + " lines of " +
+                                              std::to_string(c.width) + " " + to_string(c.pixel_format) +
+                                              " pixels = " + std::to_string(expected) + " bytes");
   }
   config_ = c;
   return Status::ok();
@@ -280,9 +294,8 @@ Capture AravisLineScanCamera::to_capture(ArvBuffer* buffer) {
   const void* data = arv_buffer_get_image_data(buffer, &size);
   const int w = arv_buffer_get_image_width(buffer);
   const int h = arv_buffer_get_image_height(buffer);
-  const int bpp = bytes_per_pixel(config_.pixel_format);
-  const size_t expected = static_cast<size_t>(config_.width) * static_cast<size_t>(config_.lines_per_capture) *
-                          static_cast<size_t>(bpp);
+  const size_t line_bytes = wire_bytes_per_line(config_.pixel_format, config_.width);
+  const size_t expected = line_bytes * static_cast<size_t>(config_.lines_per_capture);
   if (data == nullptr || w != config_.width || h != config_.lines_per_capture || size < expected) {
     c.status = CaptureStatus::kSizeMismatch;
     c.detail = "received " + std::to_string(w) + "x" + std::to_string(h) + " (" + std::to_string(size) +
@@ -290,7 +303,11 @@ Capture AravisLineScanCamera::to_capture(ArvBuffer* buffer) {
     return c;
   }
   c.image = images_->take();
-  std::memcpy(c.image.data, data, expected);
+  if (config_.pixel_format == LinePixelFormat::kMono12Packed) {
+    unpack_mono12_packed(static_cast<const uint8_t*>(data), line_bytes, c.image);
+  } else {
+    std::memcpy(c.image.data, data, expected);
+  }
   return c;
 }
 

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <algorithm>
 #include <cstring>
 #include <mutex>
 #include <thread>
@@ -85,13 +86,49 @@ struct SimulatedGigeCamera::Impl {
   bool stopping = false;
   std::thread worker;
 
+  // Aravis's built-in GenICam file offers Mono8 and Mono16 only; the simulated camera serves it
+  // with Mono12 and Mono12Packed added to PixelFormat (the fake's register takes any value, and
+  // its PayloadSize formula uses the format's bits per pixel), written once to a temporary file.
+  std::string generated_genicam;
+
+  Status write_genicam() {
+    ArvFakeCamera* model = arv_fake_camera_new(options.serial.c_str());
+    size_t size = 0;
+    const char* xml = model != nullptr ? arv_fake_camera_get_genicam_xml(model, &size) : nullptr;
+    std::string text = xml != nullptr ? std::string(xml, size) : std::string();
+    g_clear_object(&model);
+    const std::string anchor = "<pValue>PixelFormatRegister</pValue>";
+    const size_t at = text.find(anchor);
+    if (at == std::string::npos)
+      return Error(ErrorCode::kInternal, "simulated GigE camera: Aravis's fake GenICam file has no PixelFormat register");
+    text.insert(at, "<EnumEntry Name=\"Mono12\" NameSpace=\"Standard\"><Value>" +
+                        std::to_string(ARV_PIXEL_FORMAT_MONO_12) +
+                        "</Value></EnumEntry>\n<EnumEntry Name=\"Mono12Packed\" NameSpace=\"Standard\"><Value>" +
+                        std::to_string(ARV_PIXEL_FORMAT_MONO_12_PACKED) + "</Value></EnumEntry>\n");
+    char path[] = "/tmp/lscal-simcam-XXXXXX.xml";
+    const int fd = mkstemps(path, 4);
+    if (fd < 0) return Error(ErrorCode::kIo, "simulated GigE camera: cannot create its GenICam file in /tmp");
+    const bool written = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+    ::close(fd);
+    generated_genicam = path;
+    if (!written) return Error(ErrorCode::kIo, "simulated GigE camera: cannot write " + generated_genicam);
+    return Status::ok();
+  }
+
+  ~Impl() {
+    if (!generated_genicam.empty()) ::unlink(generated_genicam.c_str());
+  }
+
   Status plug() {
     std::lock_guard lock(mutex);
     if (fake != nullptr) return Status::ok();
     Status net = check_private_loopback_network("simulated GigE camera " + options.address);
     if (!net) return net;
-    fake = arv_gv_fake_camera_new_full(options.address.c_str(), options.serial.c_str(),
-                                       options.genicam_file.empty() ? nullptr : options.genicam_file.c_str());
+    if (options.genicam_file.empty() && generated_genicam.empty()) {
+      if (Status s = write_genicam(); !s) return s;
+    }
+    const std::string& genicam = options.genicam_file.empty() ? generated_genicam : options.genicam_file;
+    fake = arv_gv_fake_camera_new_full(options.address.c_str(), options.serial.c_str(), genicam.c_str());
     if (fake == nullptr || !arv_gv_fake_camera_is_running(fake)) {
       g_clear_object(&fake);
       return Error(ErrorCode::kUnavailable,
@@ -121,14 +158,16 @@ struct SimulatedGigeCamera::Impl {
     const int h = arv_buffer_get_image_height(buffer);
     auto* data = static_cast<uint8_t*>(const_cast<void*>(arv_buffer_get_data(buffer, nullptr)));
     const int bits = ARV_PIXEL_FORMAT_BIT_PER_PIXEL(format);
-    if (data == nullptr || w <= 0 || h <= 0 || (bits != 8 && bits != 16)) {
-      set_error(Error(ErrorCode::kInvalidArgument, "simulated GigE camera: cannot render pixel format 0x" +
+    const bool packed = format == ARV_PIXEL_FORMAT_MONO_12_PACKED;
+    if (data == nullptr || w <= 0 || h <= 0 || (bits != 8 && bits != 16 && !packed)) {
+      set_error(Error(ErrorCode::kInvalidArgument, "simulated GigE camera: cannot render pixel format " +
                                                        std::to_string(format) + " (" + std::to_string(bits) +
-                                                       " bits per pixel); use Mono8 or Mono16"));
+                                                       " bits per pixel); use Mono8, Mono12, Mono12Packed or Mono16"));
       return;
     }
     const int depth = bits == 8 ? CV_8U : CV_16U;
-    cv::Mat out(h, w, CV_MAKETYPE(depth, 1), data);  // the fake's buffer
+    cv::Mat unpacked;
+    cv::Mat out = packed ? (unpacked = cv::Mat(h, w, CV_16UC1)) : cv::Mat(h, w, CV_MAKETYPE(depth, 1), data);
     out.setTo(0);
     auto img = renderer->render_line(scene_operator->pose(), h);
     if (!img) {
@@ -145,8 +184,27 @@ struct SimulatedGigeCamera::Impl {
     // a 16-bit render into Mono8 keeps its high byte.
     const int cols = std::min(w, img->cols);
     const double scale = img->depth() == depth ? 1.0 : (depth == CV_8U ? 1.0 / 256.0 : 1.0);
-    (*img)(cv::Rect(0, 0, cols, h)).convertTo(out(cv::Rect(0, 0, cols, h)), depth, scale);
+    cv::Mat roi = out(cv::Rect(0, 0, cols, h));
+    (*img)(cv::Rect(0, 0, cols, h)).convertTo(roi, depth, scale);
+    if (packed) pack_mono12(unpacked, data);
     ++rendered;
+  }
+
+  // GigE Vision Mono12Packed (the inverse of the backend's unpacking): B0 = P0[11:4],
+  // B1 = P1[3:0] << 4 | P0[3:0], B2 = P1[11:4]; values above 4095 are clipped.
+  static void pack_mono12(const cv::Mat& src, uint8_t* dst) {
+    const size_t line_bytes = (static_cast<size_t>(src.cols) * 3 + 1) / 2;
+    for (int r = 0; r < src.rows; ++r) {
+      const auto* in = src.ptr<uint16_t>(r);
+      uint8_t* o = dst + line_bytes * static_cast<size_t>(r);
+      for (int v = 0; v < src.cols; v += 2, o += 3) {
+        const unsigned p0 = std::min<unsigned>(in[v], 4095);
+        const unsigned p1 = v + 1 < src.cols ? std::min<unsigned>(in[v + 1], 4095) : 0;
+        o[0] = static_cast<uint8_t>(p0 >> 4);
+        o[1] = static_cast<uint8_t>((p1 & 0x0f) << 4 | (p0 & 0x0f));
+        if (v + 1 < src.cols) o[2] = static_cast<uint8_t>(p1 >> 4);
+      }
+    }
   }
 
   void set_error(Error e) {

@@ -2,6 +2,7 @@
 // captures are `lines_per_capture` sensor lines, started by a software or hardware trigger.
 #pragma once
 
+#include <cstddef>
 #include <optional>
 #include <string>
 
@@ -10,10 +11,14 @@
 
 namespace lscal::acquire {
 
-enum class LinePixelFormat { kMono8, kMono12, kMono16 };  // Mono12 arrives unpacked in 16 bits
+// Delivered images: Mono8 CV_8UC1; Mono12, Mono12Packed and Mono16 CV_16UC1 (12-bit values
+// 0..4095 unpacked, not scaled). On the wire Mono12 takes 2 bytes per pixel and Mono12Packed
+// (GigE Vision's layout) 3 bytes per 2 pixels.
+enum class LinePixelFormat { kMono8, kMono12, kMono12Packed, kMono16 };
 const char* to_string(LinePixelFormat format);
 Expected<LinePixelFormat> parse_line_pixel_format(const std::string& text);
-int bytes_per_pixel(LinePixelFormat format);
+int bytes_per_pixel(LinePixelFormat format);  // of the delivered image
+size_t wire_bytes_per_line(LinePixelFormat format, int width);
 
 enum class TriggerSource { kFreeRunning, kSoftware, kLine0, kLine1, kLine2 };
 const char* to_string(TriggerSource source);

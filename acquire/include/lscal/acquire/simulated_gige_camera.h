@@ -32,7 +32,8 @@ struct SimulatedGigeCameraOptions {
   // In-memory GPIO line wired to the camera's Line0 input (the fake has no input lines: a rising
   // edge while TriggerSource=Line0 fires one frame through the fake's trigger register).
   std::string trigger_line = "trigger";
-  // Alternative GenICam file for the fake (empty: Aravis's built-in one).
+  // Alternative GenICam file for the fake (empty: Aravis's built-in one with Mono12 and
+  // Mono12Packed added to PixelFormat).
   std::string genicam_file;
 
   Status check() const;  // the address must be 127.x.x.x

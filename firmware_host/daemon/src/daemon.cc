@@ -860,12 +860,9 @@ void Daemon::start_replay(const Request& request, int fd) {
     auto run = [&]() -> Expected<nlohmann::json> {
       auto session = load_session(source);
       if (!session) return session.error();
-      std::vector<acquire::ReplayEntry> entries;
-      for (const auto& p : session->poses)
-        entries.push_back({session->path_of(p.frame_image), session->path_of(p.line_image), p.trigger_sequence, 0, 0});
       acquire::BackendContext ctx;
       ctx.gpio = std::make_shared<acquire::InMemoryGpioChip>();
-      ctx.replay = std::make_shared<acquire::ReplaySource>(entries);
+      ctx.replay = acquire::ReplaySource::from_session(*session);  // recorded sequences and timing
       if (Status s = ctx.replay->check(); !s) return s.error();
       const auto& cap = session->manifest.capture;
       auto spec = [](const char* role, const char* backend, std::map<std::string, std::string> values) {

@@ -1,15 +1,17 @@
 #!/usr/bin/env bash
 # The one-command demo (fresh Debian 12): installs what is missing, builds lscald and lscalctl,
-# starts the daemon on the simulated rig (config/simulated.yaml) inside a private network
-# namespace, drives captures through lscalctl while printing each pose's quality and the
-# guidance for the next one, lets the daemon calibrate headless when the guidance says the poses
-# are enough, and prints the result beside the simulated truth with the path of report.html.
+# starts the daemon on the simulated rig (config/simulated.yaml: the Aravis backend on an
+# in-process fake GigE camera, so inside a private network namespace with loopback up), drives
+# captures through lscalctl while printing each pose's quality and the guidance for the next one
+# (which the simulated operator follows), lets the daemon calibrate headless when the guidance
+# says the poses are enough, and prints the result beside the simulated truth with the path of report.html.
 #   ./demo.sh [OUT_DIR]      (default out/demo; the session, result and report land under it)
 set -euo pipefail
 cd "$(dirname "$0")"
 .ci/deps.sh
 build=${LSCAL_BUILD_DIR:-build/release}
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release >/dev/null
+# The simulated rig's line camera is the Aravis backend on Aravis's fake GigE camera.
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DLSCAL_WITH_ARAVIS=ON >/dev/null
 cmake --build "$build" -j "$(nproc)" --target lscald lscalctl
 
 out=$(realpath -m "${1:-out/demo}")
@@ -20,13 +22,21 @@ lscald=$build/firmware_host/daemon/lscald
 ctl() { "$build"/firmware_host/ctl/lscalctl --socket "$out/run/lscald.sock" --json "$@"; }
 field() { python3 -c 'import json,sys; d=json.loads(sys.stdin.readline()); exec(sys.argv[1])' "$1"; }
 
-# Loopback only: the daemon gets a network namespace of its own (the control socket is a file).
-run_isolated=()
-if unshare -n true 2>/dev/null; then run_isolated=(unshare -n)
-elif sudo -n unshare -n true 2>/dev/null; then run_isolated=(sudo -n --preserve-env=STATE_DIRECTORY,RUNTIME_DIRECTORY unshare -n)
-else echo "demo: cannot create a private network namespace; running lscald without one (the simulated rig uses no network)"; fi
+# The fake GigE camera answers discovery broadcasts and binds 127.0.0.1:3956, so lscald runs in a
+# network namespace of its own whose only interface is loopback, brought up inside (the control
+# socket is a file, so lscalctl outside still reaches it). As root: `unshare -n`; otherwise a user
+# namespace too (`unshare -rn`, Debian 12 allows it by default). Without either the demo stops:
+# it never runs the fake camera on the host network.
+if unshare -n true 2>/dev/null; then isolate=(unshare -n --)
+elif unshare -rn true 2>/dev/null; then isolate=(unshare -rn --)
+else
+  echo "demo: cannot create a private network namespace (unshare -n needs root, unshare -rn unprivileged" >&2
+  echo "      user namespaces: sysctl kernel.unprivileged_userns_clone=1). lscald's simulated line camera is a" >&2
+  echo "      GigE Vision fake that must not run on the host network; run the demo as root or enable them." >&2
+  exit 1
+fi
 config=${LSCAL_CONFIG:-config/simulated.yaml}
-"${run_isolated[@]}" "$lscald" --config "$config" 2> "$out/lscald.log" &
+"${isolate[@]}" sh -c 'ip link set lo up && exec "$0" "$@"' "$lscald" --config "$config" 2> "$out/lscald.log" &
 daemon=$!
 trap 'kill "$daemon" 2>/dev/null || true; wait "$daemon" 2>/dev/null || true' EXIT
 for _ in $(seq 100); do ctl status >/dev/null 2>&1 && break; sleep 0.1; done

@@ -1,8 +1,9 @@
-# lscald's embedded default: the simulated rig. The line-scan and frame cameras are acquire's
-# simulated backends rendering the pattern with lscal's physically based renderer (render.h) at
-# the poses a simulated operator presents (the paper's first, then where the guidance advises);
-# trigger, button and LED are in-memory GPIO lines wired like a harness. A real rig needs only
-# another file like this one (see rig.example.yaml).
+# lscald's embedded default: the simulated rig. The line-scan camera is the Aravis backend on an
+# in-process fake GigE camera, the frame camera acquire's simulated backend; both render the
+# pattern with lscal's physically based renderer (render.h) at the poses a simulated operator
+# presents (the paper's first, then where the guidance advises); trigger, button and LED are
+# in-memory GPIO lines wired like a harness. A real rig needs only another file like this one
+# (see rig.example.yaml).
 #
 # $STATE_DIRECTORY and $RUNTIME_DIRECTORY are set by systemd (StateDirectory=lscal,
 # RuntimeDirectory=lscal); ./demo.sh sets them to a scratch directory.
@@ -18,13 +19,19 @@ rig_id: simulated-rig
 pattern_file: patterns/li2016-simulation.yaml
 
 devices:
+  # The real Aravis backend (GigE Vision: GVCP control, GVSP stream, heartbeat) against Aravis's
+  # fake camera, started in-process on 127.0.0.1 and rendering the line profile of the pose the
+  # operator holds. lscald must then run in a private network namespace whose only interface is
+  # loopback, lo up: unshare -n sh -c 'ip link set lo up && exec lscald ...' (demo.sh does).
   line_camera:
-    backend: simulated
+    backend: aravis
+    simulated_camera: true
     width: 2048
     lines_per_capture: 8
     pixel_format: Mono8
     trigger: Line0          # fired by the trigger output below
-    trigger_line: trigger
+    trigger_line: trigger   # the in-memory line that plays the Line0 wire
+    watchdog_ms: 500
   frame_camera:
     backend: simulated
     width: 1600

@@ -109,8 +109,11 @@ target_link_libraries(lscal_daemon_tests PRIVATE lscal::daemon yaml-cpp GTest::g
 target_compile_definitions(lscal_daemon_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(lscal_daemon_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
-add_executable(lscal_daemon_integration_tests daemon/watchdog_test.cc daemon/lscald_test.cc)
-target_link_libraries(lscal_daemon_integration_tests PRIVATE lscal::daemon yaml-cpp GTest::gtest_main lscal::compile_options)
+# In a private network namespace (netns_main.cc): the shipped config's line camera is Aravis on
+# the fake GigE camera.
+add_executable(lscal_daemon_integration_tests daemon/watchdog_test.cc daemon/lscald_test.cc acquire/netns_main.cc)
+target_include_directories(lscal_daemon_integration_tests PRIVATE acquire)
+target_link_libraries(lscal_daemon_integration_tests PRIVATE lscal::daemon yaml-cpp GTest::gtest lscal::compile_options)
 target_compile_definitions(lscal_daemon_integration_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   LSCALD_PATH="$<TARGET_FILE:lscald>" LSCALCTL_PATH="$<TARGET_FILE:lscalctl>")
 add_dependencies(lscal_daemon_integration_tests lscald lscalctl)

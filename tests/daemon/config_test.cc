@@ -20,7 +20,8 @@ TEST(DaemonConfig, ShippedSimulatedConfigLoads) {
   EXPECT_EQ(c->control.socket, dir.path() / "run/lscald.sock");
   EXPECT_EQ(c->session_root, dir.path() / "state/sessions");
   EXPECT_EQ(c->pattern_file, testing::source_dir() / "config/patterns/li2016-simulation.yaml");
-  EXPECT_EQ(c->devices.line_camera.backend, "simulated");
+  EXPECT_EQ(c->devices.line_camera.backend, "aravis");  // on the in-process fake GigE camera
+  EXPECT_EQ(c->devices.line_camera.settings.string_or("simulated_camera", ""), "true");
   EXPECT_TRUE(c->simulation.enabled);
   EXPECT_EQ(c->control.mode, 0660u);
   EXPECT_EQ(c->simulation.poses.size(), 10u);

@@ -4,6 +4,8 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +15,8 @@
 
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
+
+#include "lscal/acquire/factory.h"
 
 namespace lscal::daemon::testing {
 
@@ -36,11 +40,38 @@ class ScratchDir {
   std::filesystem::path path_;
 };
 
+// The shipped config's line camera is the Aravis backend on Aravis's fake GigE camera: it needs
+// Aravis in the build and a private network namespace with only loopback (the integration tests
+// re-execute themselves in one: tests/acquire/netns_main.cc). Without either, the tests run on
+// acquire's simulated line camera (the same rendered scene) and say so once.
+inline bool fake_gige_camera_usable() {
+  const auto backends = acquire::available_backends("line_camera");
+  const char* in_netns = std::getenv("LSCAL_IN_NETNS");
+  return std::find(backends.begin(), backends.end(), "aravis") != backends.end() && in_netns != nullptr &&
+         std::string(in_netns) == "1";
+}
+
+inline void use_simulated_line_camera_unless_usable(YAML::Node& root) {
+  if (fake_gige_camera_usable()) return;
+  static bool said = false;
+  if (!said) {
+    std::fprintf(stderr, "note: no Aravis in this build or no private network namespace: the line camera is "
+                         "acquire's simulated backend instead of Aravis on the fake GigE camera\n");
+    said = true;
+  }
+  YAML::Node line = root["devices"]["line_camera"];
+  line["backend"] = "simulated";
+  line.remove("simulated_camera");
+  line.remove("watchdog_ms");
+}
+
 // config/simulated.yaml with the state and runtime directories under `dir`, the pattern path made
-// absolute, and `edit` applied; written to dir/lscald.yaml.
+// absolute, the line camera as fake_gige_camera_usable() allows, and `edit` applied; written to
+// dir/lscald.yaml.
 inline std::filesystem::path write_simulated_config(const std::filesystem::path& dir,
                                                     const std::function<void(YAML::Node&)>& edit = {}) {
   YAML::Node root = YAML::LoadFile((source_dir() / "config/simulated.yaml").string());
+  use_simulated_line_camera_unless_usable(root);
   root["control"]["socket"] = (dir / "lscald.sock").string();
   root["session_root"] = (dir / "sessions").string();
   root["rig_file"] = (dir / "rig.yaml").string();

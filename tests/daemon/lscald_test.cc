@@ -202,10 +202,10 @@ TEST(Lscald, FullSessionDirectoryIsRefusedClearly) {
 
 TEST(Lscald, LostTriggerFailsOneCaptureAndTheDaemonStaysArmed) {
   ScratchDir dir("lost");
-  // The line camera ignores the first trigger (acquire's fault plan): that pair times out.
+  // The frame camera ignores the first trigger (the simulated backend's fault plan): that pair times out.
   const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) {
-    n["devices"]["line_camera"]["drop_triggers"] = "1";
-    n["capture"]["line_timeout_ms"] = 3000;
+    n["devices"]["frame_camera"]["drop_triggers"] = "1";
+    n["capture"]["frame_timeout_ms"] = 3000;
     n["calibration"]["auto"] = false;
   });
   DaemonProcess d(config, dir.path() / "d.log");

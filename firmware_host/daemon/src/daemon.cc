@@ -630,8 +630,11 @@ void Daemon::start_capture(std::optional<PendingReply> reply, const char* origin
     record.trigger_ns = pair->trigger_ns;
     record.line_buffer_ns = pair->line.host_timestamp_ns;
     record.frame_buffer_ns = pair->frame.host_timestamp_ns;
-    record.sync_skew_us = sync_skew_us(pair->line.device_timestamp_ns, pair->frame.device_timestamp_ns,
-                                       pair->line.host_timestamp_ns, pair->frame.host_timestamp_ns);
+    const bool line_on_trigger = devices->line_config().trigger != acquire::TriggerSource::kFreeRunning;
+    const bool frame_on_trigger = devices->frame_config().external_trigger;
+    record.sync_skew_us = sync_skew_us(
+        exposure_on_host_clock(pair->line.device_timestamp_ns, pair->line.host_timestamp_ns, pair->trigger_ns, line_on_trigger),
+        exposure_on_host_clock(pair->frame.device_timestamp_ns, pair->frame.host_timestamp_ns, pair->trigger_ns, frame_on_trigger));
     record.line_exposure_us = devices->line_config().exposure_us.value_or(0.0);
     record.line_camera_id = devices->line_camera_name();
     record.frame_camera_id = devices->frame_camera_name();

@@ -73,8 +73,11 @@ Expected<std::unique_ptr<RigDevices>> RigDevices::open(const acquire::RigConfig&
   // Simulated cameras listen to an in-memory line; a real trigger output is wired to it too.
   if (config.trigger.backend != "in_memory" && context.gpio) {
     std::set<std::string> lines;
-    for (const acquire::BackendSpec* camera : {&config.line_camera, &config.frame_camera})
-      if (camera->backend == "simulated") lines.insert(camera->settings.string_or("trigger_line", "trigger"));
+    for (const acquire::BackendSpec* camera : {&config.line_camera, &config.frame_camera}) {
+      auto on_fake = camera->settings.boolean_or("simulated_camera", false);  // aravis on the fake camera
+      if (camera->backend == "simulated" || (camera->backend == "aravis" && on_fake && *on_fake))
+        lines.insert(camera->settings.string_or("trigger_line", "trigger"));
+    }
     std::vector<std::shared_ptr<acquire::InMemoryGpioLine>> wires;
     for (const auto& name : lines) wires.push_back(context.gpio->line(name));
     if (!wires.empty()) d->trigger_ = std::make_unique<WiredTriggerOutput>(std::move(d->trigger_), std::move(wires));

@@ -20,9 +20,15 @@ nlohmann::json PoseQuality::to_json() const {
           {"problems", problems}};
 }
 
-double sync_skew_us(int64_t line_device_ns, int64_t frame_device_ns, int64_t line_host_ns, int64_t frame_host_ns) {
-  if (line_device_ns != 0 && frame_device_ns != 0) return static_cast<double>(frame_device_ns - line_device_ns) * 1e-3;
-  return static_cast<double>(frame_host_ns - line_host_ns) * 1e-3;
+int64_t exposure_on_host_clock(int64_t device_ns, int64_t host_ns, int64_t trigger_ns, bool exposes_on_trigger) {
+  constexpr int64_t kSameClockWindowNs = 10'000'000'000;
+  if (device_ns > 0 && device_ns <= host_ns && host_ns - device_ns <= kSameClockWindowNs) return device_ns;
+  if (exposes_on_trigger && trigger_ns > 0) return trigger_ns;
+  return host_ns;
+}
+
+double sync_skew_us(int64_t line_exposure_ns, int64_t frame_exposure_ns) {
+  return static_cast<double>(frame_exposure_ns - line_exposure_ns) * 1e-3;
 }
 
 namespace {

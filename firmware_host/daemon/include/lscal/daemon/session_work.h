@@ -32,9 +32,16 @@ struct PoseQuality {
   nlohmann::json to_json() const;
 };
 
-// Frame-vs-line sync skew of a pair, microseconds: from the cameras' own timestamps when both
-// report one (both answer the same trigger), else from the host completion times.
-double sync_skew_us(int64_t line_device_ns, int64_t frame_device_ns, int64_t line_host_ns, int64_t frame_host_ns);
+// When a camera's exposure started, on the host's monotonic clock: its own buffer timestamp when
+// that is on the host clock (V4L2 and the simulated cameras: at most 10 s before the buffer
+// completed on the host), else the trigger's time when the camera exposes on the trigger, else the
+// buffer's host completion time. A GigE camera's own clock (the Aravis fake's, or a real camera's
+// without PTP) is not the host's, so its timestamps cannot be compared with the other camera's.
+int64_t exposure_on_host_clock(int64_t device_ns, int64_t host_ns, int64_t trigger_ns, bool exposes_on_trigger);
+
+// Frame-vs-line sync skew of a pair, microseconds: frame exposure minus line exposure, both from
+// exposure_on_host_clock().
+double sync_skew_us(int64_t line_exposure_ns, int64_t frame_exposure_ns);
 
 // Measures a stored pose (cached detections reused, new ones stored) and judges it.
 PoseQuality measure_stored_pose(const Session& session, const PoseRecord& pose, const DaemonConfig& config);

@@ -32,6 +32,9 @@ add_executable(lscal_image_tests
   calib/image_bad_input_test.cc
 )
 target_link_libraries(lscal_image_tests PRIVATE lscal_test_support GTest::gtest_main opencv_imgproc opencv_imgcodecs lscal::compile_options)
+# calibrate-frame --charuco is also run as a command on rendered PNGs.
+target_compile_definitions(lscal_image_tests PRIVATE LSCAL_CLI_PATH="$<TARGET_FILE:lscal>")
+add_dependencies(lscal_image_tests lscal)
 gtest_discover_tests(lscal_image_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # Sessions, rig files, results, report, guidance and `lscal calibrate` (issue 4).
@@ -56,6 +59,8 @@ add_dependencies(lscal_session_tests lscal)
 add_executable(lscal_make_replay_sessions support/make_replay_sessions.cc support/replay_sessions.cc support/session_support.cc)
 target_link_libraries(lscal_make_replay_sessions PRIVATE lscal_test_support yaml-cpp lscal::compile_options)
 target_sources(lscal_session_tests PRIVATE calib/replay_test.cc)
+# Corrupted pose files in a copy of a replay session (issue 7): named, left out, the rest calibrated.
+target_sources(lscal_session_tests PRIVATE calib/corrupt_session_test.cc)
 target_link_libraries(lscal_session_tests PRIVATE yaml-cpp)
 
 # acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.
@@ -111,15 +116,24 @@ gtest_discover_tests(lscal_daemon_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT
 
 # In a private network namespace (netns_main.cc): the shipped config's line camera is Aravis on
 # the fake GigE camera.
-add_executable(lscal_daemon_integration_tests daemon/watchdog_test.cc daemon/lscald_test.cc acquire/netns_main.cc)
+add_executable(lscal_daemon_integration_tests daemon/watchdog_test.cc daemon/lscald_test.cc daemon/fault_test.cc
+  daemon/security_test.cc acquire/netns_main.cc)
 target_include_directories(lscal_daemon_integration_tests PRIVATE acquire)
 target_link_libraries(lscal_daemon_integration_tests PRIVATE lscal::daemon yaml-cpp GTest::gtest lscal::compile_options)
 target_compile_definitions(lscal_daemon_integration_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   LSCALD_PATH="$<TARGET_FILE:lscald>" LSCALCTL_PATH="$<TARGET_FILE:lscalctl>")
 add_dependencies(lscal_daemon_integration_tests lscald lscalctl)
-gtest_discover_tests(lscal_daemon_integration_tests PROPERTIES LABELS integration TIMEOUT 600 DISCOVERY_TIMEOUT 60)
+# FaultInjection.KillNine...: 100 kill -9s (~3 min) in the release build; 20 under the sanitizers,
+# which run the same code paths several times slower.
+set(daemon_test_env "")
+if(LSCAL_SANITIZE)
+  set(daemon_test_env ENVIRONMENT LSCAL_KILL_ITERATIONS=20)
+endif()
+gtest_discover_tests(lscal_daemon_integration_tests PROPERTIES LABELS integration TIMEOUT 600 ${daemon_test_env}
+  DISCOVERY_TIMEOUT 60)
 
-# The unit file: systemd-analyze verify passes and the offline security exposure is <= 3.0.
+# The unit file: systemd-analyze verify passes and the offline security exposure is <= 1.5
+# (measured 1.4; docs/reliability.md lists what is left and why).
 add_test(NAME systemd_unit COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/daemon/check_unit.sh
-  ${PROJECT_SOURCE_DIR}/systemd/lscald.service $<TARGET_FILE:lscald> 3.0)
+  ${PROJECT_SOURCE_DIR}/systemd/lscald.service $<TARGET_FILE:lscald> 1.5)
 set_tests_properties(systemd_unit PROPERTIES LABELS unit SKIP_RETURN_CODE 77)

@@ -51,6 +51,15 @@ inline bool fake_gige_camera_usable() {
          std::string(in_netns) == "1";
 }
 
+// Acquire's simulated line camera (same rendered scene, no network; has the fault plan:
+// drop_triggers, late_triggers, fail_triggers).
+inline void use_simulated_line_camera(YAML::Node& root) {
+  YAML::Node line = root["devices"]["line_camera"];
+  line["backend"] = "simulated";
+  line.remove("simulated_camera");
+  line.remove("watchdog_ms");
+}
+
 inline void use_simulated_line_camera_unless_usable(YAML::Node& root) {
   if (fake_gige_camera_usable()) return;
   static bool said = false;
@@ -59,10 +68,7 @@ inline void use_simulated_line_camera_unless_usable(YAML::Node& root) {
                          "acquire's simulated backend instead of Aravis on the fake GigE camera\n");
     said = true;
   }
-  YAML::Node line = root["devices"]["line_camera"];
-  line["backend"] = "simulated";
-  line.remove("simulated_camera");
-  line.remove("watchdog_ms");
+  use_simulated_line_camera(root);
 }
 
 // config/simulated.yaml with the state and runtime directories under `dir`, the pattern path made

@@ -215,7 +215,12 @@ TEST(FaultInjection, KillNineDuringCaptureLosesNoCompletedPose) {
   int kills = 100;
   if (const char* e = std::getenv("LSCAL_KILL_ITERATIONS")) kills = std::max(1, std::atoi(e));
   ScratchDir dir("kill9");
-  const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) { n["calibration"]["auto"] = false; });
+  // About durability, not the camera link: the simulated line camera keeps 100 restarts affordable
+  // (each start of the fake GigE camera costs more).
+  const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) {
+    testing::use_simulated_line_camera(n);
+    n["calibration"]["auto"] = false;
+  });
   const auto socket = dir.path() / "lscald.sock";
   const auto log = dir.path() / "d.log";
   const auto session_dir = dir.path() / "sessions/k";

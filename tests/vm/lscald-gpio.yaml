@@ -40,8 +40,8 @@ devices:
 
 capture:
   frame_sync: triggered
-  line_timeout_ms: 20000     # the renderer, not the link, sets these on the simulated rig
-  frame_timeout_ms: 20000
+  line_timeout_ms: 120000    # the renderer under TCG on a loaded host sets these (> 20 s seen)
+  frame_timeout_ms: 120000
 
 pose_quality:
   max_sync_skew_us: 1000

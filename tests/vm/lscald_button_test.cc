@@ -143,7 +143,10 @@ TEST(LscaldInGuest, OneCapturePerBouncingButtonPressAndOneTriggerPulse) {
       }
       const std::string event = (*m).value("event", "");
       if (event == "pose") ++poses;
-      if (event == "capture_failed") ++failed;
+      if (event == "capture_failed") {
+        ++failed;
+        ADD_FAILURE() << "capture failed: " << (*m)["data"].dump();
+      }
       if (event == "button_ignored") ++ignored;
     }
   };

@@ -68,6 +68,8 @@ target_link_libraries(lscal_session_tests PRIVATE yaml-cpp)
 # acquire/: device interfaces, simulated/replay/in-memory backends, stereo pairing.
 add_executable(lscal_acquire_tests
   acquire/calib_renderer_rig_test.cc
+  acquire/capture_recorder_test.cc
+  acquire/replay_session_test.cc
   acquire/config_test.cc
   acquire/device_state_test.cc
   acquire/gpio_test.cc
@@ -75,6 +77,7 @@ add_executable(lscal_acquire_tests
   acquire/stereo_capture_test.cc
 )
 target_link_libraries(lscal_acquire_tests PRIVATE lscal::acquire opencv_imgcodecs GTest::gtest_main lscal::compile_options)
+target_compile_definitions(lscal_acquire_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # tests/data/sessions
 if(LSCAL_WITH_ARAVIS)
   target_compile_definitions(lscal_acquire_tests PRIVATE LSCAL_WITH_ARAVIS)
 endif()
@@ -116,9 +119,12 @@ target_link_libraries(lscal_daemon_tests PRIVATE lscal::daemon yaml-cpp GTest::g
 target_compile_definitions(lscal_daemon_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(lscal_daemon_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+# In a private network namespace (netns_main.cc): the shipped config's line camera is Aravis on
+# the fake GigE camera.
 add_executable(lscal_daemon_integration_tests daemon/watchdog_test.cc daemon/lscald_test.cc daemon/fault_test.cc
-  daemon/security_test.cc)
-target_link_libraries(lscal_daemon_integration_tests PRIVATE lscal::daemon yaml-cpp GTest::gtest_main lscal::compile_options)
+  daemon/security_test.cc acquire/netns_main.cc)
+target_include_directories(lscal_daemon_integration_tests PRIVATE acquire)
+target_link_libraries(lscal_daemon_integration_tests PRIVATE lscal::daemon yaml-cpp GTest::gtest lscal::compile_options)
 target_compile_definitions(lscal_daemon_integration_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   LSCALD_PATH="$<TARGET_FILE:lscald>" LSCALCTL_PATH="$<TARGET_FILE:lscalctl>")
 add_dependencies(lscal_daemon_integration_tests lscald lscalctl)
@@ -130,6 +136,16 @@ if(LSCAL_SANITIZE)
 endif()
 gtest_discover_tests(lscal_daemon_integration_tests PROPERTIES LABELS integration TIMEOUT 600 ${daemon_test_env}
   DISCOVERY_TIMEOUT 60)
+
+# The line camera lost mid-session: lscald in-process with the Aravis backend on acquire's simulated
+# GigE camera (unplug/replug), in a private network namespace like the Aravis tests.
+if(LSCAL_WITH_ARAVIS)
+  add_executable(lscal_daemon_gige_tests daemon/gige_fault_test.cc acquire/netns_main.cc)
+  target_include_directories(lscal_daemon_gige_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/acquire)
+  target_link_libraries(lscal_daemon_gige_tests PRIVATE lscal::daemon yaml-cpp GTest::gtest lscal::compile_options)
+  target_compile_definitions(lscal_daemon_gige_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(lscal_daemon_gige_tests PROPERTIES LABELS integration TIMEOUT 300 DISCOVERY_TIMEOUT 60)
+endif()
 
 # The unit file: systemd-analyze verify passes and the offline security exposure is <= 1.5
 # (measured 1.4; docs/reliability.md lists what is left and why).

@@ -425,9 +425,9 @@ Expected<Journal> parse_journal(const std::string& text, const std::string& sour
   std::set<std::string> ids;
   std::set<std::string> files;
   // One pose's fault: fatal, or (skip_bad_poses) that pose left out and named.
-  auto fault = [&](const std::string& id, const std::string& where, const Error& e) -> std::optional<Error> {
+  auto fault = [&](const std::string& id, const std::string& where, const Error& e, size_t line) -> std::optional<Error> {
     if (!skip_bad_poses) return e;
-    journal.bad_poses.push_back({id, where, e.message});
+    journal.bad_poses.push_back({id, where, e.message, static_cast<int>(line)});
     return std::nullopt;
   };
   for (size_t i = 0; i < lines.lines.size(); ++i) {
@@ -437,18 +437,18 @@ Expected<Journal> parse_journal(const std::string& text, const std::string& sour
     try {
       j = json::parse(lines.lines[i]);
     } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers like 1e400
-      if (auto err = fault(guess_pose_id(lines.lines[i]), where, Error(ErrorCode::kParse, where + ": not valid JSON: " + e.what())))
+      if (auto err = fault(guess_pose_id(lines.lines[i]), where, Error(ErrorCode::kParse, where + ": not valid JSON: " + e.what()), i + 1))
         return *err;
       continue;
     }
     auto pose = pose_from_json(j, where);
     if (!pose) {
-      if (auto err = fault(guess_pose_id(lines.lines[i]), where, pose.error())) return *err;
+      if (auto err = fault(guess_pose_id(lines.lines[i]), where, pose.error(), i + 1)) return *err;
       continue;
     }
     if (ids.count(pose->id)) {
       if (auto err = fault(pose->id, where, Error(ErrorCode::kInvalidArgument, where + ": field 'pose_id': '" + pose->id +
-                                                                            "' is used by an earlier pose; pose ids must be unique")))
+                                                                            "' is used by an earlier pose; pose ids must be unique"), i + 1))
         return *err;
       continue;
     }
@@ -462,7 +462,7 @@ Expected<Journal> parse_journal(const std::string& text, const std::string& sour
       if (bad_file) break;
     }
     if (bad_file) {
-      if (auto err = fault(pose->id, where, *bad_file)) return *err;
+      if (auto err = fault(pose->id, where, *bad_file, i + 1)) return *err;
       continue;
     }
     ids.insert(pose->id);
@@ -535,7 +535,7 @@ Expected<Session> load_session(const fs::path& directory, const SessionLoadOptio
   // A pose whose images are bad: fatal, or (skip_bad_poses) that pose left out and named.
   auto fault = [&](const std::string& id, const std::string& where, const Error& e) -> std::optional<Error> {
     if (!options.skip_bad_poses) return e;
-    session.bad_poses.push_back({id, where, e.message});
+    session.bad_poses.push_back({id, where, e.message, 0});  // an image: no journal line
     return std::nullopt;
   };
   if (options.check_images) {

@@ -51,13 +51,16 @@ std::set<std::string> pose_ids(const Session& s) {
 
 // A capture that gets no buffer from one camera: refused with the reason (which camera, which
 // trigger, the timeout), a capture_failed event for watchers, nothing stored, and the next capture
-// works and takes the pose id the failed one would have had.
+// works and takes the pose id the failed one would have had. The timeouts leave room for the
+// renderer on a loaded 2-core machine (at 1.5 s the capture after the dropped one timed out too).
 void expect_timeout_then_recovery(const char* camera, const char* expected_reason) {
   ScratchDir dir(std::string("timeout-") + camera);
   const auto config = write_simulated_config(dir.path(), [&](YAML::Node& n) {
+    // The fault plan is acquire's simulated camera's (the shipped line camera is Aravis on the fake).
+    if (std::string(camera) == "line_camera") testing::use_simulated_line_camera(n);
     n["devices"][camera]["drop_triggers"] = "1";
-    n["capture"]["line_timeout_ms"] = 1500;
-    n["capture"]["frame_timeout_ms"] = 1500;
+    n["capture"]["line_timeout_ms"] = 5000;
+    n["capture"]["frame_timeout_ms"] = 5000;
     n["calibration"]["auto"] = false;
   });
   DaemonProcess d(config, dir.path() / "d.log");
@@ -96,11 +99,11 @@ void expect_timeout_then_recovery(const char* camera, const char* expected_reaso
 }
 
 TEST(FaultInjection, FrameCameraTimeoutRefusesThePoseAndTheNextCaptureWorks) {
-  expect_timeout_then_recovery("frame_camera", "frame capture for trigger 1 missing or late: none within 1500 ms");
+  expect_timeout_then_recovery("frame_camera", "frame capture for trigger 1 missing or late: none within 5000 ms");
 }
 
 TEST(FaultInjection, LineCameraTimeoutRefusesThePoseAndTheNextCaptureWorks) {
-  expect_timeout_then_recovery("line_camera", "line capture for trigger 1 missing or late: none within 1500 ms");
+  expect_timeout_then_recovery("line_camera", "line capture for trigger 1 missing or late: none within 5000 ms");
 }
 
 // This process (and the lscald it starts) in a private mount namespace, so a tmpfs can be mounted
@@ -213,7 +216,12 @@ TEST(FaultInjection, KillNineDuringCaptureLosesNoCompletedPose) {
   int kills = 100;
   if (const char* e = std::getenv("LSCAL_KILL_ITERATIONS")) kills = std::max(1, std::atoi(e));
   ScratchDir dir("kill9");
-  const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) { n["calibration"]["auto"] = false; });
+  // About durability, not the camera link: the simulated line camera keeps 100 restarts affordable
+  // (each start of the fake GigE camera costs more).
+  const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) {
+    testing::use_simulated_line_camera(n);
+    n["calibration"]["auto"] = false;
+  });
   const auto socket = dir.path() / "lscald.sock";
   const auto log = dir.path() / "d.log";
   const auto session_dir = dir.path() / "sessions/k";
@@ -221,7 +229,7 @@ TEST(FaultInjection, KillNineDuringCaptureLosesNoCompletedPose) {
 
   std::set<std::string> acknowledged;
   std::chrono::milliseconds capture_time{0};
-  int torn_or_orphaned = 0;
+  int torn_or_orphaned = 0, acknowledged_after_restart = 0;
   for (int i = 0; i <= kills; ++i) {
     DaemonProcess d(config, log, /*append_log=*/i > 0);
     ASSERT_TRUE(d.wait_ready(socket)) << "restart " << i << ":\n" << testing::read_text(log);
@@ -247,14 +255,14 @@ TEST(FaultInjection, KillNineDuringCaptureLosesNoCompletedPose) {
     }
 
     // Captures back to back until the kill: one is always in flight when it comes. Even kills come
-    // at a random moment of the capture cycle; odd ones within 0..20 ms of a file appearing in
+    // at a random moment within 0..3 capture times (so some captures complete first); odd ones within 0..20 ms of a file appearing in
     // poses/, i.e. while a pose is being written (a window the random ones rarely hit).
     const bool at_write = i % 2 == 1;
     const int watch_fd = at_write ? ::inotify_init1(IN_NONBLOCK | IN_CLOEXEC) : -1;
     if (at_write) {
       ASSERT_GE(::inotify_add_watch(watch_fd, (session_dir / "poses").c_str(), IN_CREATE | IN_MOVED_TO), 0);
     }
-    std::uniform_int_distribution<int64_t> when(0, capture_time.count() * 3 / 2);
+    std::uniform_int_distribution<int64_t> when(0, capture_time.count() * 3);
     std::uniform_int_distribution<int64_t> after_write(0, 20);
     auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(at_write ? 60000 : when(rng));
     ASSERT_TRUE(c->send_line(R"({"id": "cap", "cmd": "capture", "wait": true})").is_ok());
@@ -272,6 +280,7 @@ TEST(FaultInjection, KillNineDuringCaptureLosesNoCompletedPose) {
       if (m->value("id", nlohmann::json()) != "cap") continue;
       ASSERT_TRUE((*m)["ok"].get<bool>()) << m->dump();
       acknowledged.insert((*m)["result"]["quality"]["pose"].get<std::string>());
+      ++acknowledged_after_restart;
       ASSERT_TRUE(c->send_line(R"({"id": "cap", "cmd": "capture", "wait": true})").is_ok());
     }
     EXPECT_EQ(d.kill9(), 128 + SIGKILL);
@@ -289,7 +298,7 @@ TEST(FaultInjection, KillNineDuringCaptureLosesNoCompletedPose) {
   EXPECT_EQ(files_in(session_dir / "poses").size(), 2 * s->poses.size());
   EXPECT_GE(s->poses.size(), acknowledged.size());
   std::cout << "[ figures ] " << kills << " kills, each with a capture in flight; " << acknowledged.size()
-            << " acknowledged poses, all kept; session has " << s->poses.size() << " poses; " << torn_or_orphaned
+            << " acknowledged poses (" << acknowledged_after_restart << " of them after a restart), all kept; session has " << s->poses.size() << " poses; " << torn_or_orphaned
             << " kills left a torn journal line or uncommitted images (cleaned on resume); one capture took "
             << capture_time.count() << " ms\n";
 }

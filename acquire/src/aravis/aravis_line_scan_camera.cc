@@ -4,6 +4,8 @@
 
 #include <cstring>
 
+#include "image_pool.h"
+
 namespace lscal::acquire {
 
 namespace {
@@ -81,6 +83,20 @@ const char* arv_status_name(ArvBufferStatus s) {
     case ARV_BUFFER_STATUS_FILLING: return "FILLING";
     case ARV_BUFFER_STATUS_ABORTED: return "ABORTED";
     default: return "UNKNOWN";
+  }
+}
+
+// GigE Vision Mono12Packed, 2 pixels in 3 bytes: B0 = P0[11:4], B1 = P1[3:0] << 4 | P0[3:0],
+// B2 = P1[11:4]; each line starts on a byte (an odd width leaves half a byte pair unused).
+void unpack_mono12_packed(const uint8_t* src, size_t line_bytes, cv::Mat& dst) {
+  for (int r = 0; r < dst.rows; ++r) {
+    const uint8_t* in = src + line_bytes * static_cast<size_t>(r);
+    auto* out = dst.ptr<uint16_t>(r);
+    for (int v = 0; v + 1 < dst.cols; v += 2, in += 3) {
+      out[v] = static_cast<uint16_t>(in[0] << 4 | (in[1] & 0x0f));
+      out[v + 1] = static_cast<uint16_t>(in[2] << 4 | in[1] >> 4);
+    }
+    if (dst.cols % 2 == 1) out[dst.cols - 1] = static_cast<uint16_t>(in[0] << 4 | (in[1] & 0x0f));
   }
 }
 
@@ -188,12 +204,12 @@ Status AravisLineScanCamera::do_configure(const LineScanConfig& c) {
   }
   payload_ = arv_camera_get_payload(camera_, &e);
   if (e) return take(e, ErrorCode::kUnavailable, "reading PayloadSize");
-  const size_t expected = static_cast<size_t>(c.width) * static_cast<size_t>(c.lines_per_capture) *
-                          static_cast<size_t>(bytes_per_pixel(c.pixel_format));
+  const size_t expected = wire_bytes_per_line(c.pixel_format, c.width) * static_cast<size_t>(c.lines_per_capture);
   if (payload_ < expected) {
-    return Error(ErrorCode::kUnavailable, "PayloadSize " + std::to_string(payload_) + " is smaller than width x lines x " +
-                                              std::to_string(bytes_per_pixel(c.pixel_format)) + " bytes = " +
-                                              std::to_string(expected));
+    return Error(ErrorCode::kUnavailable, "PayloadSize " + std::to_string(payload_) + " is smaller than " +
+                                              std::to_string(c.lines_per_capture) + " lines of " +
+                                              std::to_string(c.width) + " " + to_string(c.pixel_format) +
+                                              " pixels = " + std::to_string(expected) + " bytes");
   }
   config_ = c;
   return Status::ok();
@@ -209,6 +225,10 @@ Status AravisLineScanCamera::do_start() {
                  config_.socket_buffer_bytes, nullptr);
   }
   for (int i = 0; i < config_.buffer_count; ++i) arv_stream_push_buffer(stream_, arv_buffer_new(payload_, nullptr));
+  // As many capture images as stream buffers: enough while the consumer keeps up.
+  images_ = std::make_unique<ImagePool>(config_.lines_per_capture, config_.width,
+                                        bytes_per_pixel(config_.pixel_format) == 1 ? CV_8UC1 : CV_16UC1,
+                                        static_cast<size_t>(config_.buffer_count));
   receiving_ = true;
   receiver_ = std::thread([this] { receive_loop(); });
   arv_camera_start_acquisition(camera_, &e);
@@ -274,17 +294,20 @@ Capture AravisLineScanCamera::to_capture(ArvBuffer* buffer) {
   const void* data = arv_buffer_get_image_data(buffer, &size);
   const int w = arv_buffer_get_image_width(buffer);
   const int h = arv_buffer_get_image_height(buffer);
-  const int bpp = bytes_per_pixel(config_.pixel_format);
-  const size_t expected = static_cast<size_t>(config_.width) * static_cast<size_t>(config_.lines_per_capture) *
-                          static_cast<size_t>(bpp);
+  const size_t line_bytes = wire_bytes_per_line(config_.pixel_format, config_.width);
+  const size_t expected = line_bytes * static_cast<size_t>(config_.lines_per_capture);
   if (data == nullptr || w != config_.width || h != config_.lines_per_capture || size < expected) {
     c.status = CaptureStatus::kSizeMismatch;
     c.detail = "received " + std::to_string(w) + "x" + std::to_string(h) + " (" + std::to_string(size) +
                " bytes), configured " + std::to_string(config_.width) + "x" + std::to_string(config_.lines_per_capture);
     return c;
   }
-  c.image.create(config_.lines_per_capture, config_.width, bpp == 1 ? CV_8UC1 : CV_16UC1);
-  std::memcpy(c.image.data, data, expected);
+  c.image = images_->take();
+  if (config_.pixel_format == LinePixelFormat::kMono12Packed) {
+    unpack_mono12_packed(static_cast<const uint8_t*>(data), line_bytes, c.image);
+  } else {
+    std::memcpy(c.image.data, data, expected);
+  }
   return c;
 }
 

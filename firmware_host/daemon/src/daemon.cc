@@ -128,12 +128,16 @@ Daemon::~Daemon() {
 }
 
 Status Daemon::open_devices() {
-  context_ = {};
-  context_.gpio = std::make_shared<acquire::InMemoryGpioChip>();
-  if (truth_) {
-    context_.renderer = std::make_shared<acquire::CalibSceneRenderer>(*truth_, config_.simulation.render);
-    operator_ = std::make_shared<GuidedOperator>(config_.simulation, pattern_);
-    context_.scene_operator = operator_->hands();
+  // The context lives as long as the daemon: a re-open after a lost device finds the same
+  // simulated hardware (the GPIO lines, the operator's pose, a simulated GigE camera that was
+  // unplugged) as real hardware would be the same.
+  if (!context_.gpio) {
+    context_.gpio = std::make_shared<acquire::InMemoryGpioChip>();
+    if (truth_) {
+      context_.renderer = std::make_shared<acquire::CalibSceneRenderer>(*truth_, config_.simulation.render);
+      operator_ = std::make_shared<GuidedOperator>(config_.simulation, pattern_);
+      context_.scene_operator = operator_->hands();
+    }
   }
   // The button thread reads the devices: stop it while they are replaced.
   const bool button_running = button_thread_.joinable();
@@ -725,8 +729,11 @@ void Daemon::start_capture(std::optional<PendingReply> reply, const char* origin
     record.trigger_ns = pair->trigger_ns;
     record.line_buffer_ns = pair->line.host_timestamp_ns;
     record.frame_buffer_ns = pair->frame.host_timestamp_ns;
-    record.sync_skew_us = sync_skew_us(pair->line.device_timestamp_ns, pair->frame.device_timestamp_ns,
-                                       pair->line.host_timestamp_ns, pair->frame.host_timestamp_ns);
+    const bool line_on_trigger = devices->line_config().trigger != acquire::TriggerSource::kFreeRunning;
+    const bool frame_on_trigger = devices->frame_config().external_trigger;
+    record.sync_skew_us = sync_skew_us(
+        exposure_on_host_clock(pair->line.device_timestamp_ns, pair->line.host_timestamp_ns, pair->trigger_ns, line_on_trigger),
+        exposure_on_host_clock(pair->frame.device_timestamp_ns, pair->frame.host_timestamp_ns, pair->trigger_ns, frame_on_trigger));
     record.line_exposure_us = devices->line_config().exposure_us.value_or(0.0);
     record.line_camera_id = devices->line_camera_name();
     record.frame_camera_id = devices->frame_camera_name();
@@ -860,12 +867,9 @@ void Daemon::start_replay(const Request& request, int fd) {
     auto run = [&]() -> Expected<nlohmann::json> {
       auto session = load_session(source);
       if (!session) return session.error();
-      std::vector<acquire::ReplayEntry> entries;
-      for (const auto& p : session->poses)
-        entries.push_back({session->path_of(p.frame_image), session->path_of(p.line_image), p.trigger_sequence, 0, 0});
       acquire::BackendContext ctx;
       ctx.gpio = std::make_shared<acquire::InMemoryGpioChip>();
-      ctx.replay = std::make_shared<acquire::ReplaySource>(entries);
+      ctx.replay = acquire::ReplaySource::from_session(*session);  // recorded sequences and timing
       if (Status s = ctx.replay->check(); !s) return s.error();
       const auto& cap = session->manifest.capture;
       auto spec = [](const char* role, const char* backend, std::map<std::string, std::string> values) {

@@ -20,9 +20,15 @@ nlohmann::json PoseQuality::to_json() const {
           {"problems", problems}};
 }
 
-double sync_skew_us(int64_t line_device_ns, int64_t frame_device_ns, int64_t line_host_ns, int64_t frame_host_ns) {
-  if (line_device_ns != 0 && frame_device_ns != 0) return static_cast<double>(frame_device_ns - line_device_ns) * 1e-3;
-  return static_cast<double>(frame_host_ns - line_host_ns) * 1e-3;
+int64_t exposure_on_host_clock(int64_t device_ns, int64_t host_ns, int64_t trigger_ns, bool exposes_on_trigger) {
+  constexpr int64_t kSameClockWindowNs = 10'000'000'000;
+  if (device_ns > 0 && device_ns <= host_ns && host_ns - device_ns <= kSameClockWindowNs) return device_ns;
+  if (exposes_on_trigger && trigger_ns > 0) return trigger_ns;
+  return host_ns;
+}
+
+double sync_skew_us(int64_t line_exposure_ns, int64_t frame_exposure_ns) {
+  return static_cast<double>(frame_exposure_ns - line_exposure_ns) * 1e-3;
 }
 
 namespace {
@@ -257,21 +263,12 @@ Expected<CalibrationOutcome> calibrate_session(const std::filesystem::path& sess
 
   if (!update_rig) {
     out.rig_message = "rig file not updated (replay)";
-  } else if (!s.quality_passed) {
-    out.rig_message = "rig file not updated: the result failed its quality checks";
   } else {
-    RigFile rig = session->rig;
-    RigCalibration cal;
-    cal.camera = s.calibration.result.state.camera;
-    cal.f_stddev_px = stddev_or_nan(s.calibration.result, "f");
-    cal.v0_stddev_px = stddev_or_nan(s.calibration.result, "v0");
-    cal.session = s.session;
-    cal.calibrated_utc = s.created_utc;
-    rig.calibration = cal;
-    Status w = write_file_atomically(config.rig_file, rig_to_yaml(rig));
-    if (!w) return w.error().with_context("rig file " + config.rig_file.string());
-    out.rig_updated = true;
-    out.rig_message = "rig file " + config.rig_file.string() + " updated";
+    // Only a result that passed its quality checks reaches the rig file (shared with `lscal calibrate --update-rig`).
+    auto u = update_rig_file(config.rig_file, session->rig, s);
+    if (!u) return u.error();
+    out.rig_updated = u->updated;
+    out.rig_message = u->message;
   }
   return out;
 }

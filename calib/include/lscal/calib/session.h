@@ -19,6 +19,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -118,6 +119,22 @@ struct SessionLoadOptions {
 
 // Reads and validates a session; errors name the file (and journal line) and the field at fault.
 Expected<Session> load_session(const std::filesystem::path& directory, const SessionLoadOptions& options = {});
+
+// The readers behind load_session, from memory: the manifest (session.json) and the journal
+// (journal.jsonl). `source_name` names the file in errors, as load_session does.
+Expected<SessionManifest> parse_session_manifest(const std::string& text, const std::string& source_name);
+struct Journal {
+  std::vector<PoseRecord> poses;     // journal order; ids and image file names are unique
+  std::vector<size_t> line_numbers;  // 1-based journal line of each pose
+  bool torn_tail = false;            // the last line had no '\n' (a crash mid-write); it is ignored
+  std::vector<BadPose> bad_poses;    // with skip_bad_poses: the lines left out
+};
+// Each pose's image files are checked with `check_file(name, where)` when given (load_session:
+// the file exists in the session). A bad line fails the parse, or with skip_bad_poses is listed in
+// Journal::bad_poses and left out, as SessionLoadOptions::skip_bad_poses says.
+Expected<Journal> parse_journal(
+    const std::string& text, const std::string& source_name, bool skip_bad_poses = false,
+    const std::function<Status(const std::string& file, const std::string& where)>& check_file = {});
 
 // A session image as stored (CV_8UC1 or CV_16UC1), checked against the rig: the frame image must
 // be frame_camera.width x height, the line capture line_sensor_pixels wide.

@@ -64,6 +64,7 @@ set(session_sources
   src/session/result_io.cc
   src/session/rig_file.cc
   src/session/scan_directory.cc
+  src/session/scan_writer.cc
   src/session/scan_measurement_io.cc
   src/session/scan_plane.cc
   src/session/serialization.cc

@@ -35,7 +35,7 @@ set(estimate_tests calib/estimate/closed_form_test.cc calib/estimate/refinement_
 set(motion_tests calib/motion/motion_calibration_test.cc calib/motion/motion_outputs_test.cc)
 set(session_tests calib/session/session_test.cc calib/session/rig_file_test.cc calib/session/result_io_test.cc
   calib/session/report_test.cc calib/session/session_doc_test.cc calib/session/serialization_test.cc
-  calib/session/fuzz_regression_test.cc)
+  calib/session/fuzz_regression_test.cc calib/session/scan_record_test.cc)
 set(simulate_tests calib/simulate/render_test.cc calib/simulate/render_scan_test.cc calib/simulate/rectification_test.cc calib/simulate/end_to_end_test.cc calib/simulate/corpus_test.cc)
 add_custom_target(lscal_calib_tests)
 foreach(layer IN LISTS calib_test_layers)
@@ -50,6 +50,8 @@ foreach(layer IN LISTS calib_test_layers)
 endforeach()
 # The durable write's tests swap the system calls behind it (calib/src/core/file_syscalls.h).
 target_include_directories(lscal_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/calib/src)
+# So do the scan record's full-disk tests.
+target_include_directories(lscal_session_tests PRIVATE ${PROJECT_SOURCE_DIR}/calib/src)
 
 # The `lscal` command-line tool as a user runs it: exit codes, messages, files written.
 add_executable(lscal_cli_tests cli/cli_usage_test.cc cli/calibrate_command_test.cc cli/calibrate_frame_command_test.cc

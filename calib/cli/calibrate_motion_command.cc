@@ -1,6 +1,9 @@
 // lscal calibrate-motion: the motion of a scan (V, the target's pose at line 0) from a scan
 // directory and a calibrated rig; prints V ± sigma and what follows from it, writes the plane file.
 #include <cmath>
+#include <filesystem>
+#include <optional>
+#include <vector>
 #include <cstdio>
 #include <iostream>
 
@@ -14,14 +17,16 @@
 #include "lscal/calib/session/scan_directory.h"
 #include "lscal/calib/session/scan_measurement_io.h"
 #include "lscal/calib/session/scan_plane.h"
+#include "lscal/calib/session/session_reader.h"
 
 namespace lscal::cli {
 
 namespace {
 const char* kHelp = R"(usage: lscal calibrate-motion DIR --rig RIG [--out PLANE] [options]
+       lscal calibrate-motion SESSION [--scan ID] [--rig RIG] [options]
 
 The motion of the target in a scan directory DIR (docs/scan-format.md; lscal render --scan writes
-one) relative to a rig calibrated by lscal calibrate (RIG holds the line-scan intrinsics,
+one), or in each scan a rig recorded into SESSION (docs/session-format.md, "Scans"), relative to a rig calibrated by lscal calibrate (RIG holds the line-scan intrinsics,
 line_from_frame and the frame camera): chessboard corners in the scan and in the frames at the
 trigger lines, the frames-only estimate (the target pose at every trigger through the static
 calibration, V by least squares) and the joint maximum-likelihood estimate (V, the pose at line 0,
@@ -29,7 +34,9 @@ optionally the line-scan intrinsics) with covariance. Prints V +- sigma, the pix
 target plane, the shear of the motion, and the line rate (or encoder divider) for square pixels.
 
 options:
-  --rig RIG             the rig file (required; its calibration section is used)
+  --rig RIG             the rig file (its calibration section is used; required for DIR, default
+                        for SESSION the session's rig.yaml, which lscal calibrate --update-rig fills)
+  --scan ID             SESSION: only the scan scans/ID (required with --out when it holds several)
   --out PLANE           write the plane file of the joint estimate (lscal rectify --plane)
   --update-rig          store the joint estimate in RIG's motion section (rewrites RIG)
   --refine-intrinsics   the joint estimate also refines f, v0 and the free k
@@ -77,7 +84,7 @@ void print_result(const MotionCalibration& m, const MotionOutputsOptions& oo, co
 
 int run_calibrate_motion(const Argv& argv) {
   auto args = Args::parse(argv, {"help", "refine-intrinsics", "update-rig", "stated-noise"},
-                          {"rig", "out", "speed", "working-distance", "scan-sigma", "frame-sigma"});
+                          {"rig", "out", "speed", "working-distance", "scan-sigma", "frame-sigma", "scan"});
   if (!args) return report_error("calibrate-motion", args.error());
   if (args->flag("help")) {
     std::cout << kHelp;
@@ -86,8 +93,32 @@ int run_calibrate_motion(const Argv& argv) {
   if (args->positional().size() != 1)
     return report_error("calibrate-motion", Error(ErrorCode::kInvalidArgument, "give one scan directory (lscal calibrate-motion DIR --rig RIG)"));
   const std::string dir = args->positional()[0];
-  const auto rig_path = args->get("rig");
+  // A session: its scans, and its rig file unless --rig says otherwise.
+  std::vector<ScanDirectory> scans;
+  std::optional<std::string> rig_path = args->get("rig");
+  if (std::filesystem::is_regular_file(std::filesystem::path(dir) / kSessionManifestFile)) {
+    auto session = load_session(dir, SessionLoadOptions{.check_images = false, .skip_bad_poses = true});
+    if (!session) return report_error("calibrate-motion", session.error());
+    for (const std::string& w : session->warnings)
+      if (w.starts_with("scan ")) std::printf("warning: %s\n", w.c_str());
+    const auto only = args->get("scan");
+    for (ScanDirectory& sc : session->scans)
+      if (!only || Session::scan_id(sc) == *only) scans.push_back(std::move(sc));
+    if (scans.empty())
+      return report_error("calibrate-motion", Error(ErrorCode::kInvalidArgument,
+                                                    only ? dir + ": no scan '" + *only + "' in scans/ (lscalctl scan records one)"
+                                                         : dir + ": the session holds no scan (lscalctl scan records one)"));
+    if (!rig_path) rig_path = session->path_of(session->manifest.rig_file).string();
+  } else {
+    if (args->get("scan"))
+      return report_error("calibrate-motion", Error(ErrorCode::kInvalidArgument, "--scan ID: " + dir + " is not a session"));
+    auto scan = load_scan_directory(dir);
+    if (!scan) return report_error("calibrate-motion", scan.error());
+    scans.push_back(std::move(*scan));
+  }
   if (!rig_path) return report_error("calibrate-motion", Error(ErrorCode::kInvalidArgument, "--rig RIG is required (the calibrated rig file)"));
+  if (scans.size() > 1 && (args->get("out") || args->flag("update-rig")))
+    return report_error("calibrate-motion", Error(ErrorCode::kInvalidArgument, "--out and --update-rig take one scan: choose it with --scan ID"));
   auto rig = load_rig_file(*rig_path);
   if (!rig) return report_error("calibrate-motion", rig.error());
   if (!rig->calibration)
@@ -104,57 +135,62 @@ int run_calibrate_motion(const Argv& argv) {
   mo.scan_sigma_px = *scan_sigma, mo.frame_sigma_px = *frame_sigma;
   if (Status s = mo.check(); !s) return report_error("calibrate-motion", s.error());
 
-  auto scan = load_scan_directory(dir);
-  if (!scan) return report_error("calibrate-motion", scan.error());
   CalibrationState state;
   state.camera = rig->calibration->camera;
   state.camera.intrinsics.sensor_pixels = rig->line_sensor_pixels;
   state.frame_camera = rig->frame_camera;
-  auto measured = measure_scan_directory(*scan, state, mo);
-  if (!measured) return report_error("calibrate-motion", measured.error());
-  std::printf("%s: %zu scan corners, %zu frames\n", dir.c_str(), measured->observations.scan_points.size(),
-              measured->observations.frames.size());
-  for (const auto& n : measured->notes) std::printf("  %s\n", n.c_str());
+  for (const ScanDirectory& sc : scans) {
+    const ScanDirectory* scan = &sc;
+    const std::string name = scans.size() > 1 || scan->recorded() ? scan->dir : dir;
+    if (scan->recorded())
+      std::printf("%s: %d lines (%zu chunks, %d lost), %zu frames, recording %s\n", name.c_str(), scan->lines, scan->chunks.size(),
+                  scan->lost_lines(), scan->triggers.size(), scan->ended ? scan->end_status.c_str() : "interrupted");
+    auto measured = measure_scan_directory(*scan, state, mo);
+    if (!measured) return report_error("calibrate-motion", measured.error());
+    std::printf("%s: %zu scan corners, %zu frames\n", name.c_str(), measured->observations.scan_points.size(),
+                measured->observations.frames.size());
+    for (const auto& n : measured->notes) std::printf("  %s\n", n.c_str());
 
-  MotionOutputsOptions oo;
-  oo.clock = scan->clock;
-  oo.working_distance_m = *wd;
-  auto estimates = calibrate_motion(state, measured->observations, mo, !args->flag("stated-noise"));
-  if (!estimates) return report_error("calibrate-motion", estimates.error());
-  const std::optional<MotionCalibration>& frames_only = estimates->frames_only;
-  const MotionCalibration* joint = &estimates->joint;
-  const MotionOptions& used = estimates->options;
-  std::printf("noise %s: scan corners %.4f px, frame points %.4f px per coordinate\n",
-              estimates->noise_estimated ? "estimated from the joint fit's residuals" : "as stated", used.scan_sigma_px,
-              used.frame_sigma_px);
-  const double line_speed = joint->geometry.velocity.norm();
-  oo.speed_m_per_s = *speed >= 0 ? *speed : (scan->clock.kind == LineClock::Kind::kTime ? line_speed * scan->clock.line_rate_hz : 0.0);
-  if (scan->clock.kind == LineClock::Kind::kTime)
-    std::printf("square pixels at %.4f m/s (%s)\n", oo.speed_m_per_s, *speed >= 0 ? "--speed" : "the scan's speed: |V| x its line rate");
-  if (frames_only) print_result(*frames_only, oo, scan->clock);
-  print_result(*joint, oo, scan->clock);
-  if (!joint->success) return report_error("calibrate-motion", Error(ErrorCode::kNotConverged, "joint: " + joint->message));
-  if (const auto out = args->get("out")) {
-    ScanPlane plane;
-    plane.estimator = joint->estimator;
-    plane.scan_lines = scan->lines;
-    plane.geometry = joint->geometry;
-    plane.geometry.intrinsics.sensor_pixels = scan->sensor_pixels;
-    plane.parameter_names = joint->parameter_names;
-    plane.parameter_units = joint->parameter_units;
-    plane.covariance = joint->covariance;
-    if (Status s = write_file_atomically(*out, scan_plane_to_yaml(plane)); !s) return report_error("calibrate-motion", s.error());
-    std::printf("wrote %s (the plane file: lscal rectify SCAN --rig RIG --plane %s)\n", out->c_str(), out->c_str());
-  }
-  if (args->flag("update-rig")) {
-    RigFile updated = *rig;
-    RigMotion motion = rig_motion(*joint);
-    motion.clock = scan->clock;
-    motion.session = dir;
-    updated.motion = motion;
-    if (Status s = updated.check(); !s) return report_error("calibrate-motion", s.error().with_context(*rig_path));
-    if (Status s = write_file_atomically(*rig_path, rig_to_yaml(updated)); !s) return report_error("calibrate-motion", s.error());
-    std::printf("wrote the motion section of %s\n", rig_path->c_str());
+    MotionOutputsOptions oo;
+    oo.clock = scan->clock;
+    oo.working_distance_m = *wd;
+    auto estimates = calibrate_motion(state, measured->observations, mo, !args->flag("stated-noise"));
+    if (!estimates) return report_error("calibrate-motion", estimates.error());
+    const std::optional<MotionCalibration>& frames_only = estimates->frames_only;
+    const MotionCalibration* joint = &estimates->joint;
+    const MotionOptions& used = estimates->options;
+    std::printf("noise %s: scan corners %.4f px, frame points %.4f px per coordinate\n",
+                estimates->noise_estimated ? "estimated from the joint fit's residuals" : "as stated", used.scan_sigma_px,
+                used.frame_sigma_px);
+    const double line_speed = joint->geometry.velocity.norm();
+    oo.speed_m_per_s = *speed >= 0 ? *speed : (scan->clock.kind == LineClock::Kind::kTime ? line_speed * scan->clock.line_rate_hz : 0.0);
+    if (scan->clock.kind == LineClock::Kind::kTime)
+      std::printf("square pixels at %.4f m/s (%s)\n", oo.speed_m_per_s, *speed >= 0 ? "--speed" : "the scan's speed: |V| x its line rate");
+    if (frames_only) print_result(*frames_only, oo, scan->clock);
+    print_result(*joint, oo, scan->clock);
+    if (!joint->success) return report_error("calibrate-motion", Error(ErrorCode::kNotConverged, "joint: " + joint->message));
+    if (const auto out = args->get("out")) {
+      ScanPlane plane;
+      plane.estimator = joint->estimator;
+      plane.scan_lines = scan->lines;
+      plane.geometry = joint->geometry;
+      plane.geometry.intrinsics.sensor_pixels = scan->sensor_pixels;
+      plane.parameter_names = joint->parameter_names;
+      plane.parameter_units = joint->parameter_units;
+      plane.covariance = joint->covariance;
+      if (Status s = write_file_atomically(*out, scan_plane_to_yaml(plane)); !s) return report_error("calibrate-motion", s.error());
+      std::printf("wrote %s (the plane file: lscal rectify SCAN --rig RIG --plane %s)\n", out->c_str(), out->c_str());
+    }
+    if (args->flag("update-rig")) {
+      RigFile updated = *rig;
+      RigMotion motion = rig_motion(*joint);
+      motion.clock = scan->clock;
+      motion.session = scan->dir;
+      updated.motion = motion;
+      if (Status s = updated.check(); !s) return report_error("calibrate-motion", s.error().with_context(*rig_path));
+      if (Status s = write_file_atomically(*rig_path, rig_to_yaml(updated)); !s) return report_error("calibrate-motion", s.error());
+      std::printf("wrote the motion section of %s\n", rig_path->c_str());
+    }
   }
   return kExitOk;
 }

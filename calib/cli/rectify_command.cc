@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include <opencv2/core.hpp>
@@ -13,6 +14,7 @@
 #include "lscal/calib/measure/image_io.h"
 #include "lscal/calib/motion/rectification.h"
 #include "lscal/calib/session/rig_file.h"
+#include "lscal/calib/session/scan_directory.h"
 #include "lscal/calib/session/scan_plane.h"
 
 namespace lscal::cli {
@@ -20,7 +22,8 @@ namespace lscal::cli {
 namespace {
 const char* kHelp = R"(usage: lscal rectify SCAN --rig RIG --plane PLANE --pixel MM --out METRIC.png [options]
 
-Resamples the scan image SCAN (rows = lines) onto a grid of the target plane: output pixel (col,
+Resamples the scan image SCAN (rows = lines; or a scan directory, e.g. a session's scans/ID, whose
+chunks are put together) onto a grid of the target plane: output pixel (col,
 row) is the target point origin + MM * (col, row) (X along the columns, Y along the rows), its value
 the scan's at project_to_scan of that point (linear interpolation; 0 outside the scan). PLANE is the
 plane file that lscal calibrate-motion --out writes (docs/scan-format.md, "Plane file"): the
@@ -63,7 +66,14 @@ int run_rectify(const Argv& argv) {
   auto plane = load_scan_plane(*args->get("plane"));
   if (!plane) return report_error("rectify", plane.error());
   const std::string scan_path = args->positional()[0];
-  auto scan = read_gray_image(scan_path);
+  Expected<cv::Mat> scan = Error(ErrorCode::kInternal, "");
+  if (std::filesystem::is_directory(scan_path)) {
+    auto dir = load_scan_directory(scan_path);
+    if (!dir) return report_error("rectify", dir.error());
+    scan = read_scan_image(*dir);
+  } else {
+    scan = read_gray_image(scan_path);
+  }
   if (!scan) return report_error("rectify", scan.error());
   ScanGeometry g = plane->geometry;
   if (rig->line_sensor_pixels > 0 && scan->cols != rig->line_sensor_pixels)

@@ -3,10 +3,18 @@
 #include <filesystem>
 #include <set>
 
+#include <opencv2/core.hpp>
+
 #include "core/json_fields.h"
+#include "core/strprintf.h"
 #include "lscal/calib/core/file_io.h"
+#include "lscal/calib/measure/image_io.h"
+#include "lscal/calib/session/session_format.h"
+#include "session/session_json.h"
 
 namespace lscal {
+
+using detail::strprintf;
 
 std::string_view to_string(ScanTargetKind kind) { return kind == ScanTargetKind::kChessboard ? "chessboard" : "pattern"; }
 
@@ -31,10 +39,15 @@ nlohmann::json scan_directory_to_json(const ScanDirectory& s) {
   } else {
     target["pattern"] = s.pattern_file;
   }
+  if (s.recorded()) {
+    nlohmann::json scan = {{"journal", s.journal}, {"sensor_pixels", s.sensor_pixels}, {"significant_bits", s.significant_bits}};
+    if (s.chunk_lines > 0) scan["chunk_lines"] = s.chunk_lines;
+    return {{"format", kScanFormatName}, {"format_version", 2}, {"scan", scan}, {"line_clock", clock}, {"target", target}};
+  }
   nlohmann::json triggers = nlohmann::json::array();
   for (const ScanTrigger& t : s.triggers) triggers.push_back({{"line", t.line}, {"frame", t.frame}});
   return {{"format", kScanFormatName},
-          {"format_version", kScanFormatVersion},
+          {"format_version", 1},
           {"scan", {{"image", s.image}, {"lines", s.lines}, {"sensor_pixels", s.sensor_pixels}, {"significant_bits", s.significant_bits}}},
           {"line_clock", clock},
           {"target", target},
@@ -54,16 +67,29 @@ Expected<ScanDirectory> parse_scan_json(const std::string& text, const std::stri
   const std::string format = r.string(j, "format");
   if (!r.failed() && format != kScanFormatName) r.fail("format", "is '" + format + "', must be '" + kScanFormatName + "'");
   const int version = r.int32(j, "format_version");
-  if (!r.failed() && version != kScanFormatVersion)
-    r.fail("format_version", std::to_string(version) + " is not supported (this lscal reads version " + std::to_string(kScanFormatVersion) + ")");
+  if (!r.failed() && (version < 1 || version > kScanFormatVersion))
+    r.fail("format_version", std::to_string(version) + " is not supported (this lscal reads versions 1 to " +
+                                 std::to_string(kScanFormatVersion) + "; a newer lscal wrote it: upgrade)");
   if (const auto* scan = r.object(j, "scan")) {
     detail::JsonReader rs = r.at("scan");
-    s.image = rs.string(*scan, "image");
-    s.lines = rs.int32(*scan, "lines");
+    if (version >= 2 && scan->contains("journal")) {
+      s.journal = rs.string(*scan, "journal");
+      s.chunk_lines = rs.int32(*scan, "chunk_lines", false);
+      s.image.clear();
+      if (!rs.failed())
+        if (Status st = check_relative_file_name(s.journal, "scan.journal"); !st) return st.error().with_context(source);
+      for (const char* key : {"image", "lines"})
+        if (!rs.failed() && scan->contains(key))
+          rs.fail(key, "a recorded scan (scan.journal) has its lines in the journal's chunks: remove this field");
+      if (!rs.failed() && s.chunk_lines < 0) rs.fail("chunk_lines", "must be positive (or absent)");
+    } else {
+      s.image = rs.string(*scan, "image");
+      s.lines = rs.int32(*scan, "lines");
+    }
     s.sensor_pixels = rs.int32(*scan, "sensor_pixels");
     s.significant_bits = rs.int32(*scan, "significant_bits", false);
     if (!scan->contains("significant_bits")) s.significant_bits = 8;
-    if (!rs.failed() && s.lines < 2) rs.fail("lines", "must be at least 2");
+    if (!rs.failed() && !s.recorded() && s.lines < 2) rs.fail("lines", "must be at least 2");
     if (!rs.failed() && s.sensor_pixels < 2) rs.fail("sensor_pixels", "must be at least 2");
     if (!rs.failed() && s.significant_bits != 8 && s.significant_bits != 12 && s.significant_bits != 16)
       rs.fail("significant_bits", "must be 8, 12 or 16");
@@ -103,7 +129,10 @@ Expected<ScanDirectory> parse_scan_json(const std::string& text, const std::stri
       if (rt.failed()) return rt.error();
     }
   }
-  if (const auto* triggers = r.array(j, "triggers")) {
+  if (s.recorded() && j.contains("triggers"))
+    r.fail("triggers", "a recorded scan (scan.journal) has its triggers in the journal: remove this field");
+  if (r.failed()) return r.error();
+  if (const auto* triggers = s.recorded() ? nullptr : r.array(j, "triggers")) {
     std::set<std::string> frames;
     for (size_t i = 0; i < triggers->size(); ++i) {
       detail::JsonReader rt = r.at("triggers").at(i);
@@ -131,6 +160,119 @@ Expected<ScanDirectory> parse_scan_json(const std::string& text, const std::stri
   return s;
 }
 
+int ScanDirectory::lost_lines() const {
+  int n = 0;
+  for (const ScanLoss& l : lost) n += l.lines;
+  return n;
+}
+
+Status parse_scan_journal(const std::string& text, const std::string& source, ScanDirectory& s) {
+  const detail::JournalText journal = detail::split_journal(text);
+  s.chunks.clear(), s.lost.clear(), s.triggers.clear(), s.ended = false, s.end_status.clear();
+  int next = 0;  // the first line not yet in a chunk or a lost record
+  std::set<std::string> files;
+  std::vector<ScanTrigger> triggers;
+  for (size_t i = 0; i < journal.lines.size(); ++i) {
+    const std::string where = source + " line " + std::to_string(i + 1);
+    if (journal.lines[i].empty()) continue;
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(journal.lines[i]);
+    } catch (const nlohmann::json::exception& e) {
+      return Error(ErrorCode::kParse, where + ": not valid JSON (" + e.what() + "); the scan's journal is damaged: "
+                                              "cut the file before this line to keep the lines before it");
+    }
+    if (!j.is_object() || j.size() != 1 || !j.begin().value().is_object())
+      return Error(ErrorCode::kParse, where + ": must be an object with one of chunk, trigger, lost, end (docs/session-format.md, "
+                                              "\"Scans\")");
+    if (s.ended)
+      return Error(ErrorCode::kInvalidArgument, where + ": a record after the end line (the end line must be the last)");
+    const std::string kind = j.begin().key();
+    const nlohmann::json& o = j.begin().value();
+    detail::JsonReader r = detail::JsonReader(where).at(kind);
+    if (kind == "chunk") {
+      ScanChunk c;
+      c.file = r.string(o, "file");
+      c.first_line = r.int32(o, "first_line");
+      c.lines = r.int32(o, "lines");
+      c.journal_line = static_cast<int>(i + 1);
+      if (const auto* ts = r.array(o, "timestamps_ns", false)) {
+        if (ts->size() != 2 || !(*ts)[0].is_number_integer() || !(*ts)[1].is_number_integer())
+          r.fail("timestamps_ns", "must be [first, last]: the integer nanoseconds of the chunk's first and last line");
+        else
+          c.first_ns = (*ts)[0].get<int64_t>(), c.last_ns = (*ts)[1].get<int64_t>();
+      }
+      if (r.failed()) return r.error();
+      if (Status st = check_relative_file_name(c.file, r.field("file")); !st) return st.error().with_context(where);
+      if (c.lines < 1) r.fail("lines", "must be at least 1");
+      else if (c.first_line < next)
+        r.fail("first_line", strprintf("%d overlaps the lines already recorded (0..%d): chunks must follow each other", c.first_line, next - 1));
+      else if (c.first_line > next)
+        r.fail("first_line", strprintf("%d leaves lines %d..%d in no chunk and no lost record (a writer records every loss)",
+                                       c.first_line, next, c.first_line - 1));
+      else if (!files.insert(c.file).second)
+        r.fail("file", "'" + c.file + "' is named by an earlier record");
+      if (r.failed()) return r.error();
+      next = c.end_line();
+      s.chunks.push_back(c);
+    } else if (kind == "lost") {
+      ScanLoss l;
+      l.first_line = r.int32(o, "first_line");
+      l.lines = r.int32(o, "lines");
+      l.cause = r.string(o, "cause");
+      if (r.failed()) return r.error();
+      if (l.lines < 1) r.fail("lines", "must be at least 1");
+      else if (l.first_line != next)
+        r.fail("first_line", strprintf("%d: a loss starts where the recorded lines end (%d)", l.first_line, next));
+      if (r.failed()) return r.error();
+      next += l.lines;
+      s.lost.push_back(l);
+    } else if (kind == "trigger") {
+      ScanTrigger t;
+      t.line = r.int32(o, "line");
+      t.frame = r.string(o, "frame");
+      t.timestamp_ns = r.integer(o, "timestamp_ns", false);
+      if (r.failed()) return r.error();
+      if (Status st = check_relative_file_name(t.frame, r.field("frame")); !st) return st.error().with_context(where);
+      if (t.line < 0) r.fail("line", "must be >= 0");
+      else if (!triggers.empty() && t.line <= triggers.back().line)
+        r.fail("line", strprintf("triggers must be in increasing line order (%d after %d)", t.line, triggers.back().line));
+      else if (!files.insert(t.frame).second)
+        r.fail("frame", "'" + t.frame + "' is named by an earlier record");
+      if (r.failed()) return r.error();
+      triggers.push_back(t);
+    } else if (kind == "end") {
+      const int lines = r.int32(o, "lines");
+      s.end_status = r.string(o, "status");
+      if (r.failed()) return r.error();
+      if (lines != next)
+        r.fail("lines", strprintf("%d, but the chunks and lost records before it cover %d lines", lines, next));
+      if (r.failed()) return r.error();
+      s.ended = true;
+    } else {
+      return Error(ErrorCode::kParse, where + ": unknown record '" + kind + "' (one of chunk, trigger, lost, end)");
+    }
+  }
+  s.lines = next;
+  if (journal.torn_tail)
+    s.warnings.push_back(source + ": the last line is incomplete (a write interrupted by a crash); it is ignored");
+  if (!s.ended)
+    s.warnings.push_back(strprintf("%s: no end line: the recording was interrupted; the scan has the %d lines of its %zu completed chunks",
+                                   source.c_str(), s.lines, s.chunks.size()));
+  for (const ScanTrigger& t : triggers) {
+    if (t.line < s.lines)
+      s.triggers.push_back(t);
+    else
+      s.warnings.push_back(strprintf("%s: the frame at line %d is past the scan's last complete chunk (%d lines); it is left out",
+                                     source.c_str(), t.line, s.lines));
+  }
+  if (s.lines < 2)
+    return Error(ErrorCode::kInvalidArgument,
+                 strprintf("%s: %d lines recorded: the recording stopped before its first chunk was complete (nothing to use; "
+                           "delete the scan's directory)", source.c_str(), s.lines));
+  return Status::ok();
+}
+
 Expected<ScanDirectory> load_scan_directory(const std::string& dir) {
   const std::string json_path = dir + "/scan.json";
   if (!std::filesystem::is_directory(dir))
@@ -146,9 +288,26 @@ Expected<ScanDirectory> load_scan_directory(const std::string& dir) {
     return Error(ErrorCode::kIo, json_path + ": " + field + ": '" + rel + "' does not exist in " + dir +
                                      " (fix the name or copy the file there)");
   };
-  if (Status st = missing("scan.image", s->image); !st) return st.error();
-  for (size_t i = 0; i < s->triggers.size(); ++i)
-    if (Status st = missing("triggers[" + std::to_string(i) + "].frame", s->triggers[i].frame); !st) return st.error();
+  if (s->recorded()) {
+    const std::string journal_path = s->path(s->journal);
+    auto journal = read_file(journal_path);
+    if (!journal) return journal.error().with_context(json_path + ": scan.journal");
+    if (Status st = parse_scan_journal(*journal, journal_path, *s); !st) return st.error();
+    auto missing_in_journal = [&](const std::string& where, const std::string& field, const std::string& rel) -> Status {
+      if (std::filesystem::is_regular_file(s->path(rel))) return Status::ok();
+      return Error(ErrorCode::kIo, where + ": " + field + ": '" + rel + "' does not exist in " + dir +
+                                       " (the scan is damaged: restore the file, or cut the journal before this line)");
+    };
+    for (const ScanChunk& c : s->chunks)
+      if (Status st = missing_in_journal(journal_path + " line " + std::to_string(c.journal_line), "chunk.file", c.file); !st)
+        return st.error();
+    for (const ScanTrigger& t : s->triggers)
+      if (Status st = missing_in_journal(journal_path, "trigger.frame", t.frame); !st) return st.error();
+  } else {
+    if (Status st = missing("scan.image", s->image); !st) return st.error();
+    for (size_t i = 0; i < s->triggers.size(); ++i)
+      if (Status st = missing("triggers[" + std::to_string(i) + "].frame", s->triggers[i].frame); !st) return st.error();
+  }
   if (s->target == ScanTargetKind::kPattern) {
     if (Status st = missing("target.pattern", s->pattern_file); !st) return st.error();
     auto p = load_pattern(s->path(s->pattern_file));
@@ -156,6 +315,41 @@ Expected<ScanDirectory> load_scan_directory(const std::string& dir) {
     s->pattern = *p;
   }
   return s;
+}
+
+Expected<cv::Mat> read_scan_image(const ScanDirectory& scan) {
+  const int want_depth = scan.significant_bits > 8 ? CV_16U : CV_8U;
+  auto check = [&](const cv::Mat& m, const std::string& name, int rows, const std::string& said) -> Status {
+    if (m.rows != rows || m.cols != scan.sensor_pixels)
+      return Error(ErrorCode::kInvalidArgument,
+                   strprintf("%s: %d lines x %d pixels, but %s %d lines x scan.sensor_pixels %d (fix scan.json or the image)",
+                             name.c_str(), m.rows, m.cols, said.c_str(), rows, scan.sensor_pixels));
+    if (m.depth() != want_depth)
+      return Error(ErrorCode::kInvalidArgument,
+                   strprintf("%s: a %d-bit image, but scan.json's scan.significant_bits %d needs %d-bit images", name.c_str(),
+                             m.depth() == CV_16U ? 16 : 8, scan.significant_bits, want_depth == CV_16U ? 16 : 8));
+    return Status::ok();
+  };
+  if (!scan.recorded()) {
+    const std::string path = scan.path(scan.image);
+    auto img = read_gray_image(path);
+    if (!img) return img.error();
+    if (img->rows != scan.lines || img->cols != scan.sensor_pixels)
+      return Error(ErrorCode::kInvalidArgument,
+                   strprintf("%s: %d lines x %d pixels, but scan.json says scan.lines %d, scan.sensor_pixels %d (fix scan.json or the image)",
+                             path.c_str(), img->rows, img->cols, scan.lines, scan.sensor_pixels));
+    return *img;
+  }
+  cv::Mat out = cv::Mat::zeros(scan.lines, scan.sensor_pixels, want_depth);
+  for (const ScanChunk& c : scan.chunks) {
+    const std::string path = scan.path(c.file);
+    const std::string said = scan.path(scan.journal) + " line " + std::to_string(c.journal_line) + " says chunk.lines";
+    auto img = read_gray_image(path);
+    if (!img) return img.error().with_context(scan.path(scan.journal) + " line " + std::to_string(c.journal_line));
+    if (Status st = check(*img, path, c.lines, said); !st) return st.error();
+    img->copyTo(out.rowRange(c.first_line, c.end_line()));
+  }
+  return out;
 }
 
 }  // namespace lscal

@@ -80,13 +80,9 @@ Expected<MeasuredScan> measure_scan_directory(const ScanDirectory& scan, const C
   if (scan.target != ScanTargetKind::kChessboard)
     return Error(ErrorCode::kInvalidArgument,
                  scan.path("scan.json") + ": target.kind: pattern scans are not measured yet (use a chessboard scan)");
-  const std::string scan_path = scan.path(scan.image);
-  auto img = read_gray_image(scan_path);
+  const std::string scan_path = scan.recorded() ? scan.path(scan.journal) : scan.path(scan.image);
+  auto img = read_scan_image(scan);
   if (!img) return img.error();
-  if (img->rows != scan.lines || img->cols != scan.sensor_pixels)
-    return Error(ErrorCode::kInvalidArgument,
-                 strprintf("%s: %d lines x %d pixels, but scan.json says scan.lines %d, scan.sensor_pixels %d (fix scan.json or the image)",
-                           scan_path.c_str(), img->rows, img->cols, scan.lines, scan.sensor_pixels));
   std::vector<std::pair<double, cv::Mat>> frames;
   std::vector<std::string> names = {scan_path};
   for (const ScanTrigger& t : scan.triggers) {

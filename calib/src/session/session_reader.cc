@@ -1,5 +1,6 @@
 #include "lscal/calib/session/session_reader.h"
 
+#include <algorithm>
 #include <set>
 
 #include <nlohmann/json.hpp>
@@ -230,6 +231,29 @@ Expected<Session> load_session(const fs::path& directory, const SessionLoadOptio
       good.push_back(p);
     }
     session.poses = std::move(good);
+  }
+  // Scans: every directory in scans/ but hidden ones (a creation the writer never finished).
+  std::vector<fs::path> scan_dirs;
+  for (fs::directory_iterator it(directory / "scans", ec), end; !ec && it != end; it.increment(ec))
+    if (it->is_directory(ec) && !it->path().filename().string().starts_with(".")) scan_dirs.push_back(it->path());
+  std::sort(scan_dirs.begin(), scan_dirs.end());
+  for (const fs::path& d : scan_dirs) {
+    auto scan = load_scan_directory(d.string());
+    if (!scan) {
+      if (!options.skip_bad_poses) return scan.error();
+      session.warnings.push_back("scan '" + d.filename().string() + "' left out: " + scan.error().message);
+      continue;
+    }
+    if (scan->recorded() && scan->sensor_pixels != session.rig.line_sensor_pixels) {
+      Error e(ErrorCode::kInvalidArgument, (d / "scan.json").string() + ": scan.sensor_pixels: " + std::to_string(scan->sensor_pixels) +
+                                               ", but the session's rig file says line_camera.sensor_pixels " +
+                                               std::to_string(session.rig.line_sensor_pixels));
+      if (!options.skip_bad_poses) return e;
+      session.warnings.push_back("scan '" + d.filename().string() + "' left out: " + e.message);
+      continue;
+    }
+    for (const std::string& w : scan->warnings) session.warnings.push_back("scan '" + d.filename().string() + "': " + w);
+    session.scans.push_back(std::move(*scan));
   }
   return session;
 }

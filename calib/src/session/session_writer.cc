@@ -31,12 +31,16 @@ std::string utc_now_iso8601() {
   return buf;
 }
 
-Expected<std::string> encode_png(const cv::Mat& image, const std::string& what) {
+}  // namespace
+
+namespace detail {
+
+Expected<std::string> encode_png(const cv::Mat& image, const std::string& what, int compression) {
   if (image.empty() || image.channels() != 1 || (image.depth() != CV_8U && image.depth() != CV_16U))
     return Error(ErrorCode::kInvalidArgument, what + ": must be a non-empty single-channel 8 or 16 bit image");
   std::vector<uchar> buf;
   try {
-    if (!cv::imencode(".png", image, buf, {cv::IMWRITE_PNG_COMPRESSION, 3}))
+    if (!cv::imencode(".png", image, buf, {cv::IMWRITE_PNG_COMPRESSION, compression}))
       return Error(ErrorCode::kInternal, what + ": PNG encoding failed");
   } catch (const cv::Exception& e) {
     return Error(ErrorCode::kInternal, what + ": PNG encoding failed: " + e.what());
@@ -44,7 +48,39 @@ Expected<std::string> encode_png(const cv::Mat& image, const std::string& what) 
   return std::string(buf.begin(), buf.end());
 }
 
-}  // namespace
+Status append_journal_line(const fs::path& journal, const std::string& line) {
+  // Commit: one write() of the whole line, then fdatasync. A crash before the '\n' is durable
+  // leaves a torn line that readers ignore.
+  const int fd = ::open(journal.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd < 0) return errno_error(journal, "cannot open the journal for appending");
+  struct stat before{};
+  const bool sized = ::fstat(fd, &before) == 0;
+  Status s = write_all(fd, line, journal);
+  if (s && ::fdatasync(fd) != 0) s = errno_error(journal, "fdatasync failed");
+  if (!s && sized) {
+    // A short write (ENOSPC) would leave a line without its '\n', and the next line would be
+    // glued to it: cut it off.
+    if (::ftruncate(fd, before.st_size) == 0) (void)::fdatasync(fd);
+  }
+  if (::close(fd) != 0 && s) s = errno_error(journal, "close failed");
+  return s;
+}
+
+Status create_directory_atomically(const fs::path& directory, const std::function<Status(const fs::path&)>& fill) {
+  std::error_code ec;
+  const fs::path parent = directory.has_parent_path() ? directory.parent_path() : fs::path(".");
+  const fs::path staging = parent / ("." + directory.filename().string() + ".creating." + std::to_string(::getpid()));
+  fs::remove_all(staging, ec);
+  if (!fs::create_directories(staging, ec))
+    return Error(error_code_of_errno(ec.value()), staging.string() + ": cannot create directory: " + ec.message());
+  Status s = fill(staging);
+  if (s && ::rename(staging.c_str(), directory.c_str()) != 0) s = errno_error(directory, "cannot rename the new directory into place");
+  if (s) s = fsync_directory(parent);
+  if (!s) fs::remove_all(staging, ec);
+  return s;
+}
+
+}  // namespace detail
 
 Expected<SessionWriter> SessionWriter::create(const fs::path& directory, SessionManifest manifest, const RigFile& rig,
                                               const Pattern& pattern) {
@@ -64,26 +100,20 @@ Expected<SessionWriter> SessionWriter::create(const fs::path& directory, Session
   }
 
   // Build the directory under a temporary name so that it appears complete or not at all.
-  const fs::path parent = directory.has_parent_path() ? directory.parent_path() : fs::path(".");
-  const fs::path staging = parent / ("." + directory.filename().string() + ".creating." + std::to_string(::getpid()));
-  fs::remove_all(staging, ec);
-  if (!fs::create_directories(staging / "poses", ec))
-    return Error(error_code_of_errno(ec.value()), staging.string() + ": cannot create directory: " + ec.message());
-  auto put = [&](const std::string& name, const std::string& bytes) -> Status {
-    const fs::path p = staging / name;
-    if (p.has_parent_path() && !fs::exists(p.parent_path(), ec)) fs::create_directories(p.parent_path(), ec);
-    return write_file_atomically(p, bytes);
-  };
-  Status s = put(manifest.rig_file, rig_to_yaml(rig));
-  if (s) s = put(manifest.pattern_file, pattern_to_yaml(pattern));
-  if (s) s = put(manifest.journal_file, "");
-  if (s) s = put(kSessionManifestFile, to_json(manifest).dump(2) + "\n");
-  if (s && ::rename(staging.c_str(), directory.c_str()) != 0) s = errno_error(directory, "cannot rename the new session into place");
-  if (s) s = fsync_directory(parent);
-  if (!s) {
-    fs::remove_all(staging, ec);
-    return s.error();
-  }
+  Status s = detail::create_directory_atomically(directory, [&](const fs::path& staging) -> Status {
+    fs::create_directories(staging / "poses", ec);
+    auto put = [&](const std::string& name, const std::string& bytes) -> Status {
+      const fs::path p = staging / name;
+      if (p.has_parent_path() && !fs::exists(p.parent_path(), ec)) fs::create_directories(p.parent_path(), ec);
+      return write_file_atomically(p, bytes);
+    };
+    Status st = put(manifest.rig_file, rig_to_yaml(rig));
+    if (st) st = put(manifest.pattern_file, pattern_to_yaml(pattern));
+    if (st) st = put(manifest.journal_file, "");
+    if (st) st = put(kSessionManifestFile, to_json(manifest).dump(2) + "\n");
+    return st;
+  });
+  if (!s) return s.error();
   SessionWriter w;
   w.directory_ = directory;
   w.manifest_ = manifest;
@@ -114,6 +144,9 @@ Expected<SessionWriter> SessionWriter::resume(const fs::path& directory) {
   for (fs::directory_iterator it(directory / "poses", ec), end; !ec && it != end; it.increment(ec))
     if (it->is_regular_file(ec) && !referenced.count(it->path().lexically_normal())) fs::remove(it->path(), ec);
 
+  for (fs::directory_iterator it(directory / "scans", ec), end; !ec && it != end; it.increment(ec))
+    if (it->path().filename().string().starts_with(".")) fs::remove_all(it->path(), ec);
+
   SessionWriter w;
   w.directory_ = directory;
   w.manifest_ = session->manifest;
@@ -138,9 +171,9 @@ Status SessionWriter::add_pose(PoseRecord record, const cv::Mat& frame_image, co
                                                   std::to_string(rig_.line_sensor_pixels));
   record.frame_image = "poses/" + record.id + ".frame.png";
   record.line_image = "poses/" + record.id + ".line.png";
-  auto frame_png = encode_png(frame_image, "pose '" + record.id + "' frame image");
+  auto frame_png = detail::encode_png(frame_image, "pose '" + record.id + "' frame image");
   if (!frame_png) return frame_png.error();
-  auto line_png = encode_png(line_image, "pose '" + record.id + "' line-scan capture");
+  auto line_png = detail::encode_png(line_image, "pose '" + record.id + "' line-scan capture");
   if (!line_png) return line_png.error();
   std::error_code ec;
   fs::create_directories(directory_ / "poses", ec);
@@ -157,27 +190,7 @@ Status SessionWriter::add_pose(PoseRecord record, const cv::Mat& frame_image, co
     return s;
   }
 
-  // Commit: one write() of the whole line, then fdatasync. A crash before the '\n' is durable
-  // leaves a torn line that readers ignore.
-  const std::string line = to_json(record).dump() + "\n";
-  const fs::path journal = directory_ / manifest_.journal_file;
-  const int fd = ::open(journal.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
-  if (fd < 0) {
-    Status s = errno_error(journal, "cannot open the journal for appending");
-    drop_images();
-    return s;
-  }
-  struct stat before{};
-  const bool sized = ::fstat(fd, &before) == 0;
-  Status s = write_all(fd, line, journal);
-  if (s && ::fdatasync(fd) != 0) s = errno_error(journal, "fdatasync failed");
-  if (!s && sized) {
-    // A short write (ENOSPC) would leave a line without its '\n', and the next pose's line would
-    // be glued to it: cut it off.
-    if (::ftruncate(fd, before.st_size) == 0) (void)::fdatasync(fd);
-  }
-  if (::close(fd) != 0 && s) s = errno_error(journal, "close failed");
-  if (!s) {
+  if (Status s = detail::append_journal_line(directory_ / manifest_.journal_file, to_json(record).dump() + "\n"); !s) {
     drop_images();
     return s;
   }
@@ -185,5 +198,15 @@ Status SessionWriter::add_pose(PoseRecord record, const cv::Mat& frame_image, co
   return Status::ok();
 }
 
+Expected<ScanWriter> SessionWriter::begin_scan(const std::string& id, const ScanDirectory& description) {
+  if (Status s = check_pose_id(id, "scan id"); !s) return s.error();
+  if (description.sensor_pixels != rig_.line_sensor_pixels)
+    return Error(ErrorCode::kInvalidArgument, "scan '" + id + "': " + std::to_string(description.sensor_pixels) +
+                                                  " sensor pixels, the rig's line camera " + std::to_string(rig_.line_sensor_pixels));
+  std::error_code ec;
+  fs::create_directories(directory_ / "scans", ec);
+  if (ec) return Error(error_code_of_errno(ec.value()), (directory_ / "scans").string() + ": cannot create directory: " + ec.message());
+  return ScanWriter::create(directory_ / "scans" / id, description);
+}
 
 }  // namespace lscal

@@ -9,6 +9,8 @@
 //     pattern.yaml        the pattern file (pattern.h), copied in
 //     journal.jsonl       one JSON line per completed pose, appended, never rewritten
 //     poses/<id>.frame.png, poses/<id>.line.png   the stereo pair of each pose (8/16-bit, lossless)
+//     scans/<id>/         each recorded scan: a scan directory in its recorded form (scan_directory.h,
+//                         scan_writer.h): scan.json, journal.jsonl, chunks/, frames/
 //     cache/<id>.detections.json                  detections cached by `lscal calibrate`
 //     result.yaml, result.json, report.html       outputs of `lscal calibrate`
 //
@@ -27,6 +29,7 @@
 #include "lscal/calib/core/expected.h"
 #include "lscal/calib/model/pattern.h"
 #include "lscal/calib/session/rig_file.h"
+#include "lscal/calib/session/scan_directory.h"
 
 namespace lscal {
 
@@ -108,9 +111,12 @@ struct Session {
   std::vector<PoseRecord> poses;  // journal order
   std::vector<std::string> warnings;  // e.g. a torn last journal line from a crash, ignored
   std::vector<BadPose> bad_poses;     // with SessionLoadOptions::skip_bad_poses: poses left out
+  std::vector<ScanDirectory> scans;   // scans/<id>/, by id; their warnings are also in `warnings`
 
   std::filesystem::path path_of(const std::string& relative) const { return directory / relative; }
   const PoseRecord* find_pose(const std::string& id) const;
+  // The id of a scan: its directory's name.
+  static std::string scan_id(const ScanDirectory& scan) { return std::filesystem::path(scan.dir).filename().string(); }
 };
 
 enum class PoseImage { kFrame, kLine };

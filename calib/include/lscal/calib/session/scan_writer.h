@@ -1,0 +1,59 @@
+// Recording a scan (scan_directory.h, recorded form; docs/session-format.md, "Scans"): as crash-safe
+// as a session's poses. The scan arrives in chunks of consecutive lines; each chunk, frame and lost
+// line range is stored with the one durable write and committed by its journal line
+// (session_format.h), so a writer killed at any instant leaves a scan that loads with every chunk
+// and frame whose call returned.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include <opencv2/core/mat.hpp>
+
+#include "lscal/calib/core/expected.h"
+#include "lscal/calib/session/scan_directory.h"
+
+namespace lscal {
+
+// Not thread-safe; one writer per scan. A failed call (disk full, I/O error) leaves the scan as it
+// was before it (its file removed, the journal cut back): the caller stops and calls finish(),
+// which may fail too when the disk is full; the scan then has no end line and loads as
+// interrupted, with every chunk stored before the failure.
+class ScanWriter {
+ public:
+  // Creates `directory` (which must not exist) with scan.json (version 2: `description` with its
+  // journal set) and an empty journal, complete or not at all. `description.sensor_pixels`,
+  // significant_bits, clock and target are what the scan is; lines, chunks and triggers are ignored.
+  static Expected<ScanWriter> create(const std::filesystem::path& directory, ScanDirectory description);
+
+  // The next `lines.rows` lines from `first_line` (= next_line(): chunks follow each other; a gap
+  // is recorded with add_lost first) as chunks/LLLLLLLLL.png. CV_8UC1 for 8 significant bits,
+  // else CV_16UC1; sensor_pixels wide. `first_ns`, `last_ns`: its first and last line's time.
+  Status add_chunk(int first_line, const cv::Mat& lines, int64_t first_ns = 0, int64_t last_ns = 0);
+  // Lines [first_line, first_line + lines) that the stream lost (first_line = next_line()), and why.
+  Status add_lost(int first_line, int lines, const std::string& cause);
+  // The frame camera's image triggered at scan line `line` (increasing from call to call) as
+  // frames/line_NNNNNN.png. It may arrive before the chunk that holds its line.
+  Status add_frame(int line, const cv::Mat& image, int64_t timestamp_ns = 0);
+  // The end line: `status` "complete", "stopped" or "failed: <why>". Nothing may follow.
+  Status finish(const std::string& status);
+
+  int next_line() const { return next_line_; }
+  int chunks() const { return chunks_; }
+  int frames() const { return frames_; }
+  const std::filesystem::path& directory() const { return directory_; }
+
+ private:
+  ScanWriter() = default;
+  Status commit(const std::filesystem::path& file, const std::string& bytes, const nlohmann::json& record);
+  std::filesystem::path directory_;
+  ScanDirectory description_;
+  int next_line_ = 0;
+  int last_trigger_ = -1;
+  int chunks_ = 0;
+  int frames_ = 0;
+  bool finished_ = false;
+};
+
+}  // namespace lscal

@@ -14,6 +14,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "lscal/calib/session/scan_plane.h"
+#include "lscal/calib/session/session.h"
 #include "support/test_support.h"
 
 namespace lscal {
@@ -93,6 +94,49 @@ TEST(ScanCommands, CalibrateMotionAndRectifyAgreeWithTheTruth) {
   // The board's centre is in the scan: a finite, small sigma (a few micrometres).
   const float centre = s.at<float>(150 + 250, 150 + 400);
   EXPECT_TRUE(std::isfinite(centre) && centre > 0 && centre < 0.05) << centre;
+}
+
+// The shared scan as a rig records it into a session (scans/s001: chunks of 128 lines, the frames
+// with their trigger lines): calibrate-motion SESSION finds it and the session's rig file, and the
+// motion agrees with the truth as from the scan directory; rectify reads the chunks.
+TEST(ScanCommands, CalibrateMotionReadsTheScansOfASession) {
+  const std::string& d = scan_dir();
+  const std::string session = temp_dir("lscal_scan_session");
+  std::filesystem::remove_all(session);
+  {
+    auto rig = load_rig_file(d + "/rig.yaml");
+    ASSERT_TRUE(rig.has_value()) << rig.error().message;
+    auto src = load_scan_directory(d);
+    ASSERT_TRUE(src.has_value()) << src.error().message;
+    auto w = SessionWriter::create(session, {}, *rig, Pattern::paper_simulation());
+    ASSERT_TRUE(w.has_value()) << w.error().message;
+    auto scan = w->begin_scan("s001", *src);
+    ASSERT_TRUE(scan.has_value()) << scan.error().message;
+    const cv::Mat image = cv::imread(d + "/scan.png", cv::IMREAD_UNCHANGED);
+    for (const ScanTrigger& t : src->triggers) ASSERT_TRUE(scan->add_frame(t.line, cv::imread(src->path(t.frame), cv::IMREAD_UNCHANGED)));
+    for (int first = 0; first < image.rows; first += 128)
+      ASSERT_TRUE(scan->add_chunk(first, image.rowRange(first, std::min(image.rows, first + 128))));
+    ASSERT_TRUE(scan->finish("complete"));
+  }
+  const std::string plane = session + "/plane.yaml";
+  auto [code, out] = run_cli("calibrate-motion " + session + " --out " + plane);
+  ASSERT_EQ(code, 0) << out;
+  EXPECT_NE(out.find("scans/s001: 600 lines (5 chunks, 0 lost), 6 frames, recording complete"), std::string::npos) << out;
+  EXPECT_NE(out.find("joint: ok"), std::string::npos) << out;
+  auto p = load_scan_plane(plane);
+  ASSERT_TRUE(p.has_value()) << p.error().message;
+  const auto truth = nlohmann::json::parse(slurp(d + "/scan.json"))["truth"];
+  for (int i = 0; i < 3; ++i) {
+    const double v = truth["velocity_m_per_line"][i].get<double>();
+    EXPECT_LT(std::abs(p->geometry.velocity[i] - v), 5 * std::sqrt(p->covariance(i, i)) + 1e-12) << "V " << i;
+  }
+  auto [c2, o2] = run_cli("rectify " + session + "/scans/s001 --rig " + session + "/rig.yaml --plane " + plane +
+                          " --pixel 0.2 --out " + session + "/metric.png --region -15,-15,95,65");
+  ASSERT_EQ(c2, 0) << o2;
+  EXPECT_EQ(cv::imread(session + "/metric.png", cv::IMREAD_UNCHANGED).cols, 551);
+  auto [c3, o3] = run_cli("calibrate-motion " + session + " --scan s002");
+  EXPECT_EQ(c3, 2) << o3;
+  EXPECT_NE(o3.find("no scan 's002' in scans/"), std::string::npos) << o3;
 }
 
 TEST(ScanCommands, BadScanDirectoriesAreRefusedWithTheFileFieldAndFix) {

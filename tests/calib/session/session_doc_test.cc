@@ -117,6 +117,15 @@ TEST(SessionDocument, WrittenFilesSatisfyTheJsonSchema) {
   PoseRecord p;
   p.id = "p1";
   ASSERT_TRUE(w->add_pose(p, cv::Mat(48, 64, CV_8UC1, cv::Scalar(1)), cv::Mat(2, 256, CV_8UC1, cv::Scalar(1))));
+  ScanDirectory d;  // and a recorded scan: every kind of journal record
+  d.sensor_pixels = 256;
+  d.clock.line_rate_hz = 1000;
+  auto scan = w->begin_scan("s1", d);
+  ASSERT_TRUE(scan.has_value()) << scan.error().message;
+  ASSERT_TRUE(scan->add_frame(1, cv::Mat(48, 64, CV_8UC1, cv::Scalar(1)), 5));
+  ASSERT_TRUE(scan->add_chunk(0, cv::Mat(4, 256, CV_8UC1, cv::Scalar(1)), 1, 4));
+  ASSERT_TRUE(scan->add_lost(4, 2, "buffer underrun"));
+  ASSERT_TRUE(scan->finish("complete"));
   write_session_from_the_document(tmp.path() / "doc");
   const std::string script = tmp.path() / "check.py";
   std::ofstream(script) << R"(import json, sys, jsonschema
@@ -126,6 +135,16 @@ for d in sys.argv[2:]:
     line_schema = dict(schema["$defs"]["journal_line"], **{"$defs": schema["$defs"]})
     for line in open(d + "/journal.jsonl"):
         jsonschema.validate(json.loads(line), line_schema)
+scan_schema = dict(schema["$defs"]["scan_json"], **{"$defs": schema["$defs"]})
+scan_line_schema = dict(schema["$defs"]["scan_journal_line"], **{"$defs": schema["$defs"]})
+scan = sys.argv[2] + "/scans/s1"
+jsonschema.validate(json.load(open(scan + "/scan.json")), scan_schema)
+kinds = set()
+for line in open(scan + "/journal.jsonl"):
+    jsonschema.validate(json.loads(line), scan_line_schema)
+    kinds |= set(json.loads(line))
+if kinds != {"chunk", "trigger", "lost", "end"}:
+    sys.exit("not every record kind: %s" % kinds)
 bad = json.load(open(sys.argv[2] + "/session.json"))
 bad["rig_file"] = "../x.yaml"
 try:

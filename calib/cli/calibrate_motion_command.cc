@@ -10,6 +10,7 @@
 #include "lscal/calib/core/file_io.h"
 #include "lscal/calib/motion/motion_calibration.h"
 #include "lscal/calib/motion/motion_outputs.h"
+#include "lscal/calib/session/report.h"
 #include "lscal/calib/session/rig_file.h"
 #include "lscal/calib/session/scan_directory.h"
 #include "lscal/calib/session/scan_measurement_io.h"
@@ -31,6 +32,8 @@ target plane, the shear of the motion, and the line rate (or encoder divider) fo
 options:
   --rig RIG             the rig file (required; its calibration section is used)
   --out PLANE           write the plane file of the joint estimate (lscal rectify --plane)
+  --report HTML         write the motion report (both estimates, pixel sizes, shear, square-pixel
+                        setting, noise; one self-contained page)
   --update-rig          store the joint estimate in RIG's motion section (rewrites RIG)
   --refine-intrinsics   the joint estimate also refines f, v0 and the free k
   --speed M_S           transport speed for the square-pixel line rate (default: |V| x the scan's
@@ -77,7 +80,7 @@ void print_result(const MotionCalibration& m, const MotionOutputsOptions& oo, co
 
 int run_calibrate_motion(const Argv& argv) {
   auto args = Args::parse(argv, {"help", "refine-intrinsics", "update-rig", "stated-noise"},
-                          {"rig", "out", "speed", "working-distance", "scan-sigma", "frame-sigma"});
+                          {"rig", "out", "report", "speed", "working-distance", "scan-sigma", "frame-sigma"});
   if (!args) return report_error("calibrate-motion", args.error());
   if (args->flag("help")) {
     std::cout << kHelp;
@@ -145,6 +148,19 @@ int run_calibrate_motion(const Argv& argv) {
     plane.covariance = joint->covariance;
     if (Status s = write_file_atomically(*out, scan_plane_to_yaml(plane)); !s) return report_error("calibrate-motion", s.error());
     std::printf("wrote %s (the plane file: lscal rectify SCAN --rig RIG --plane %s)\n", out->c_str(), out->c_str());
+  }
+  if (const auto report = args->get("report")) {
+    ReportMotion rm;
+    rm.scan = dir;
+    rm.joint = *joint;
+    rm.frames_only = frames_only;
+    rm.options = used;
+    rm.noise_estimated = estimates->noise_estimated;
+    rm.outputs = oo;
+    if (const auto out = args->get("out")) rm.plane_file = *out;
+    if (Status s = write_file_atomically(*report, render_motion_report_html(dir, {rm})); !s)
+      return report_error("calibrate-motion", s.error());
+    std::printf("wrote %s\n", report->c_str());
   }
   if (args->flag("update-rig")) {
     RigFile updated = *rig;

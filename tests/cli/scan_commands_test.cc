@@ -69,8 +69,13 @@ TEST(ScanCommands, RenderWritesADocumentedScanDirectory) {
 TEST(ScanCommands, CalibrateMotionAndRectifyAgreeWithTheTruth) {
   const std::string& d = scan_dir();
   const std::string plane = d + "/plane.yaml";
-  auto [code, out] = run_cli("calibrate-motion " + d + " --rig " + d + "/rig.yaml --out " + plane);
+  const std::string report = d + "/motion.html";
+  auto [code, out] = run_cli("calibrate-motion " + d + " --rig " + d + "/rig.yaml --out " + plane + " --report " + report);
   ASSERT_EQ(code, 0) << out;
+  const std::string html = slurp(report);
+  for (const char* s : {"<h2>Motion: ", "data-quantity='V_x'", "data-quantity='along_track'", "data-quantity='line_rate'",
+                        "<th>frames only</th>", "plane.yaml</code>"})
+    EXPECT_NE(html.find(s), std::string::npos) << s;
   for (const char* s : {"noise estimated from the joint fit's residuals", "frames-only: ok", "joint: ok", "along-track pixel on the target",
                         "line rate for square pixels", "shear"})
     EXPECT_NE(out.find(s), std::string::npos) << s << "\n" << out;

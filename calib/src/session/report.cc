@@ -264,7 +264,104 @@ std::string render_verification_html(const VerificationRecord& rec) {
   return o.str();
 }
 
-std::string render_report_html(const SessionResult& s, const std::vector<ReportPose>& poses) {
+namespace {
+
+// One table row: a quantity of both estimators, value +- sigma scaled to `unit`.
+std::string motion_row(const char* key, const std::string& label, const Quantity& joint, const Quantity* frames, double scale,
+                       const char* unit, int digits) {
+  auto cell = [&](const Quantity* q) -> std::string {
+    if (!q || !std::isfinite(q->value)) return "<td class='n'>&ndash;</td>";
+    std::string c = "<td class='n'>" + strprintf("%.*f", digits, q->value * scale);
+    // Two significant digits: a sigma can be far below the value's last printed digit.
+    if (std::isfinite(q->sigma)) c += " &plusmn; " + strprintf("%.2g", q->sigma * scale);
+    return c + "</td>";
+  };
+  return std::string("<tr data-quantity='") + key + "'><td>" + label + "</td>" + cell(&joint) + cell(frames) + "<td>" + unit +
+         "</td></tr>\n";
+}
+
+std::string estimator_line(const MotionCalibration& m) {
+  return strprintf("<b>%s</b>: %s, %d iterations, &chi;&sup2;/dof %.3g; residuals RMS: scan corners %.4g px, frame points %.4g px%s.",
+                   esc(m.estimator).c_str(), m.success ? "<span class='ok'>converged</span>" : "<span class='bad'>FAILED</span>",
+                   m.iterations, m.degrees_of_freedom > 0 ? m.chi2 / m.degrees_of_freedom : 0.0, m.residuals.scan_rms,
+                   m.residuals.frame_rms, m.residuals.edges.empty() ? "" : strprintf(", edges %.4g px", m.residuals.edge_rms).c_str());
+}
+
+}  // namespace
+
+std::string motion_section_html(const ReportMotion& r) {
+  std::ostringstream o;
+  o << "<h2>Motion: " << esc(r.scan) << "</h2>\n";
+  const MotionCalibration& j = r.joint;
+  auto jo = motion_outputs(j, r.outputs);
+  if (!jo) {
+    o << "<div class='warn'>The motion outputs could not be computed: " << esc(jo.error().message) << "</div>\n";
+    return o.str();
+  }
+  std::optional<MotionOutputs> fo;
+  if (r.frames_only) {
+    auto f = motion_outputs(*r.frames_only, r.outputs);
+    if (f) fo = *f;
+  }
+  o << "<p>" << estimator_line(j) << "</p>\n";
+  if (r.frames_only) o << "<p>" << estimator_line(*r.frames_only) << "</p>\n";
+  if (!j.success) o << "<div class='warn'>The joint estimate did not converge: " << esc(j.message) << "</div>\n";
+  const MotionOutputs* f = fo ? &*fo : nullptr;
+  o << "<table><tr><th>quantity</th><th>joint</th><th>frames only</th><th>unit</th></tr>\n";
+  const char* axis[3] = {"V_x", "V_y", "V_z"};
+  for (int i = 0; i < 3; ++i)
+    o << motion_row(axis[i], strprintf("V<sub>%c</sub>", "xyz"[i]), jo->velocity_mm_per_line[i], f ? &f->velocity_mm_per_line[i] : nullptr,
+                    1, "mm/line", 7);
+  o << motion_row("speed", "|V|", jo->speed_mm_per_line, f ? &f->speed_mm_per_line : nullptr, 1, "mm/line", 7);
+  o << motion_row("along_track", "along-track pixel on the target", jo->along_track_mm_per_line,
+                  f ? &f->along_track_mm_per_line : nullptr, 1, "mm/line", 7);
+  o << motion_row("across_track", "across-track pixel on the target", jo->across_track_mm_per_px,
+                  f ? &f->across_track_mm_per_px : nullptr, 1, "mm/px", 7);
+  if (r.outputs.working_distance_m > 0)
+    o << motion_row("across_track_at_distance", "across-track pixel at " + num(r.outputs.working_distance_m, 4) + " m",
+                    jo->across_track_at_distance_mm_per_px, f ? &f->across_track_at_distance_mm_per_px : nullptr, 1, "mm/px", 7);
+  o << motion_row("shear", "shear (V against the view-plane normal)", jo->shear_deg, f ? &f->shear_deg : nullptr, 1, "deg", 4);
+  if (r.outputs.clock.kind == LineClock::Kind::kTime) {
+    o << motion_row("line_rate", "line rate for square pixels at " + num(r.outputs.speed_m_per_s, 5) + " m/s",
+                    jo->square_pixel_line_rate_hz, f ? &f->square_pixel_line_rate_hz : nullptr, 1, "Hz", 1);
+  } else {
+    o << motion_row("encoder_divider", "encoder divider for square pixels", jo->square_pixel_encoder_divider,
+                    f ? &f->square_pixel_encoder_divider : nullptr, 1, "ticks/line", 3);
+  }
+  o << "</table>\n";
+  if (r.outputs.clock.kind == LineClock::Kind::kEncoder)
+    o << strprintf("<p>Set the encoder divider to <b>%d</b> (along/across %.4f with it).</p>\n", jo->encoder_divider, jo->encoder_aspect);
+  else if (std::isfinite(jo->square_pixel_line_rate_hz.value))
+    o << strprintf("<p>Set the line rate to <b>%.1f Hz</b> for square pixels at %.5g m/s.</p>\n", jo->square_pixel_line_rate_hz.value,
+                   r.outputs.speed_m_per_s);
+  o << strprintf("<p>Noise %s: scan corners %.4g px%s, frame points %.4g px per coordinate.</p>\n",
+                 r.noise_estimated ? "estimated from the joint fit's residuals" : "as stated", r.options.scan_sigma_px,
+                 j.residuals.edges.empty() ? "" : strprintf(", scan edges %.4g px", r.options.edge_sigma_px).c_str(),
+                 r.options.frame_sigma_px);
+  o << "<p class='legend'>Pixel sizes at the sensor coordinate " << num(std::isfinite(r.outputs.v_px) ? r.outputs.v_px : j.geometry.intrinsics.v0, 6)
+    << " px on the calibrated target plane. The &sigma; are conditional on the static calibration (f, v0, distortion, "
+       "line_from_frame held fixed) unless the joint estimate refined the line intrinsics; the frames-only &sigma; assumes "
+       "independent frame-corner errors.</p>\n";
+  if (!r.plane_file.empty()) o << "<p>Plane file: <code>" << esc(r.plane_file) << "</code></p>\n";
+  if (!r.rectified_image.empty()) {
+    o << "<p>Rectified scan: <code>" << esc(r.rectified_image) << "</code>";
+    if (!r.sigma_map.empty()) o << ", its position &sigma; map: <code>" << esc(r.sigma_map) << "</code>";
+    o << "</p>\n";
+  } else {
+    o << "<p>No rectified scan (<code>lscal rectify SCAN --rig RIG --plane PLANE --pixel MM --out metric.png</code>).</p>\n";
+  }
+  return o.str();
+}
+
+std::string render_motion_report_html(const std::string& title, const std::vector<ReportMotion>& motions) {
+  std::ostringstream o;
+  o << page_head("lscal motion report: " + title) << "<h1>Motion calibration: " << esc(title) << "</h1>\n";
+  for (const ReportMotion& m : motions) o << motion_section_html(m);
+  o << "</body></html>\n";
+  return o.str();
+}
+
+std::string render_report_html(const SessionResult& s, const std::vector<ReportPose>& poses, const std::vector<ReportMotion>& motions) {
   const CalibrationResult& r = s.calibration.result;
   const LineScanIntrinsics& in = r.state.camera.intrinsics;
   std::ostringstream o;
@@ -325,6 +422,7 @@ std::string render_report_html(const SessionResult& s, const std::vector<ReportP
     if (!p.measurement_error.empty()) o << "<div class='warn'>Detection failed: " << esc(p.measurement_error) << "</div>\n";
     o << profile_svg(p);
   }
+  for (const ReportMotion& m : motions) o << motion_section_html(m);
   o << "</body></html>\n";
   return o.str();
 }

@@ -2,14 +2,19 @@
 // screenshot that is not blank.
 #include "lscal/calib/session/report.h"
 
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <random>
+#include <regex>
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "lscal/calib/simulate/scan_features.h"
 #include "support/session_support.h"
 
 namespace lscal {
@@ -42,6 +47,108 @@ TEST(Report, EscapesText) {
   const std::string html = render_report_html(sim.result, sim.poses);
   EXPECT_EQ(html.find("<b>evil</b>"), std::string::npos);
   EXPECT_NE(html.find("&lt;b&gt;evil&lt;/b&gt; &amp; co"), std::string::npos);
+}
+
+// The motion section on a simulated scan (features with noise, 12 triggers): the numbers it shows
+// are the estimate's, within a few sigma of the truth, beside the frames-only estimate.
+struct MotionCell {
+  double value = std::nan(""), sigma = std::nan("");
+};
+// Column `col` (0: joint, 1: frames only) of the row data-quantity='key'.
+MotionCell motion_cell(const std::string& html, const std::string& key, int col) {
+  const size_t row = html.find("<tr data-quantity='" + key + "'>");
+  if (row == std::string::npos) return {};
+  const std::string tr = html.substr(row, html.find("</tr>", row) - row);
+  static const std::regex cell("<td class='n'>([-0-9.e+]+)(?: &plusmn; ([-0-9.e+]+))?</td>");
+  int k = 0;
+  for (auto it = std::sregex_iterator(tr.begin(), tr.end(), cell); it != std::sregex_iterator(); ++it, ++k)
+    if (k == col) return {std::stod((*it)[1]), (*it)[2].matched ? std::stod((*it)[2]) : std::nan("")};
+  return {};
+}
+
+ReportMotion simulated_motion(const LineClock& clock, ScanGeometry* truth) {
+  const CalibrationState rig = motion_rig();
+  *truth = motion_truth(rig);
+  std::mt19937_64 rng(7);
+  const ScanObservations obs = simulate_scan_features(rig, *truth, evenly_spread_triggers(12, 2400), {0.1, 0.1, 0.2}, &rng);
+  auto est = calibrate_motion(rig, obs, MotionOptions{});
+  EXPECT_TRUE(est) << est.error().message;
+  ReportMotion r;
+  r.scan = "scans/<belt> & 1";
+  r.joint = est->joint;
+  r.frames_only = est->frames_only;
+  r.options = est->options;
+  r.noise_estimated = est->noise_estimated;
+  r.outputs.clock = clock;
+  r.outputs.speed_m_per_s = 0.5;
+  r.outputs.working_distance_m = 1.0;
+  r.rectified_image = "out/metric.png";
+  r.sigma_map = "out/sigma.tiff";
+  return r;
+}
+
+TEST(Report, MotionSectionShowsTheEstimateAgainstTheTruth) {
+  LineClock clock;
+  clock.line_rate_hz = 5000;
+  ScanGeometry truth;
+  const ReportMotion m = simulated_motion(clock, &truth);
+  const auto sim = testing::simulated_session_result(false);
+  const std::string html = render_report_html(sim.result, sim.poses, {m});
+  ASSERT_NE(html.find("<h2>Motion: scans/&lt;belt&gt; &amp; 1</h2>"), std::string::npos);
+  EXPECT_NE(html.find("out/metric.png"), std::string::npos);
+  EXPECT_NE(html.find("out/sigma.tiff"), std::string::npos);
+  EXPECT_NE(html.find("estimated from the joint fit's residuals"), std::string::npos);
+  // The truth's outputs, without covariance.
+  MotionCalibration exact;
+  exact.geometry = truth;
+  auto t = motion_outputs(exact, m.outputs);
+  ASSERT_TRUE(t) << t.error().message;
+  const char* axis[3] = {"V_x", "V_y", "V_z"};
+  for (int i = 0; i < 3; ++i) {
+    const MotionCell j = motion_cell(html, axis[i], 0), f = motion_cell(html, axis[i], 1);
+    ASSERT_TRUE(std::isfinite(j.value) && j.sigma > 0) << axis[i];
+    ASSERT_TRUE(std::isfinite(f.value) && f.sigma > 0) << axis[i];
+    EXPECT_NEAR(j.value, 1e3 * truth.velocity[i], 5 * j.sigma) << axis[i];
+    EXPECT_NEAR(f.value, 1e3 * truth.velocity[i], 5 * f.sigma) << axis[i];
+    EXPECT_NEAR(j.sigma, 1e3 * m.joint.stddev(i), 0.06 * j.sigma) << axis[i];  // two significant digits
+  }
+  // The joint estimate uses the scan corners as well: more precise in V_x than the frames alone.
+  EXPECT_LT(motion_cell(html, "V_x", 0).sigma, motion_cell(html, "V_x", 1).sigma);
+  struct Row {
+    const char* key;
+    const Quantity& truth;
+  };
+  for (const Row& r : {Row{"along_track", t->along_track_mm_per_line}, Row{"across_track", t->across_track_mm_per_px},
+                       Row{"across_track_at_distance", t->across_track_at_distance_mm_per_px}, Row{"shear", t->shear_deg},
+                       Row{"line_rate", t->square_pixel_line_rate_hz}}) {
+    const MotionCell j = motion_cell(html, r.key, 0);
+    ASSERT_TRUE(std::isfinite(j.value)) << r.key;
+    // A sigma printed as 0 (below the printed digits) leaves the printed precision.
+    const double tol = std::max(5 * (std::isfinite(j.sigma) ? j.sigma : 0.0), 2e-7 * std::abs(j.value) + 0.05);
+    EXPECT_NEAR(j.value, r.truth.value, tol) << r.key;
+  }
+  char rate[64];
+  std::snprintf(rate, sizeof rate, "Set the line rate to <b>%.1f Hz</b>", motion_cell(html, "line_rate", 0).value);
+  EXPECT_NE(html.find(rate), std::string::npos);
+}
+
+TEST(Report, MotionSectionGivesTheEncoderDivider) {
+  LineClock clock;
+  clock.kind = LineClock::Kind::kEncoder;
+  clock.metres_per_tick = 2.5e-5;
+  clock.encoder_divider = 4;
+  ScanGeometry truth;
+  const ReportMotion m = simulated_motion(clock, &truth);
+  const std::string html = render_motion_report_html("belt", {m});
+  MotionCalibration exact;
+  exact.geometry = truth;
+  auto t = motion_outputs(exact, m.outputs);
+  ASSERT_TRUE(t) << t.error().message;
+  EXPECT_EQ(html.find("data-quantity='line_rate'"), std::string::npos);
+  const MotionCell d = motion_cell(html, "encoder_divider", 0);
+  ASSERT_TRUE(std::isfinite(d.value) && d.sigma > 0);
+  EXPECT_NEAR(d.value, t->square_pixel_encoder_divider.value, 5 * d.sigma + 1e-3);
+  EXPECT_NE(html.find("Set the encoder divider to <b>" + std::to_string(t->encoder_divider) + "</b>"), std::string::npos);
 }
 
 std::string chromium_binary() {

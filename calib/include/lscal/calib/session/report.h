@@ -5,10 +5,13 @@
 // plain-language warnings and, when asked for, the guidance for the next pose.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "lscal/calib/model/observations.h"
+#include "lscal/calib/motion/motion_calibration.h"
+#include "lscal/calib/motion/motion_outputs.h"
 #include "lscal/calib/session/result_io.h"
 #include "lscal/calib/session/verification_io.h"
 
@@ -21,7 +24,31 @@ struct ReportPose {
   std::string measurement_error;      // non-empty when detection failed on this pose
 };
 
-std::string render_report_html(const SessionResult& result, const std::vector<ReportPose>& poses);
+// A scan's motion calibration (issue 13) as the report shows it: both estimators, their outputs with
+// the options they were computed with (the clock, the speed and the working distance of the
+// square-pixel setting), the noise, and the files that came of it.
+struct ReportMotion {
+  std::string scan;  // the scan directory
+  MotionCalibration joint;
+  std::optional<MotionCalibration> frames_only;
+  MotionOptions options;  // the noise both were computed with
+  bool noise_estimated = false;
+  MotionOutputsOptions outputs;  // clock, speed, working distance, sensor coordinate
+  std::string rectified_image;   // a metric rectification of the scan (empty: none)
+  std::string sigma_map;         // its position-uncertainty map (empty: none)
+  std::string plane_file;        // the plane file written (empty: none)
+};
+
+// The "Motion" section: V +- sigma, the pixel sizes on the target plane, the shear, the line rate or
+// encoder divider for square pixels, the joint and the frames-only estimate side by side, the noise
+// of each observation group and the residuals, and the rectified image's path.
+std::string motion_section_html(const ReportMotion& motion);
+// A page of motion sections (lscal calibrate-motion --report).
+std::string render_motion_report_html(const std::string& title, const std::vector<ReportMotion>& motions);
+
+// The session's report; `motions` (the session's scans) adds one motion section each.
+std::string render_report_html(const SessionResult& result, const std::vector<ReportPose>& poses,
+                               const std::vector<ReportMotion>& motions = {});
 
 // `lscal verify`'s section (verdict, both tests, every parameter's shift against its sigma, the
 // poses), and the page SESSION/verification.html that holds it.

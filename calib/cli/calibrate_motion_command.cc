@@ -13,6 +13,7 @@
 #include "lscal/calib/core/file_io.h"
 #include "lscal/calib/motion/motion_calibration.h"
 #include "lscal/calib/motion/motion_outputs.h"
+#include "lscal/calib/session/report.h"
 #include "lscal/calib/session/rig_file.h"
 #include "lscal/calib/session/scan_directory.h"
 #include "lscal/calib/session/scan_measurement_io.h"
@@ -38,6 +39,8 @@ options:
                         for SESSION the session's rig.yaml, which lscal calibrate --update-rig fills)
   --scan ID             SESSION: only the scan scans/ID (required with --out when it holds several)
   --out PLANE           write the plane file of the joint estimate (lscal rectify --plane)
+  --report HTML         write the motion report (both estimates, pixel sizes, shear, square-pixel
+                        setting, noise; one self-contained page)
   --update-rig          store the joint estimate in RIG's motion section (rewrites RIG)
   --refine-intrinsics   the joint estimate also refines f, v0 and the free k
   --speed M_S           transport speed for the square-pixel line rate (default: |V| x the scan's
@@ -84,7 +87,7 @@ void print_result(const MotionCalibration& m, const MotionOutputsOptions& oo, co
 
 int run_calibrate_motion(const Argv& argv) {
   auto args = Args::parse(argv, {"help", "refine-intrinsics", "update-rig", "stated-noise"},
-                          {"rig", "out", "speed", "working-distance", "scan-sigma", "frame-sigma", "scan"});
+                          {"rig", "out", "report", "speed", "working-distance", "scan-sigma", "frame-sigma", "scan"});
   if (!args) return report_error("calibrate-motion", args.error());
   if (args->flag("help")) {
     std::cout << kHelp;
@@ -139,6 +142,7 @@ int run_calibrate_motion(const Argv& argv) {
   state.camera = rig->calibration->camera;
   state.camera.intrinsics.sensor_pixels = rig->line_sensor_pixels;
   state.frame_camera = rig->frame_camera;
+  std::vector<ReportMotion> reports;
   for (const ScanDirectory& sc : scans) {
     const ScanDirectory* scan = &sc;
     const std::string name = scans.size() > 1 || scan->recorded() ? scan->dir : dir;
@@ -181,6 +185,17 @@ int run_calibrate_motion(const Argv& argv) {
       if (Status s = write_file_atomically(*out, scan_plane_to_yaml(plane)); !s) return report_error("calibrate-motion", s.error());
       std::printf("wrote %s (the plane file: lscal rectify SCAN --rig RIG --plane %s)\n", out->c_str(), out->c_str());
     }
+    if (args->get("report")) {
+      ReportMotion rm;
+      rm.scan = scan->dir.empty() ? dir : scan->dir;
+      rm.joint = *joint;
+      rm.frames_only = frames_only;
+      rm.options = used;
+      rm.noise_estimated = estimates->noise_estimated;
+      rm.outputs = oo;
+      if (const auto out = args->get("out")) rm.plane_file = *out;
+      reports.push_back(std::move(rm));
+    }
     if (args->flag("update-rig")) {
       RigFile updated = *rig;
       RigMotion motion = rig_motion(*joint);
@@ -191,6 +206,11 @@ int run_calibrate_motion(const Argv& argv) {
       if (Status s = write_file_atomically(*rig_path, rig_to_yaml(updated)); !s) return report_error("calibrate-motion", s.error());
       std::printf("wrote the motion section of %s\n", rig_path->c_str());
     }
+  }
+  if (const auto report = args->get("report")) {
+    if (Status s = write_file_atomically(*report, render_motion_report_html(dir, reports)); !s)
+      return report_error("calibrate-motion", s.error());
+    std::printf("wrote %s\n", report->c_str());
   }
   return kExitOk;
 }

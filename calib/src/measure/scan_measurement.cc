@@ -155,13 +155,11 @@ std::vector<Eigen::Vector2d> refine_scan_corners(const cv::Mat& scan, const std:
   return out;
 }
 
-Expected<std::vector<Eigen::Vector2d>> detect_scan_chessboard(const cv::Mat& scan, const ChessboardTarget& board) {
-  auto px = detect_chessboard(scan, board);
-  if (!px) return px.error().with_context("scan");
-  std::vector<Eigen::Vector2d> uv;
-  uv.reserve(px->size());
-  for (const auto& p : *px) uv.emplace_back(p.y(), p.x());
-  // The smallest corner spacing (either axis) bounds the refiner's windows.
+namespace {
+
+// The smallest spacing of neighbouring grid corners along either image axis: it bounds the
+// refiner's windows.
+double grid_spacing(const std::vector<Eigen::Vector2d>& uv, const ChessboardTarget& board) {
   double spacing = 1e9;
   for (int r = 0; r < board.inner_rows; ++r)
     for (int c = 0; c < board.inner_cols; ++c) {
@@ -169,7 +167,30 @@ Expected<std::vector<Eigen::Vector2d>> detect_scan_chessboard(const cv::Mat& sca
       if (c + 1 < board.inner_cols) spacing = std::min(spacing, (uv[i + 1] - uv[i]).cwiseAbs().maxCoeff());
       if (r + 1 < board.inner_rows) spacing = std::min(spacing, (uv[i + static_cast<size_t>(board.inner_cols)] - uv[i]).cwiseAbs().maxCoeff());
     }
-  return label_from_origin(refine_scan_corners(scan, uv, spacing), board, 4);
+  return spacing;
+}
+
+}  // namespace
+
+Expected<std::vector<Eigen::Vector2d>> detect_scan_chessboard(const cv::Mat& scan, const ChessboardTarget& board) {
+  auto px = detect_chessboard(scan, board);
+  if (!px) return px.error().with_context("scan");
+  std::vector<Eigen::Vector2d> uv;
+  uv.reserve(px->size());
+  for (const auto& p : *px) uv.emplace_back(p.y(), p.x());
+  return label_from_origin(refine_scan_corners(scan, uv, grid_spacing(uv, board)), board, 4);
+}
+
+Expected<std::vector<Eigen::Vector2d>> detect_frame_chessboard_edges(const cv::Mat& image, const ChessboardTarget& board) {
+  auto px = detect_chessboard(image, board);
+  if (!px) return px.error();
+  std::vector<Eigen::Vector2d> yx;
+  yx.reserve(px->size());
+  for (const auto& p : *px) yx.emplace_back(p.y(), p.x());
+  std::vector<Eigen::Vector2d> out;
+  out.reserve(yx.size());
+  for (const auto& q : refine_scan_corners(image, yx, grid_spacing(yx, board))) out.emplace_back(q.y(), q.x());
+  return out;
 }
 
 }  // namespace lscal

@@ -25,7 +25,7 @@ Expected<MeasuredScan> measure_chessboard_scan(const cv::Mat& scan_image, const 
       return Error(ErrorCode::kInvalidArgument,
                    strprintf("%s: %d x %d pixels, but the rig's frame camera is %d x %d (is it the right rig file?)", name(k + 1).c_str(),
                              img.cols, img.rows, rig.frame_camera.width, rig.frame_camera.height));
-    auto found = detect_chessboard(img, board);
+    auto found = detect_frame_chessboard_edges(img, board);
     if (!found) {
       out.notes.push_back(name(k + 1) + ": skipped: " + found.error().message);
       continue;

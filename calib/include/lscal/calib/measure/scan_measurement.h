@@ -59,4 +59,13 @@ std::vector<Eigen::Vector2d> refine_scan_corners(const cv::Mat& scan, const std:
 // is not found (too few corners in the scan, the board leaves the view, or the scan is too blurred).
 Expected<std::vector<Eigen::Vector2d>> detect_scan_chessboard(const cv::Mat& scan, const ChessboardTarget& board);
 
+// Chessboard corners (x, y) of a frame image, as detect_chessboard (frame_calibration.h) finds and
+// orders them, refined by refine_scan_corners on the image at its own depth (no 8-bit copy): the
+// trigger frames' corners of a motion calibration. cornerSubPix's pixel-phase bias is the same in
+// every trigger frame when the board moves by whole squares between triggers, so it does not
+// average out of V (measured: the joint V_x at 2x its CRLB; docs/method.md, "Rendered scans").
+// Needs the board's edges within about 45 degrees of the image axes; a corner whose refinement
+// fails keeps cornerSubPix's position.
+Expected<std::vector<Eigen::Vector2d>> detect_frame_chessboard_edges(const cv::Mat& image, const ChessboardTarget& board);
+
 }  // namespace lscal

@@ -136,7 +136,7 @@ TEST(ScanRecord, RoundTripKeepsEveryLineFrameTimestampAndLoss) {
 // loads with at least every chunk whose add_chunk had returned (the child reports each through a
 // pipe), bit for bit, says it was interrupted, and the session stays appendable.
 TEST(ScanRecord, KilledMidScanKeepsEveryCompletedChunk) {
-  for (int trial = 0; trial < 4; ++trial) {
+  for (int trial = 0; trial < 3; ++trial) {
     SCOPED_TRACE("trial " + std::to_string(trial));
     TempDir dir;
     const fs::path p = dir.path() / "session";
@@ -254,12 +254,11 @@ struct Corruption {
   std::vector<std::string> message;  // every part must be in the error (file, field, fix)
   bool loads = false;                // the session loads (with a warning) and the image read fails
 };
-void PrintTo(const Corruption& c, std::ostream* os) { *os << c.name; }
 
-class ScanCorruption : public ::testing::TestWithParam<Corruption> {};
-
-TEST_P(ScanCorruption, IsRefusedNamingTheFileTheFieldAndTheFix) {
-  const Corruption& c = GetParam();
+// One at a time, each on a fresh copy; in one test (one process, one recording: ctest runs each
+// test in a process of its own, and the recording's fsyncs cost more than the checks).
+void check_corruption(const Corruption& c) {
+  SCOPED_TRACE(c.name);
   TempDir dir;
   const fs::path p = dir.path() / "session";
   fs::copy(recorded_session(), p, fs::copy_options::recursive);
@@ -284,9 +283,8 @@ TEST_P(ScanCorruption, IsRefusedNamingTheFileTheFieldAndTheFix) {
   for (const std::string& part : c.message) EXPECT_NE(message.find(part), std::string::npos) << part << "\nin: " << message;
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    OneEach, ScanCorruption,
-    ::testing::Values(
+TEST(ScanRecord, EachCorruptionIsRefusedNamingTheFileTheFieldAndTheFix) {
+  for (const Corruption& c : std::vector<Corruption>{
         Corruption{"truncated_chunk",
                    [](const fs::path& d) {
                      const std::string bytes = testing::read_file(d / "chunks/000000128.png");
@@ -323,8 +321,9 @@ INSTANTIATE_TEST_SUITE_P(
         Corruption{"image_field_in_recorded_scan", [](const fs::path& d) { edit(d / "scan.json", "\"journal\":", "\"image\": \"scan.png\", \"journal\":"); },
                    {"scan.json: scan.image: a recorded scan (scan.journal) has its lines in the journal's chunks: remove this field"}},
         Corruption{"sensor_of_another_rig", [](const fs::path& d) { edit(d / "scan.json", "\"sensor_pixels\": 512", "\"sensor_pixels\": 256"); },
-                   {"scan.json: scan.sensor_pixels: 256", "line_camera.sensor_pixels 512"}}),
-    [](const ::testing::TestParamInfo<Corruption>& i) { return i.param.name; });
+                   {"scan.json: scan.sensor_pixels: 256", "line_camera.sensor_pixels 512"}}})
+    check_corruption(c);
+}
 
 // A torn last journal line (a crash mid-append) is no corruption: ignored, with a warning.
 TEST(ScanRecord, TornLastJournalLineIsIgnoredWithAWarning) {

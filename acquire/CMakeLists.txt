@@ -5,6 +5,8 @@
 add_library(lscal_acquire
   src/button_input.cc
   src/calib_scene_renderer.cc
+  src/scan_scene_renderer.cc
+  src/scan_recorder.cc
   src/camera_device.cc
   src/capture_recorder.cc
   src/capture.cc

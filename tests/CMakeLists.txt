@@ -73,6 +73,7 @@ target_link_libraries(lscal_make_replay_sessions PRIVATE lscal_test_support yaml
 add_executable(lscal_acquire_tests
   acquire/calib_renderer_rig_test.cc
   acquire/capture_recorder_test.cc
+  acquire/scan_recorder_test.cc
   acquire/replay_session_test.cc
   acquire/config_test.cc
   acquire/device_state_test.cc

@@ -210,7 +210,8 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
     if (spec.backend == "simulated") {
       Status ok = need(context.renderer && context.scene_operator, spec, "a renderer and a simulated operator");
       if (!ok) return ok.error();
-      produce = [r = context.renderer, op = context.scene_operator](uint64_t, int lines) {
+      produce = [r = context.renderer, op = context.scene_operator](uint64_t seq, int lines) {
+        if (auto moving = r->moving_lines(seq, lines)) return std::move(*moving);
         return r->render_line(op->pose(), lines);
       };
     } else {
@@ -248,7 +249,10 @@ Expected<std::unique_ptr<FrameCameraDevice>> make_frame_camera(const BackendSpec
     if (spec.backend == "simulated") {
       Status ok = need(context.renderer && context.scene_operator, spec, "a renderer and a simulated operator");
       if (!ok) return ok.error();
-      produce = [r = context.renderer, op = context.scene_operator](uint64_t) { return r->render_frame(op->pose()); };
+      produce = [r = context.renderer, op = context.scene_operator](uint64_t seq) {
+        if (auto moving = r->moving_frame(seq)) return std::move(*moving);
+        return r->render_frame(op->pose());
+      };
     } else {
       Status ok = need(context.replay != nullptr, spec, "a replay source");
       if (!ok) return ok.error();

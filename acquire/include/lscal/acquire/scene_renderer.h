@@ -4,6 +4,8 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
+#include <optional>
 #include <mutex>
 #include <vector>
 
@@ -21,6 +23,13 @@ class SceneRenderer {
   // capture): CV_8UC1 or CV_16UC1, `lines` rows.
   virtual Expected<cv::Mat> render_line(const Rigid3d& frame_from_pattern, int lines) = 0;
   virtual Expected<cv::Mat> render_frame(const Rigid3d& frame_from_pattern) = 0;
+
+  // A moving target (a conveyor, scan_scene_renderer.h): the line camera's capture number
+  // `sequence` (1-based since start) of `lines` lines is scan lines [(sequence - 1) * lines,
+  // sequence * lines), and the frame camera's k-th triggered frame the target at the scene's k-th
+  // trigger line. A static scene has none (nullopt, the default): the cameras render the held pose.
+  virtual std::optional<Expected<cv::Mat>> moving_lines(uint64_t /*sequence*/, int /*lines*/) { return std::nullopt; }
+  virtual std::optional<Expected<cv::Mat>> moving_frame(uint64_t /*trigger_sequence*/) { return std::nullopt; }
 };
 
 // Thread-safe: cameras read the pose from their delivery threads while the test or the daemon's

@@ -1,0 +1,65 @@
+// Scan acquisition (issue 14): the line camera streams (free running at its line rate, or line-
+// triggered by an encoder on Line0..2) while the frame camera is triggered over GPIO every N lines,
+// each frame tagged with its line index; the stream goes to a recorded scan (ScanWriter,
+// lscal/calib/session/scan_writer.h) through a bounded ring of chunks written on a thread of its
+// own, so the stream never waits for the disk and memory stays flat however long the scan.
+//
+// Line numbering: line i of the scan is line i since the stream started, counted from the
+// buffers' sequence numbers (GigE frame id / the simulator's), so a lost buffer leaves a gap at
+// the right place. Every loss is recorded with its line range and cause: "missing packets" (a
+// buffer that failed), "frame-id gap" (buffers the camera sent and the host never saw), "ring
+// full" (the disk fell behind the stream: chunks dropped rather than memory grown).
+//
+// Frame tags: the trigger pulse for line L is sent when the stream has delivered line L, and the
+// frame is tagged L. On the simulated rig the frame shows the target at exactly line L; on a real
+// rig the pulse lags the exposure by the line camera's delivery latency (one buffer), which is why
+// buffers of few lines (lines_per_capture) keep the tag close.
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "lscal/acquire/frame_camera_device.h"
+#include "lscal/acquire/line_scan_camera_device.h"
+#include "lscal/acquire/trigger_output.h"
+#include "lscal/calib/core/expected.h"
+#include "lscal/calib/session/scan_writer.h"
+
+namespace lscal::acquire {
+
+struct ScanRecordOptions {
+  int lines = 2400;          // lines to record (rounded up to whole buffers)
+  int trigger_every = 200;   // a frame every N lines (0: no frames)
+  int first_trigger = 100;   // the first frame's line
+  int chunk_lines = 256;     // lines per chunk on disk
+  size_t ring_chunks = 8;    // chunks waiting for the disk (memory: ring_chunks x chunk bytes)
+  std::chrono::milliseconds buffer_timeout{3000};  // no line buffer for this long: the scan fails
+
+  Status check() const;  // errors name the option
+};
+
+struct ScanRecordResult {
+  int lines = 0;                  // lines covered (recorded + lost)
+  int recorded_lines = 0;         // lines in chunks
+  std::vector<ScanLoss> losses;   // each with its line range and cause
+  int frames = 0;                 // frames recorded
+  int frames_missing = 0;         // triggers whose frame did not come (or failed)
+  size_t peak_ring = 0;           // most chunks waiting for the disk at once
+  double seconds = 0;             // from the first to the last line buffer
+  std::string status;             // the end line's: "complete", or "failed: <why>"
+  std::vector<std::string> notes; // e.g. a frame that failed, the disk error that ended the scan
+  int lost_lines() const;
+};
+
+// Records one scan into `writer`. The cameras must be configured and not streaming: the line
+// camera free running or line-triggered (not kSoftware), the frame camera externally triggered
+// by `trigger` (opened). Both are started here and stopped before return. A failed disk write
+// (full disk) ends the scan cleanly: what was written stays and loads; the result says why.
+// Errors (nothing usable recorded): a device that refuses to start, no line buffer within
+// buffer_timeout.
+Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameCameraDevice& frame_camera,
+                                       TriggerOutput& trigger, ScanWriter& writer, const ScanRecordOptions& options);
+
+}  // namespace lscal::acquire

@@ -1,0 +1,255 @@
+#include "lscal/acquire/scan_recorder.h"
+
+#include <condition_variable>
+#include <deque>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+namespace lscal::acquire {
+
+namespace {
+
+// What the stream thread hands the disk thread, in line order.
+struct Event {
+  enum Kind { kChunk, kLost, kFrame } kind = kChunk;
+  int line = 0;        // first line (chunk, lost) or the trigger line (frame)
+  int count = 0;       // lost lines
+  std::string cause;   // lost
+  cv::Mat image;       // chunk, frame
+  int64_t first_ns = 0, last_ns = 0;
+};
+
+// The bounded ring between the threads: push refuses a chunk when ring_chunks are waiting.
+class Ring {
+ public:
+  explicit Ring(size_t chunks) : capacity_(chunks) {}
+  bool push(Event e) {
+    std::lock_guard lock(mutex_);
+    if (e.kind == Event::kChunk) {
+      if (chunks_ >= capacity_) return false;
+      ++chunks_;
+      peak_ = std::max(peak_, chunks_);
+    }
+    queue_.push_back(std::move(e));
+    wake_.notify_one();
+    return true;
+  }
+  std::optional<Event> pop() {
+    std::unique_lock lock(mutex_);
+    wake_.wait(lock, [&] { return !queue_.empty() || closed_; });
+    if (queue_.empty()) return std::nullopt;
+    Event e = std::move(queue_.front());
+    queue_.pop_front();
+    if (e.kind == Event::kChunk) --chunks_;
+    return e;
+  }
+  void close() {
+    std::lock_guard lock(mutex_);
+    closed_ = true;
+    wake_.notify_all();
+  }
+  size_t peak() const {
+    std::lock_guard lock(mutex_);
+    return peak_;
+  }
+
+ private:
+  const size_t capacity_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<Event> queue_;
+  size_t chunks_ = 0, peak_ = 0;
+  bool closed_ = false;
+};
+
+}  // namespace
+
+Status ScanRecordOptions::check() const {
+  if (lines < 2) return Error(ErrorCode::kInvalidArgument, "scan: lines must be at least 2");
+  if (trigger_every < 0) return Error(ErrorCode::kInvalidArgument, "scan: trigger_every must be >= 0 (0: no frames)");
+  if (first_trigger < 0) return Error(ErrorCode::kInvalidArgument, "scan: first_trigger must be >= 0");
+  if (chunk_lines < 1) return Error(ErrorCode::kInvalidArgument, "scan: chunk_lines must be at least 1");
+  if (ring_chunks < 1) return Error(ErrorCode::kInvalidArgument, "scan: ring_chunks must be at least 1");
+  return Status::ok();
+}
+
+int ScanRecordResult::lost_lines() const {
+  int n = 0;
+  for (const ScanLoss& l : losses) n += l.lines;
+  return n;
+}
+
+Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameCameraDevice& frame_camera, TriggerOutput& trigger,
+                                       ScanWriter& writer, const ScanRecordOptions& options) {
+  if (Status s = options.check(); !s) return s.error();
+  const auto& config = line_camera.config();
+  if (!config) return Error(ErrorCode::kInvalidArgument, line_camera.name() + ": configure the line camera before a scan");
+  if (config->trigger == TriggerSource::kSoftware)
+    return Error(ErrorCode::kInvalidArgument, line_camera.name() + ": a scan streams: trigger must be free running or a line input (Line0..2)");
+  const int per_buffer = config->lines_per_capture;
+
+  ScanRecordResult result;
+  Ring ring(options.ring_chunks);
+  std::optional<Error> disk_error;  // set by the disk thread; the stream stops at it
+  std::mutex disk_mutex;
+  std::thread disk([&] {
+    while (auto e = ring.pop()) {
+      {
+        std::lock_guard lock(disk_mutex);
+        if (disk_error) continue;  // drain: nothing more is written after a failure
+      }
+      Status s = e->kind == Event::kChunk ? writer.add_chunk(e->line, e->image, e->first_ns, e->last_ns)
+                 : e->kind == Event::kLost ? writer.add_lost(e->line, e->count, e->cause)
+                                           : writer.add_frame(e->line, e->image, e->first_ns);
+      if (!s) {
+        std::lock_guard lock(disk_mutex);
+        disk_error = s.error();
+      }
+    }
+  });
+
+  if (Status s = frame_camera.start(); !s) {
+    ring.close();
+    disk.join();
+    return s.error();
+  }
+  if (Status s = line_camera.start(); !s) {
+    (void)frame_camera.stop();
+    ring.close();
+    disk.join();
+    return s.error();
+  }
+
+  // The stream thread (this one): buffers -> chunks, gaps -> losses, trigger lines -> pulses.
+  cv::Mat chunk;
+  int chunk_first = 0, chunk_rows = 0;
+  int64_t chunk_first_ns = 0, chunk_last_ns = 0;
+  int next_line = 0;            // the next line expected from the stream
+  int pending_lost_first = -1;  // a loss not yet in the ring (it would have gone in line order)
+  int pending_lost = 0;
+  std::string pending_cause;
+  std::optional<uint64_t> first_sequence;
+  int next_trigger = options.trigger_every > 0 ? options.first_trigger : -1;
+  std::deque<int> triggered;  // lines whose frame is awaited, in pulse order
+  std::optional<Error> stream_error;
+  int64_t first_ns = 0, last_ns = 0;
+
+  auto lose = [&](int first, int count, const std::string& cause) {
+    if (count <= 0) return;
+    result.losses.push_back({first, count, cause});
+    // Consecutive losses of one cause merge into one record.
+    if (pending_lost > 0 && pending_lost_first + pending_lost == first && pending_cause == cause) {
+      pending_lost += count;
+      return;
+    }
+    if (pending_lost > 0) ring.push({Event::kLost, pending_lost_first, pending_lost, pending_cause, {}, 0, 0});
+    pending_lost_first = first, pending_lost = count, pending_cause = cause;
+  };
+  auto flush_chunk = [&] {
+    if (chunk_rows == 0) return;
+    if (pending_lost > 0) {
+      ring.push({Event::kLost, pending_lost_first, pending_lost, pending_cause, {}, 0, 0});
+      pending_lost = 0;
+    }
+    Event e{Event::kChunk, chunk_first, 0, {}, chunk.rowRange(0, chunk_rows).clone(), chunk_first_ns, chunk_last_ns};
+    if (ring.push(std::move(e))) {
+      result.recorded_lines += chunk_rows;
+    } else {
+      lose(chunk_first, chunk_rows, "ring full (the disk fell behind the stream)");
+    }
+    chunk_rows = 0;
+  };
+  auto take_frames = [&](std::chrono::milliseconds wait) {
+    while (!triggered.empty()) {
+      auto f = frame_camera.next_capture(wait);
+      if (!f) return;
+      const int line = triggered.front();
+      triggered.pop_front();
+      if (!f->ok()) {
+        ++result.frames_missing;
+        result.notes.push_back("the frame at line " + std::to_string(line) + " failed (" + to_string(f->status) + ")");
+        continue;
+      }
+      ring.push({Event::kFrame, line, 0, {}, f->image, f->host_timestamp_ns, 0});
+      ++result.frames;
+    }
+  };
+
+  const int want_lines = (options.lines + per_buffer - 1) / per_buffer * per_buffer;
+  while (next_line < want_lines) {
+    {
+      std::lock_guard lock(disk_mutex);
+      if (disk_error) break;
+    }
+    auto c = line_camera.next_capture(options.buffer_timeout);
+    if (!c) {
+      stream_error = c.error();
+      break;
+    }
+    if (!first_sequence) first_sequence = c->sequence;
+    const int line = static_cast<int>((c->sequence - *first_sequence) * static_cast<uint64_t>(per_buffer));
+    if (line < next_line) continue;  // a duplicate or reordered buffer: already counted
+    if (line > next_line) {
+      flush_chunk();
+      lose(next_line, line - next_line, "frame-id gap");
+      next_line = line;
+      chunk_first = next_line;
+    }
+    if (!c->ok()) {
+      flush_chunk();
+      lose(line, per_buffer, c->status == CaptureStatus::kMissingPackets ? "missing packets" : to_string(c->status));
+      next_line = line + per_buffer;
+      chunk_first = next_line;
+    } else {
+      if (chunk_rows == 0) {
+        if (chunk.empty()) chunk.create(options.chunk_lines + per_buffer, c->image.cols, c->image.type());
+        chunk_first = line;
+        chunk_first_ns = c->host_timestamp_ns;
+      }
+      c->image.copyTo(chunk.rowRange(chunk_rows, chunk_rows + c->image.rows));
+      chunk_rows += c->image.rows;
+      chunk_last_ns = c->host_timestamp_ns;
+      next_line = line + c->image.rows;
+      if (chunk_rows >= options.chunk_lines) flush_chunk();
+    }
+    if (!first_ns) first_ns = c->host_timestamp_ns;
+    last_ns = c->host_timestamp_ns;
+    // Frames: a pulse for every trigger line the stream has now passed.
+    while (next_trigger >= 0 && next_trigger < next_line && next_trigger < want_lines) {
+      if (auto p = trigger.pulse(); p) {
+        triggered.push_back(next_trigger);
+      } else {
+        ++result.frames_missing;
+        result.notes.push_back("trigger at line " + std::to_string(next_trigger) + ": " + p.error().message);
+      }
+      next_trigger += options.trigger_every;
+    }
+    take_frames(std::chrono::milliseconds(0));
+  }
+  (void)line_camera.stop();
+  flush_chunk();
+  take_frames(std::chrono::milliseconds(1000));  // the last frames are still on their way
+  result.frames_missing += static_cast<int>(triggered.size());
+  for (int l : triggered) result.notes.push_back("the frame at line " + std::to_string(l) + " did not come");
+  (void)frame_camera.stop();
+  if (pending_lost > 0) ring.push({Event::kLost, pending_lost_first, pending_lost, pending_cause, {}, 0, 0});
+  ring.close();
+  disk.join();
+  result.peak_ring = ring.peak();
+  result.seconds = (last_ns - first_ns) * 1e-9;
+  result.lines = writer.next_line();
+  if (disk_error) {
+    result.status = "failed: " + disk_error->message;
+    result.notes.push_back("the scan ended at line " + std::to_string(writer.next_line()) + ": " + disk_error->message);
+  } else if (stream_error) {
+    result.status = "failed: " + stream_error->message;
+  } else {
+    result.status = "complete";
+  }
+  if (Status s = writer.finish(result.status); !s) result.notes.push_back("the end line was not written: " + s.error().message);
+  if (stream_error && result.recorded_lines == 0) return *stream_error;
+  return result;
+}
+
+}  // namespace lscal::acquire

@@ -1,0 +1,42 @@
+#include "lscal/acquire/scan_scene_renderer.h"
+
+#include <algorithm>
+#include <memory>
+
+namespace lscal::acquire {
+
+Expected<std::shared_ptr<ScanSceneRenderer>> ScanSceneRenderer::create(const ScanScene& scene, const ScanRenderOptions& options) {
+  auto scan = render_scan(scene, options);
+  if (!scan) return scan.error().with_context("simulated conveyor");
+  return std::shared_ptr<ScanSceneRenderer>(new ScanSceneRenderer(scene, std::move(*scan)));
+}
+
+Expected<cv::Mat> ScanSceneRenderer::render_line(const Rigid3d&, int lines) {
+  auto m = moving_lines(1, lines);
+  return std::move(*m);
+}
+
+Expected<cv::Mat> ScanSceneRenderer::render_frame(const Rigid3d&) {
+  if (scan_.frames.empty()) return Error(ErrorCode::kUnavailable, "simulated conveyor: the scene has no trigger frames");
+  return scan_.frames.front().image.clone();
+}
+
+std::optional<Expected<cv::Mat>> ScanSceneRenderer::moving_lines(uint64_t sequence, int lines) {
+  if (sequence < 1 || lines < 1) return Expected<cv::Mat>(Error(ErrorCode::kInvalidArgument, "simulated conveyor: bad capture"));
+  cv::Mat out(lines, scan_.image.cols, scan_.image.type());
+  const int64_t first = static_cast<int64_t>(sequence - 1) * lines;
+  for (int r = 0; r < lines; ++r) {
+    const int row = static_cast<int>(std::min<int64_t>(first + r, scan_.image.rows - 1));
+    scan_.image.row(row).copyTo(out.row(r));
+  }
+  return Expected<cv::Mat>(std::move(out));
+}
+
+std::optional<Expected<cv::Mat>> ScanSceneRenderer::moving_frame(uint64_t trigger_sequence) {
+  if (trigger_sequence < 1 || trigger_sequence > scan_.frames.size())
+    return Expected<cv::Mat>(Error(ErrorCode::kNotFound, "simulated conveyor: no frame for trigger " + std::to_string(trigger_sequence) +
+                                                             " (the scene has " + std::to_string(scan_.frames.size()) + ")"));
+  return Expected<cv::Mat>(scan_.frames[trigger_sequence - 1].image.clone());
+}
+
+}  // namespace lscal::acquire

@@ -12,6 +12,9 @@
 #include "exit_codes.h"
 #include "session_detections.h"
 #include "lscal/calib/estimate/guidance.h"
+#include "lscal/calib/motion/motion_calibration.h"
+#include "lscal/calib/motion/motion_outputs.h"
+#include "lscal/calib/session/scan_measurement_io.h"
 #include "lscal/calib/session/pose_measurement.h"
 #include "lscal/calib/session/report.h"
 #include "lscal/calib/session/result_io.h"
@@ -212,6 +215,43 @@ int run_calibrate(const Argv& argv) {
   if (Status s = write_file_atomically(session->directory / "report.html", render_report_html(result, report_poses)); !s)
     return report_error("calibrate", s.error());
 
+  // The session's scans (docs/session-format.md, "Scans"): the motion of each through the new
+  // calibration, as lscal calibrate-motion SESSION computes it; a scan that fails is named, the
+  // static calibration stands.
+  std::vector<ReportMotion> motions;
+  std::vector<std::string> motion_lines;
+  for (const ScanDirectory& scan : session->scans) {
+    const std::string id = Session::scan_id(scan);
+    CalibrationState state = result.calibration.result.state;
+    state.camera.intrinsics.sensor_pixels = session->rig.line_sensor_pixels;
+    MotionOptions mo;
+    auto measured = measure_scan_directory(scan, state, mo);
+    auto estimates = measured ? calibrate_motion(state, measured->observations, mo, true) : Expected<MotionEstimates>(measured.error());
+    if (!estimates || !estimates->joint.success) {
+      motion_lines.push_back("warning: scan '" + id + "': no motion: " + (estimates ? estimates->joint.message : estimates.error().message));
+      continue;
+    }
+    ReportMotion rm;
+    rm.scan = scan.dir;
+    rm.joint = estimates->joint;
+    rm.frames_only = estimates->frames_only;
+    rm.options = estimates->options;
+    rm.noise_estimated = estimates->noise_estimated;
+    rm.outputs.clock = scan.clock;
+    if (scan.clock.kind == LineClock::Kind::kTime) rm.outputs.speed_m_per_s = rm.joint.geometry.velocity.norm() * scan.clock.line_rate_hz;
+    auto out = motion_outputs(rm.joint, rm.outputs);
+    if (!out) {
+      motion_lines.push_back("warning: scan '" + id + "': " + out.error().message);
+      continue;
+    }
+    motion_lines.push_back("scan '" + id + "' (" + std::to_string(scan.lines) + " lines, " + std::to_string(scan.triggers.size()) +
+                           " frames):\n" + motion_summary_text(rm.joint, *out, rm.outputs));
+    motions.push_back(std::move(rm));
+  }
+  if (!motions.empty())
+    if (Status s = write_file_atomically(session->directory / "motion.html", render_motion_report_html(result.session, motions)); !s)
+      return report_error("calibrate", s.error());
+
   std::optional<RigUpdate> rig_update;
   if (rig_out) {
     auto u = update_rig_file(*rig_out, rig_base, result);
@@ -231,6 +271,8 @@ int run_calibrate(const Argv& argv) {
       if (!q.passed) std::printf("quality check failed: %s: %s\n", q.name.c_str(), q.detail.c_str());
     if (result.guidance) std::printf("guidance: %s\n", result.guidance->summary.c_str());
     std::printf("wrote %s/{result.yaml,result.json,report.html}\n", session->directory.string().c_str());
+    for (const std::string& m : motion_lines) std::printf("%s\n", m.c_str());
+    if (!motions.empty()) std::printf("wrote %s/motion.html\n", session->directory.string().c_str());
   }
   // Said even with --quiet: a script must know whether its rig file changed.
   if (rig_update) std::printf("%s\n", rig_update->message.c_str());

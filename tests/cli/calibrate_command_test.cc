@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <random>
+#include <sstream>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -15,6 +16,7 @@
 #include "lscal/calib/session/pose_measurement.h"
 #include "lscal/calib/session/rig_file.h"
 #include "lscal/calib/session/session.h"
+#include "lscal/calib/simulate/render_scan.h"
 #include "support/session_support.h"
 
 #ifndef LSCAL_CLI_PATH
@@ -163,6 +165,59 @@ TEST(CalibrateCommand, UpdateRigOnlyWhenQualityPasses) {
   EXPECT_NE(wrong.out.find("the rig file of rig 'other-rig'"), std::string::npos) << wrong.out;
   EXPECT_EQ(testing::read_file(out), other);
   EXPECT_EQ(run_lscal("calibrate " + dir.string() + " --update-rig --rig-out " + out.string(), tmp.path()).exit_code, 2);
+}
+
+}  // namespace
+}  // namespace lscal
+
+namespace lscal {
+namespace {
+
+// A session that also holds a recorded scan (the paper rig's scan of a moving chessboard, 600
+// lines, 3 frames, rendered): lscal calibrate calibrates the poses, then the scan's motion through
+// the new calibration, prints V +- sigma, the along-track pixel and the square-pixel line rate,
+// and writes motion.html. V against the scene's: the printed sigma is conditional on the static
+// calibration (motion_calibration.h), whose own error (simulated detections of 8 poses) it does not
+// include; measured here 0.6 to 5 sigma. So: within 3 sigma plus 0.1 % of |V| (the static
+// calibration's share; measured 0.009 % along V_x, 0.07 % of |V| along V_z).
+TEST(CalibrateCommand, IncludesTheMotionOfTheSessionsScans) {
+  testing::TempDir tmp;
+  const fs::path dir = write_cached_session(tmp.path() / "session", -1);
+  const ScanScene scene = paper_scan_scene(ScanTargetKind::kChessboard, 600, 4e-4, 3);
+  auto rendered = render_scan(scene);
+  ASSERT_TRUE(rendered.has_value()) << rendered.error().message;
+  {
+    auto w = SessionWriter::resume(dir);
+    ASSERT_TRUE(w.has_value()) << w.error().message;
+    ScanDirectory d;
+    d.sensor_pixels = rendered->image.cols;
+    d.significant_bits = rendered->image.depth() == CV_16U ? 16 : 8;
+    d.clock = scene.clock;
+    d.board = scene.board;
+    auto scan = w->begin_scan("s001", d);
+    ASSERT_TRUE(scan.has_value()) << scan.error().message;
+    for (const auto& f : rendered->frames) ASSERT_TRUE(scan->add_frame(f.line, f.image));
+    for (int first = 0; first < rendered->image.rows; first += 256)
+      ASSERT_TRUE(scan->add_chunk(first, rendered->image.rowRange(first, std::min(rendered->image.rows, first + 256))));
+    ASSERT_TRUE(scan->finish("complete"));
+  }
+  const LscalRun r = run_lscal("calibrate " + dir.string() + " --estimator mle", tmp.path());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto at = r.out.find("scan 's001' (600 lines, 3 frames):\nmotion (joint): V = (");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  for (const char* s : {"along-track pixel size on the target", "line rate", "motion.html"})
+    EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
+  EXPECT_TRUE(fs::exists(dir / "motion.html"));
+  // "V = (x +- sx mm/line, y +- sy mm/line, z +- sz mm/line)"
+  std::istringstream in(r.out.substr(r.out.find("V = (", at) + 5));
+  for (int i = 0; i < 3; ++i) {
+    double v = 0, sigma = 0;
+    std::string pm, unit;
+    in >> v >> pm >> sigma >> unit;
+    ASSERT_EQ(pm, "+-") << r.out;
+    EXPECT_LT(std::abs(v - scene.geometry.velocity[i] * 1e3), 3 * sigma + 1e-3 * scene.geometry.velocity.norm() * 1e3) << "V[" << i << "] " << v << " +- " << sigma << " truth "
+                                                                          << scene.geometry.velocity[i] * 1e3;
+  }
 }
 
 }  // namespace

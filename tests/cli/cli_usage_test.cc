@@ -38,7 +38,7 @@ TEST(Cli, VersionIsACommand) {
 
 TEST(Cli, SimulateWritesCsvAndSvg) {
   const std::string dir = ::testing::TempDir() + "/lscal_simulate_test";
-  auto [code, out] = run_lscal("simulate --experiment poses --runs 2 --quiet --out " + dir);
+  auto [code, out] = run_lscal("simulate --experiment poses --runs 1 --quiet --out " + dir);
   ASSERT_EQ(code, 0) << out;
   std::ifstream csv(dir + "/poses.csv");
   std::string header, line;

@@ -43,6 +43,8 @@ options:
   --seed N             base seed (default 1); the same seed gives the same numbers
   --rendered           verification: render and measure the images
   --alpha P            verification: the level of verify and diff (default 0.01)
+  --issue-set          verification: only the rigs of issue 15's table (clean, f +0.05 %,
+                       v0 +1 px, line_from_frame rotated 0.01 and 0.1 deg), no diff (faster)
   --quiet              no progress on stderr
 )";
 
@@ -95,10 +97,11 @@ int run_verification_experiment(const Args& args, int runs, uint64_t seed, const
   auto alpha = args.number("alpha", options.alpha);
   if (!alpha) return report_error("simulate", alpha.error());
   options.alpha = *alpha;
+  options.diff = !args.flag("issue-set");
   TrialProgressFn progress;
   if (!args.flag("quiet"))
     progress = [](int done, int total) { std::cerr << "\rverification: trial " << done << "/" << total << "   " << std::flush; };
-  auto rows = run_verification_trials(paper_rig(), standard_perturbations(), runs, seed, options, progress);
+  auto rows = run_verification_trials(paper_rig(), args.flag("issue-set") ? issue_perturbations() : standard_perturbations(), runs, seed, options, progress);
   if (!args.flag("quiet")) std::cerr << "\n";
   if (!rows) return report_error("simulate", rows.error());
   const std::string name = options.rendered ? "verification-rendered" : "verification";
@@ -169,7 +172,7 @@ int run_motion(const Args& args, int runs, uint64_t seed, const std::filesystem:
 }  // namespace
 
 int run_simulate(const Argv& argv) {
-  auto args = Args::parse(argv, {"help", "quiet", "rendered"}, {"out", "experiment", "runs", "seed", "alpha"});
+  auto args = Args::parse(argv, {"help", "quiet", "rendered", "issue-set"}, {"out", "experiment", "runs", "seed", "alpha"});
   if (!args) return report_error("simulate", args.error());
   if (args->flag("help")) {
     std::cout << kHelp;

@@ -41,6 +41,28 @@ namespace {
 double normal_upper_quantile(double p) { return std::sqrt(chi_square_quantile_upper(2.0 * p, 1)); }
 constexpr double kZ80 = 0.8416212335729143;  // power 80 %
 
+// The test of `statistic` with `dof` at level p: chi-square, or F(dof, nu) of statistic / dof
+// when the noise is estimated with nu degrees of freedom.
+void decide(VerificationTest* t, double p, double nu) {
+  t->denominator_dof = nu > 0 ? nu : 0.0;
+  if (!(nu > 0)) {
+    t->p_value = chi_square_survival(t->statistic, t->dof);
+    t->threshold = chi_square_quantile_upper(p, t->dof);
+  } else {
+    const double d1 = t->dof;
+    t->p_value = f_distribution_survival(t->statistic / d1, d1, nu);
+    // The F quantile by bisection on the survival function (decreasing in x).
+    double lo = 0.0, hi = 1.0;
+    while (f_distribution_survival(hi, d1, nu) > p && hi < 1e12) hi *= 2;
+    for (int i = 0; i < 200 && hi - lo > 1e-12 * hi; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (f_distribution_survival(mid, d1, nu) > p ? lo : hi) = mid;
+    }
+    t->threshold = d1 * hi;
+  }
+  t->rejected = t->p_value < p;
+}
+
 // The new poses linearised at `camera`: their poses fitted with the stored parameters held, the
 // residuals z and Jacobian A projected onto the space the poses leave.
 struct Linearised {
@@ -121,6 +143,8 @@ Expected<VerificationResult> verify_calibration(const CalibrationInput& poses, c
   if (Status s = ref.camera.intrinsics.check(); !s) return s.error().with_context("the stored calibration");
   if (!(ref.edge_variance_factor > 0) || !(ref.marker_variance_factor > 0))
     return Error(ErrorCode::kInvalidArgument, "the stored calibration's noise variance factors must be positive");
+  if (!(ref.edge_redundancy >= 0) || !(ref.marker_redundancy >= 0))
+    return Error(ErrorCode::kInvalidArgument, "the stored calibration's noise redundancies must be zero (exact factors) or positive");
   VerificationResult out;
   out.alpha = options.alpha;
 
@@ -150,6 +174,23 @@ Expected<VerificationResult> verify_calibration(const CalibrationInput& poses, c
   if (input.views.empty())
     return Error(ErrorCode::kDegenerate, "no usable pose to verify with" +
                                              (out.skipped.empty() ? std::string() : ": " + out.skipped[0].id + ": " + out.skipped[0].reason));
+
+  // The degrees of freedom of the stored noise, as the new poses weigh it (Satterthwaite: each
+  // group's factor has variance 2 / nu_g relative; the groups enter with their residual counts).
+  // A group whose factor is exact adds nothing; 0 when every used factor is exact.
+  // The drift test's information comes from the line-scan edges (the stored parameters enter
+  // their residuals; the markers mostly fix the new pattern poses), while the stored covariance
+  // carries both groups' noise: it takes the smallest estimated redundancy (conservative).
+  double nu = 0.0, nu_drift = 0.0;
+  for (double r : {ref.edge_redundancy, ref.marker_redundancy})
+    if (r > 0) nu_drift = nu_drift > 0 ? std::min(nu_drift, r) : r;
+  {
+    double ne = 0, nm = 0;
+    for (const ViewObservations& v : input.views) ne += static_cast<double>(v.edges.size()), nm += 2.0 * static_cast<double>(v.markers.size());
+    const double ve = ref.edge_redundancy > 0 ? ne * ne / ref.edge_redundancy : 0.0;
+    const double vm = ref.marker_redundancy > 0 ? nm * nm / ref.marker_redundancy : 0.0;
+    if (ve + vm > 0) nu = (ne + nm) * (ne + nm) / (ve + vm);
+  }
 
   // The problem's parameters in the reference's order.
   // Without a covariance (an old rig file) the residuals are still computed, for the user.
@@ -250,9 +291,7 @@ Expected<VerificationResult> verify_calibration(const CalibrationInput& poses, c
   rt.made = true;
   rt.statistic = at.z.squaredNorm() + u.squaredNorm();
   rt.dof = static_cast<int>(m);
-  rt.p_value = chi_square_survival(rt.statistic, rt.dof);
-  rt.threshold = chi_square_quantile_upper(half, rt.dof);
-  rt.rejected = rt.statistic > rt.threshold;
+  decide(&rt, half, nu);
 
   // 2. The drift test on the observable subspace: eigenvectors V of the new poses' information in
   // u (lambda_k: the share they add to the stored information along direction k). The combined
@@ -270,9 +309,7 @@ Expected<VerificationResult> verify_calibration(const CalibrationInput& poses, c
   }
   if (dt.dof > 0) {
     dt.made = true;
-    dt.p_value = chi_square_survival(dt.statistic, dt.dof);
-    dt.threshold = chi_square_quantile_upper(half, dt.dof);
-    dt.rejected = dt.statistic > dt.threshold;
+    decide(&dt, half, nu_drift);
   }
   const Eigen::VectorXd theta = P.values + L * u;
   for (Eigen::Index i = 0; i < p; ++i) out.parameters[static_cast<size_t>(i)].reestimated = theta[i];
@@ -307,6 +344,8 @@ Expected<VerificationResult> verify_calibration(const CalibrationInput& poses, c
   std::string tests = strprintf("residual test chi2 = %.1f / %d dof (p = %.3g)", rt.statistic, rt.dof, rt.p_value);
   tests += dt.made ? strprintf(", drift test chi2 = %.1f / %d dof (p = %.3g)", dt.statistic, dt.dof, dt.p_value)
                    : std::string(", no drift test (the poses observe no direction well enough)");
+  if (nu > 0)
+    tests += strprintf(" (F-tests: the stored noise is estimated, with %.0f and %.0f degrees of freedom)", nu, nu_drift);
   tests += strprintf("; each at %.3g %%, together %.3g %%", 100 * half, 100 * options.alpha);
   std::string scope = "tested: ";
   for (size_t i = 0; i < out.testable.size(); ++i) scope += (i ? ", " : "") + out.testable[i];

@@ -283,8 +283,13 @@ RigCalibration rig_calibration_of(const SessionResult& result) {
   cal.session = result.session;
   cal.calibrated_utc = result.created_utc;
   // The full covariance of every calibrated parameter, for verification and differences, with
-  // the noise it was computed with (the stated noise: factors 1).
+  // the noise it was computed with: the estimated factors per group and the redundancy each was
+  // estimated with (verify's F-tests), or the stated noise (factors 1, exact) when it was trusted.
   if (r.parameters.valid) cal.covariance = r.parameters;
+  for (const NoiseGroup& g : r.noise) {
+    if (g.name == "edges") cal.edge_variance_factor = g.variance_factor, cal.edge_redundancy = g.estimated ? g.redundancy : 0.0;
+    if (g.name == "markers") cal.marker_variance_factor = g.variance_factor, cal.marker_redundancy = g.estimated ? g.redundancy : 0.0;
+  }
   return cal;
 }
 

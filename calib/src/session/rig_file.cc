@@ -63,6 +63,9 @@ Status RigFile::check() const {
     }
     if (!(calibration->edge_variance_factor > 0) || !(calibration->marker_variance_factor > 0))
       return Error(ErrorCode::kInvalidArgument, "calibration.noise_variance_factors: must be positive");
+    if (!(calibration->edge_redundancy >= 0) || !(calibration->marker_redundancy >= 0))
+      return Error(ErrorCode::kInvalidArgument,
+                   "calibration.noise_redundancy: must be zero (exact factor) or a positive number of degrees of freedom");
   }
   if (accuracy)
     if (Status s = accuracy->check(); !s) return s;
@@ -222,6 +225,14 @@ Expected<RigFile> parse_rig_document(const std::string& text, const std::string&
         } else {
           rc.edge_variance_factor = r.optional_double(nf, "calibration.noise_variance_factors.edges", "edges").value_or(1.0);
           rc.marker_variance_factor = r.optional_double(nf, "calibration.noise_variance_factors.markers", "markers").value_or(1.0);
+        }
+      }
+      if (const YAML::Node nr = cal["noise_redundancy"]) {
+        if (!nr.IsMap()) {
+          r.fail("calibration.noise_redundancy", "must be a mapping {edges, markers} of degrees of freedom (0: exact factor)");
+        } else {
+          rc.edge_redundancy = r.optional_double(nr, "calibration.noise_redundancy.edges", "edges").value_or(0.0);
+          rc.marker_redundancy = r.optional_double(nr, "calibration.noise_redundancy.markers", "markers").value_or(0.0);
         }
       }
       rig.calibration = rc;
@@ -411,6 +422,9 @@ std::string rig_to_yaml(const RigFile& rig) {
     e << YAML::Key << "noise_variance_factors" << YAML::Comment("estimated / stated noise variance of the calibration's detections")
       << YAML::Value << YAML::BeginMap << YAML::Key << "edges" << YAML::Value << rc.edge_variance_factor << YAML::Key
       << "markers" << YAML::Value << rc.marker_variance_factor << YAML::EndMap;
+    e << YAML::Key << "noise_redundancy" << YAML::Comment("degrees of freedom of each factor (0: exact); verify's F-tests use them")
+      << YAML::Value << YAML::BeginMap << YAML::Key << "edges" << YAML::Value << rc.edge_redundancy << YAML::Key << "markers"
+      << YAML::Value << rc.marker_redundancy << YAML::EndMap;
     e << YAML::EndMap;
   }
   if (rig.accuracy) {

@@ -13,7 +13,8 @@ json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr
 
 json test_to_json(const VerificationTest& t) {
   return {{"name", t.name},   {"made", t.made},           {"statistic", t.statistic}, {"dof", t.dof},
-          {"p_value", t.p_value}, {"threshold", t.threshold}, {"rejected", t.rejected}};
+          {"p_value", t.p_value}, {"threshold", t.threshold}, {"rejected", t.rejected},
+          {"denominator_dof", t.denominator_dof}};
 }
 
 }  // namespace
@@ -29,6 +30,8 @@ Expected<ReferenceCalibration> reference_calibration(const RigFile& rig, const s
   ref.parameters = c.covariance;
   ref.edge_variance_factor = c.edge_variance_factor;
   ref.marker_variance_factor = c.marker_variance_factor;
+  ref.edge_redundancy = c.edge_redundancy;
+  ref.marker_redundancy = c.marker_redundancy;
   if (!c.covariance.valid)
     ref.missing_covariance_reason = source + " has no calibration.covariance (written before lscal stored it); recalibrate "
                                              "to store it";

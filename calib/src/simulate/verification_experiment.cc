@@ -77,6 +77,12 @@ std::vector<RigPerturbation> standard_perturbations() {
           {"rotation", 0.1, 1}, {"rotation", 0.1, 0}, {"rotation", 0.1, 2}};
 }
 
+std::vector<RigPerturbation> issue_perturbations() {
+  std::vector<RigPerturbation> all = standard_perturbations();
+  all.resize(5);
+  return all;
+}
+
 Expected<ReferenceCalibration> verification_reference(const SimulatedRig& rig, uint64_t seed, const VerificationTrialOptions& options) {
   const CalibrationInput input = observations(rig, kReferencePoses, seed, options, "M");
   if (input.views.size() < 3) return Error(ErrorCode::kDegenerate, "too few reference poses were measured");
@@ -89,6 +95,12 @@ Expected<ReferenceCalibration> verification_reference(const SimulatedRig& rig, u
   ref.camera = r->state.camera;
   ref.frame_camera = r->state.frame_camera;
   ref.parameters = r->parameters;
+  // As the rig file stores it (result_io.cc rig_calibration_of): the estimated noise and its
+  // redundancy.
+  for (const NoiseGroup& g : r->noise) {
+    if (g.name == "edges") ref.edge_variance_factor = g.variance_factor, ref.edge_redundancy = g.estimated ? g.redundancy : 0.0;
+    if (g.name == "markers") ref.marker_variance_factor = g.variance_factor, ref.marker_redundancy = g.estimated ? g.redundancy : 0.0;
+  }
   return ref;
 }
 
@@ -106,10 +118,10 @@ Expected<std::vector<VerificationTrialRow>> run_verification_trials(const Simula
   if (Status s = vo.check(); !s) return s.error();
   DiffOptions dopt;
   dopt.alpha = options.alpha;
-  std::vector<VerificationTrialRow> rows(perturbations.size() + 1);
+  std::vector<VerificationTrialRow> rows(perturbations.size() + (options.diff ? 1 : 0));
   std::vector<std::map<std::string, int>> named(perturbations.size());
   for (size_t i = 0; i < perturbations.size(); ++i) rows[i].perturbation = perturbations[i].label();
-  rows.back().perturbation = "diff of two calibrations";
+  if (options.diff) rows.back().perturbation = "diff of two calibrations";
   std::vector<SimulatedRig> rigs;
   for (const auto& p : perturbations) rigs.push_back(perturbed_rig(rig, p));
   for (int t = 0; t < trials; ++t) {
@@ -134,6 +146,10 @@ Expected<std::vector<VerificationTrialRow>> run_verification_trials(const Simula
       if (v->verdict == Verdict::kRecalibrate && !truth.empty() && v->moved &&
           (*v->moved == truth || std::find(v->also_consistent.begin(), v->also_consistent.end(), truth) != v->also_consistent.end()))
         ++row.named_true;
+    }
+    if (!options.diff) {
+      if (progress) progress(t + 1, trials);
+      continue;
     }
     VerificationTrialRow& d = rows.back();
     ++d.trials;

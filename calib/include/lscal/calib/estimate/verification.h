@@ -16,6 +16,13 @@
 //    re-estimate a_k of theta - theta_s (Gauss-Newton on the new poses alone, poses refitted) has
 //    variance 1/lambda_k from the new data and 1 from the stored calibration, so
 //    M = sum_k a_k^2 / (1 + 1/lambda_k) ~ chi2(K).
+// The stored noise variance factors are estimates (the stored calibration's residuals, with its
+// redundancy nu per group): the true noise is the stored one times an unknown c with
+// nu / c ~ chi2(nu), which scales both statistics. So when the redundancy is stored, T / m and
+// M / K are referred to F(m, nu) and F(K, nu') instead of chi2 / dof (nu: the groups'
+// redundancies combined by Satterthwaite, weighted by the new poses' residual counts; nu': the
+// smallest group redundancy, as the drift is seen through the edges alone). A rig file without
+// it (factors exact, e.g. the stated noise trusted) keeps the chi-square tests.
 // The verdict is "recalibrate" when either test rejects at alpha / 2 (Bonferroni: at most alpha
 // together). A detected drift is attributed to the single parameter whose shift explains the most
 // of the residuals (generalised least squares with C), reported with its combined sigma.
@@ -54,6 +61,10 @@ struct ReferenceCalibration {
   // the new poses' stated noise.
   double edge_variance_factor = 1.0;
   double marker_variance_factor = 1.0;
+  // The redundancy (degrees of freedom) each factor was estimated with; 0: the factor is exact
+  // (the stated noise, trusted).
+  double edge_redundancy = 0.0;
+  double marker_redundancy = 0.0;
   std::string missing_covariance_reason;  // why parameters.valid is false, for the user
 };
 
@@ -61,6 +72,9 @@ struct VerificationTest {
   std::string name;        // "residuals" or "drift"
   double statistic = 0.0;  // chi-square
   int dof = 0;
+  // > 0: F-test, statistic / dof against F(dof, denominator_dof) (the stored noise is estimated);
+  // 0: chi-square test.
+  double denominator_dof = 0.0;
   double p_value = 1.0;
   double threshold = 0.0;  // statistic above this rejects (level alpha / 2)
   bool rejected = false;

@@ -24,6 +24,7 @@
 //     f_stddev_px, v0_stddev_px, session, calibrated_utc,
 //     covariance: {parameters: [f, v0, .., t3], units: [px, px, .., m], matrix: !!opencv-matrix},
 //     noise_variance_factors: {edges, markers}
+//     noise_redundancy: {edges, markers}     # degrees of freedom of each factor; 0 or absent: exact
 //   accuracy: {position_mm: 0.1, working_distance_m: 1.0}   # optional: what the user needs
 //   motion:                                  # optional: the result of a motion calibration (issue 13)
 //     estimator: joint                       # joint | frames-only | closed-form
@@ -68,6 +69,10 @@ struct RigCalibration {
   // verification applies to new poses of the same rig.
   double edge_variance_factor = 1.0;
   double marker_variance_factor = 1.0;
+  // The redundancy each factor was estimated with (its degrees of freedom); verification refers
+  // its tests to F distributions with it. 0: the factor is exact (stated noise, trusted).
+  double edge_redundancy = 0.0;
+  double marker_redundancy = 0.0;
 };
 
 // A motion calibration (motion/motion_calibration.h) as the rig file keeps it.

@@ -34,6 +34,7 @@ struct VerificationTrialOptions {
   bool rendered = false;  // render and measure the images instead of simulating the detections
   NoiseModel noise{0.1, 0.05, 1e-4};  // simulated detections (marker, edge sigma in px)
   double alpha = 0.01;
+  bool diff = true;  // also compare two independent calibrations (a second reference per trial)
 };
 
 // The stored calibration: the rig calibrated (MLE, its own distortion model) from M1..M8.
@@ -62,6 +63,8 @@ using TrialProgressFn = std::function<void(int done, int total)>;
 // The perturbations of issue 15: none, f +0.05 %, v0 +1 px, rotation 0.01 deg and 0.1 deg about the
 // line camera's Y axis, plus 0.1 deg about X and Z.
 std::vector<RigPerturbation> standard_perturbations();
+// The ones the issue's table asks for: none, f +0.05 %, v0 +1 px, 0.01 deg and 0.1 deg about Y.
+std::vector<RigPerturbation> issue_perturbations();
 
 Expected<std::vector<VerificationTrialRow>> run_verification_trials(const SimulatedRig& rig,
                                                                     const std::vector<RigPerturbation>& perturbations, int trials,

@@ -8,6 +8,7 @@
 
 #include "lscal/calib/estimate/calibrate.h"
 #include "lscal/calib/estimate/calibration_diff.h"
+#include "lscal/calib/estimate/model_selection.h"
 #include "lscal/calib/estimate/rig_parameters.h"
 #include "lscal/calib/estimate/verification.h"
 #include "lscal/calib/simulate/verification_experiment.h"
@@ -55,6 +56,46 @@ TEST(Verification, CleanRigPassesAndTestsAreWellFormed) {
   }
   // At the 1 % level 8 clean trials give no alarm with probability 92 %; seeded, so fixed.
   EXPECT_LE(alarms, 1);
+}
+
+// The stored noise is an estimate (the reference's residuals, with its redundancy): both tests are
+// then F-tests, whose p-values are F(dof, nu)'s and which are more lenient than the chi-square
+// tests of the same factors taken as exact, by as much as the redundancy is small.
+TEST(Verification, EstimatedStoredNoiseMakesFTests) {
+  const SimulatedRig rig = rig_without_distortion();
+  const ReferenceCalibration ref = stored(rig, 103);
+  ASSERT_GT(ref.edge_redundancy, 0);  // the reference estimated its noise (calibrate's default)
+  ASSERT_GT(ref.marker_redundancy, 0);
+  ReferenceCalibration exact = ref;
+  exact.edge_redundancy = exact.marker_redundancy = 0;
+  const CalibrationInput poses = verification_poses(rig, 503);
+  auto f = verify_calibration(poses, ref);
+  auto c = verify_calibration(poses, exact);
+  ASSERT_TRUE(f && c);
+  for (const auto* pair : {&f->residual_test, &f->drift_test}) ASSERT_TRUE(pair->made);
+  const VerificationTest& fr = f->residual_test;
+  const VerificationTest& cr = c->residual_test;
+  EXPECT_EQ(cr.denominator_dof, 0.0);
+  EXPECT_GT(fr.denominator_dof, std::min(ref.edge_redundancy, ref.marker_redundancy));
+  EXPECT_LT(fr.denominator_dof, ref.edge_redundancy + ref.marker_redundancy + 1e-9);
+  EXPECT_DOUBLE_EQ(fr.statistic, cr.statistic);  // same whitening, different reference distribution
+  EXPECT_NEAR(fr.p_value, f_distribution_survival(fr.statistic / fr.dof, fr.dof, fr.denominator_dof), 1e-12);
+  EXPECT_NEAR(f_distribution_survival(fr.threshold / fr.dof, fr.dof, fr.denominator_dof), 0.005, 1e-6);
+  EXPECT_GT(fr.threshold, cr.threshold);
+  EXPECT_GT(f->drift_test.threshold, c->drift_test.threshold);
+  EXPECT_EQ(f->drift_test.denominator_dof, std::min(ref.edge_redundancy, ref.marker_redundancy));
+  EXPECT_NE(f->summary.find("F-tests"), std::string::npos) << f->summary;
+  // A moved principal point is still found by the F-tests.
+  SimulatedRig moved = rig;
+  moved.line_camera.intrinsics.v0 += 1.0;
+  auto m = verify_calibration(verification_poses(moved, 503), ref);
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->verdict, Verdict::kRecalibrate) << m->summary;
+  ReferenceCalibration bad = ref;
+  bad.edge_redundancy = -1;
+  auto e = verify_calibration(poses, bad);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().message.find("redundanc"), std::string::npos) << e.error().message;
 }
 
 TEST(Verification, DetectsAndNamesAMovedPrincipalPoint) {

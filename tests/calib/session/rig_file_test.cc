@@ -121,6 +121,8 @@ RigFile rig_with_covariance() {
   c.covariance.valid = true;
   c.edge_variance_factor = 1.7;
   c.marker_variance_factor = 0.8;
+  c.edge_redundancy = 31.5;
+  c.marker_redundancy = 54.25;
   rig.accuracy = AccuracyTarget{0.05, 0.8};
   return rig;
 }
@@ -144,6 +146,8 @@ TEST(RigFile, CarriesTheFullCovarianceWithNamesAndUnits) {
   EXPECT_NEAR(a.value("t2"), -0.1, 1e-12);
   EXPECT_DOUBLE_EQ(back->calibration->edge_variance_factor, 1.7);
   EXPECT_DOUBLE_EQ(back->calibration->marker_variance_factor, 0.8);
+  EXPECT_DOUBLE_EQ(back->calibration->edge_redundancy, 31.5);
+  EXPECT_DOUBLE_EQ(back->calibration->marker_redundancy, 54.25);
   ASSERT_TRUE(back->accuracy);
   EXPECT_DOUBLE_EQ(back->accuracy->position_mm, 0.05);
   EXPECT_DOUBLE_EQ(back->accuracy->working_distance_m, 0.8);
@@ -178,12 +182,17 @@ TEST(RigFile, AnOldRigFileWithoutCovarianceStillReads) {
   const size_t at = old.find("  noise_variance_factors:");
   ASSERT_NE(at, std::string::npos);
   old.erase(at, old.find('\n', old.find("markers:", at)) + 1 - at);
+  const size_t nr = old.find("  noise_redundancy:");
+  ASSERT_NE(nr, std::string::npos);
+  old.erase(nr, old.find('\n', old.find("markers:", nr)) + 1 - nr);
+  ASSERT_EQ(old.find("redundancy"), std::string::npos) << old;
   ASSERT_EQ(old.find("covariance"), std::string::npos) << old;
   auto back = parse_rig_yaml(old, "old-rig.yaml");
   ASSERT_TRUE(back) << back.error().message << "\n" << old;
   ASSERT_TRUE(back->calibration);
   EXPECT_FALSE(back->calibration->covariance.valid);
   EXPECT_DOUBLE_EQ(back->calibration->edge_variance_factor, 1.0);
+  EXPECT_DOUBLE_EQ(back->calibration->edge_redundancy, 0.0);  // exact: verify keeps its chi-square tests
   EXPECT_DOUBLE_EQ(back->calibration->camera.intrinsics.f, 5012.25);
 }
 
@@ -195,6 +204,7 @@ TEST(RigFile, CovarianceErrorsNameTheKey) {
   expect_error(replaced(good, "\"k1\", \"r1\"", "\"k2\", \"r1\""), {"calibration.covariance", "k2", "k1"});
   expect_error(replaced(good, "dt: d", "dt: f"), {"calibration.covariance.matrix.dt", "double"});
   expect_error(replaced(good, "edges: 1.7", "edges: -1"), {"calibration.noise_variance_factors", "positive"});
+  expect_error(replaced(good, "edges: 31.5", "edges: -2"), {"my-rig.yaml", "calibration.noise_redundancy", "degrees of freedom"});
   // Not a covariance: a negative variance.
   expect_error(replaced(good, "data: [", "data: [-"), {"calibration.covariance.matrix", "variance of f", "positive"});
 }

@@ -50,5 +50,6 @@ add_executable(lscal_motion_bench motion_bench.cc)
 target_include_directories(lscal_motion_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(lscal_motion_bench PRIVATE lscal::calib opencv_core benchmark::benchmark lscal::compile_options)
 
-add_executable(lscal_verification_diag verification_diag.cc)
-target_link_libraries(lscal_verification_diag PRIVATE lscal::calib lscal::compile_options)
+# verify's clean-rig alarms by treatment of the stored noise (docs/method.md, "Verification").
+add_executable(lscal_verification_bench verification_bench.cc)
+target_link_libraries(lscal_verification_bench PRIVATE lscal::calib lscal::compile_options)

@@ -1,5 +1,6 @@
 // lscal simulate: the paper's simulation experiments, one CSV row per setting and estimator and an
 // SVG figure per experiment.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -45,6 +46,8 @@ options:
   --alpha P            verification: the level of verify and diff (default 0.01)
   --issue-set          verification: only the rigs of issue 15's table (clean, f +0.05 %,
                        v0 +1 px, line_from_frame rotated 0.01 and 0.1 deg), no diff (faster)
+  --perturbed-runs N   verification: verify the perturbed rigs in the first N runs only (the
+                       clean rig in all --runs; default: all)
   --quiet              no progress on stderr
 )";
 
@@ -98,6 +101,11 @@ int run_verification_experiment(const Args& args, int runs, uint64_t seed, const
   if (!alpha) return report_error("simulate", alpha.error());
   options.alpha = *alpha;
   options.diff = !args.flag("issue-set");
+  auto perturbed = args.number("perturbed-runs", -1);
+  if (!perturbed) return report_error("simulate", perturbed.error());
+  if (*perturbed < -1 || *perturbed != std::floor(*perturbed))
+    return report_error("simulate", Error(ErrorCode::kInvalidArgument, "--perturbed-runs: must be a whole number of runs (0 or more)"));
+  options.perturbed_trials = static_cast<int>(*perturbed);
   TrialProgressFn progress;
   if (!args.flag("quiet"))
     progress = [](int done, int total) { std::cerr << "\rverification: trial " << done << "/" << total << "   " << std::flush; };
@@ -172,7 +180,7 @@ int run_motion(const Args& args, int runs, uint64_t seed, const std::filesystem:
 }  // namespace
 
 int run_simulate(const Argv& argv) {
-  auto args = Args::parse(argv, {"help", "quiet", "rendered", "issue-set"}, {"out", "experiment", "runs", "seed", "alpha"});
+  auto args = Args::parse(argv, {"help", "quiet", "rendered", "issue-set"}, {"out", "experiment", "runs", "seed", "alpha", "perturbed-runs"});
   if (!args) return report_error("simulate", args.error());
   if (args->flag("help")) {
     std::cout << kHelp;

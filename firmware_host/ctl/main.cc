@@ -1,7 +1,8 @@
 // lscalctl: the control client of lscald.
 //
 //   lscalctl [--socket PATH] [--json] [--timeout SECONDS] COMMAND [ARGS]
-//     status | new-session NAME [--resume] | capture [--no-wait] | discard-last | calibrate [--no-wait]
+//     status | new-session NAME [--resume] [--verify] | capture [--no-wait] | discard-last | calibrate [--no-wait]
+//     verify [--no-wait]
 //     result [SESSION] | watch [--count N] | replay SESSION | view | web-token | shutdown
 //
 // Prints the daemon's reply (JSON, indented; --json: one line). Exit codes: exit_codes.h (CtlExit).
@@ -23,12 +24,15 @@ constexpr const char* kUsage =
     "usage: lscalctl [--socket PATH] [--json] [--timeout SECONDS] COMMAND [ARGS]\n"
     "commands:\n"
     "  status                  the daemon's state, session, last pose, guidance\n"
-    "  new-session NAME [--resume]\n"
+    "  new-session NAME [--resume] [--verify]\n"
     "                          start recording a session (NAME: [A-Za-z0-9_.-]); --resume: append\n"
-    "                          to the existing session NAME (after a restart)\n"
+    "                          to the existing session NAME (after a restart); --verify: a verify\n"
+    "                          session, each accepted pose (capture or button) is verified\n"
     "  capture [--no-wait]     take one stereo pair; prints its quality and the guidance\n"
     "  discard-last            leave the last pose out of the calibration\n"
     "  calibrate [--no-wait]   calibrate the current session now\n"
+    "  verify [--no-wait]      test the session's poses against the rig file's calibration (pass:\n"
+    "                          exit 0, recalibrate: 6, cannot test: 7)\n"
     "  result [SESSION]        the last calibration result\n"
     "  watch [--count N]       print live events (N of them, or until interrupted)\n"
     "  replay SESSION          run a recorded session through the daemon again\n"
@@ -47,6 +51,10 @@ int exit_code(const nlohmann::json& reply) {
     const auto& r = reply["result"];
     if (r.is_object() && r.contains("quality_passed") && r["quality_passed"].is_boolean() && !r["quality_passed"].get<bool>())
       return lscal::daemon::kCtlQualityFailed;
+    if (r.is_object() && r.contains("verdict") && r["verdict"].is_string()) {
+      if (r["verdict"] == "recalibrate") return lscal::daemon::kCtlRecalibrate;
+      if (r["verdict"] == "cannot-test") return lscal::daemon::kCtlCannotTest;
+    }
     return lscal::daemon::kCtlOk;
   }
   const std::string code = reply.contains("error") ? reply["error"].value("code", "") : "";
@@ -88,8 +96,9 @@ int main(int argc, char** argv) {
   bool wait = true;
   for (size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
-    if (a == "--no-wait" && (command == "capture" || command == "calibrate" || command == "replay")) wait = false;
+    if (a == "--no-wait" && (command == "capture" || command == "calibrate" || command == "replay" || command == "verify")) wait = false;
     else if (a == "--resume" && command == "new-session") request["resume"] = true;
+    else if (a == "--verify" && command == "new-session") request["verify"] = true;
     else if (a == "--count" && command == "watch" && i + 1 < args.size()) watch_count = std::atoi(args[++i].c_str());
     else if ((command == "new-session") && !request.contains("name")) request["name"] = a;
     else if ((command == "replay" || command == "result") && !request.contains("session")) request["session"] = a;
@@ -97,7 +106,7 @@ int main(int argc, char** argv) {
   }
   if (command == "new-session" && !request.contains("name")) return usage("new-session needs NAME");
   if (command == "replay" && !request.contains("session")) return usage("replay needs SESSION");
-  if (command == "capture" || command == "calibrate" || command == "replay") request["wait"] = wait;
+  if (command == "capture" || command == "calibrate" || command == "replay" || command == "verify") request["wait"] = wait;
 
   auto client = lscal::daemon::ControlClient::connect(socket);
   if (!client) return transport_error(client.error());

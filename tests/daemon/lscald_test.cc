@@ -241,6 +241,48 @@ TEST(Lscald, GuidedSessionCalibratesWithinThreeSigmaAndReplaysToTheSameResult) {
   EXPECT_EQ(again["accepted_views"], result["accepted_views"]);
   EXPECT_FALSE(again["rig_updated"].get<bool>());
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "sessions/sim1-replay/report.html"));
+
+  // Verify mode against the calibration just stored (with its covariance): the same rig passes.
+  // Two captures in a verify session, each verified as it is accepted (as a button press is).
+  ASSERT_TRUE(result["rig_updated"].get<bool>()) << "the calibration did not reach the rig file: nothing to verify against";
+  r = run(ctl(socket) + "new-session ver1 --verify");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(reply_of(r)["result"]["mode"], "verify");
+  for (int i = 0; i < 2; ++i) {
+    r = run(ctl(socket) + "capture");
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  nlohmann::json status;
+  for (int i = 0; i < 200; ++i) {  // the verification after the second pose runs on the worker
+    status = reply_of(run(ctl(socket) + "status"))["result"];
+    if (status["state"] == "Armed" && status.contains("verification") && status["verification"]["poses"] == 2) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(status.contains("verification")) << status.dump();
+  EXPECT_EQ(status["mode"], "verify");
+  EXPECT_EQ(status["verification"]["verdict"], "pass") << status["verification"].dump();
+  EXPECT_EQ(status["led"], "on");
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "sessions/ver1/verification.json"));
+
+  // The stored calibration moved by 10 px in v0 (about 10 of its sigma): the same poses now say
+  // recalibrate, lscalctl verify exits 6 and the LED shows the error pattern.
+  {
+    const double v0_stored = YAML::LoadFile((dir.path() / "rig.yaml").string())["calibration"]["v0_px"].as<double>();
+    std::string text = testing::read_text(dir.path() / "rig.yaml");
+    const size_t at = text.find("v0_px:", text.find("\ncalibration:"));
+    ASSERT_NE(at, std::string::npos) << text;
+    const size_t end = text.find_first_of(",}\n", at);
+    text.replace(at, end - at, "v0_px: " + std::to_string(v0_stored + 10.0));
+    std::ofstream(dir.path() / "rig.yaml") << text;
+  }
+  r = run(ctl(socket) + "verify");
+  EXPECT_EQ(r.exit_code, 6) << r.output;
+  const auto moved = reply_of(r)["result"];
+  EXPECT_EQ(moved["verdict"], "recalibrate") << moved.dump();
+  EXPECT_FALSE(moved["moved"].is_null()) << moved.dump();
+  status = reply_of(run(ctl(socket) + "status"))["result"];
+  EXPECT_EQ(status["verification"]["verdict"], "recalibrate");
+  EXPECT_EQ(status["led"], "error");
   EXPECT_EQ(d.stop(), 0);
 }
 

@@ -35,6 +35,8 @@ TEST(ControlProtocol, MalformedRequestsAreAnsweredWithErrors) {
       {R"({"cmd": "replay", "session": "x\\y"})", kCodeBadRequest, "path separators"},
       {R"({"cmd": "capture", "wait": "yes"})", kCodeBadRequest, "\"wait\" must be true or false"},
       {R"({"cmd": "new-session", "name": "s", "resume": 1})", kCodeBadRequest, "\"resume\" must be true or false"},
+      {R"({"cmd": "new-session", "name": "s", "verify": "yes"})", kCodeBadRequest, "\"verify\" must be true or false"},
+      {R"({"cmd": "verify", "name": "s"})", kCodeBadRequest, "unexpected argument \"name\""},
       {R"({"cmd": "capture", "resume": true})", kCodeBadRequest, "unexpected argument \"resume\""},
       {R"({"cmd": "new-session", "name": "/etc"})", kCodeBadRequest, "path separators"},
       {R"({"cmd": "new-session", "name": ".."})", kCodeBadRequest, "start with '.'"},

@@ -30,6 +30,7 @@ const Row kRows[] = {
     {S::kIdle, O::kShutdown, true, S::kIdle, ""},
     {S::kIdle, O::kView, true, S::kIdle, ""},
     {S::kIdle, O::kWebToken, true, S::kIdle, ""},
+    {S::kIdle, O::kVerify, false, S::kIdle, "new-session"},
 
     {S::kArmed, O::kStatus, true, S::kArmed, ""},
     {S::kArmed, O::kNewSession, true, S::kArmed, ""},
@@ -42,6 +43,7 @@ const Row kRows[] = {
     {S::kArmed, O::kShutdown, true, S::kArmed, ""},
     {S::kArmed, O::kView, true, S::kArmed, ""},
     {S::kArmed, O::kWebToken, true, S::kArmed, ""},
+    {S::kArmed, O::kVerify, true, S::kCalibrating, ""},
 
     {S::kCapturing, O::kStatus, true, S::kCapturing, ""},
     {S::kCapturing, O::kNewSession, false, S::kCapturing, "busy"},
@@ -54,6 +56,7 @@ const Row kRows[] = {
     {S::kCapturing, O::kShutdown, true, S::kCapturing, ""},
     {S::kCapturing, O::kView, true, S::kCapturing, ""},
     {S::kCapturing, O::kWebToken, true, S::kCapturing, ""},
+    {S::kCapturing, O::kVerify, false, S::kCapturing, "busy"},
 
     {S::kMeasuring, O::kStatus, true, S::kMeasuring, ""},
     {S::kMeasuring, O::kNewSession, false, S::kMeasuring, "busy"},
@@ -66,6 +69,7 @@ const Row kRows[] = {
     {S::kMeasuring, O::kShutdown, true, S::kMeasuring, ""},
     {S::kMeasuring, O::kView, true, S::kMeasuring, ""},
     {S::kMeasuring, O::kWebToken, true, S::kMeasuring, ""},
+    {S::kMeasuring, O::kVerify, false, S::kMeasuring, "busy"},
 
     {S::kCalibrating, O::kStatus, true, S::kCalibrating, ""},
     {S::kCalibrating, O::kNewSession, false, S::kCalibrating, "busy"},
@@ -78,6 +82,7 @@ const Row kRows[] = {
     {S::kCalibrating, O::kShutdown, true, S::kCalibrating, ""},
     {S::kCalibrating, O::kView, true, S::kCalibrating, ""},
     {S::kCalibrating, O::kWebToken, true, S::kCalibrating, ""},
+    {S::kCalibrating, O::kVerify, false, S::kCalibrating, "busy"},
 
     {S::kFault, O::kStatus, true, S::kFault, ""},
     {S::kFault, O::kNewSession, true, S::kArmed, ""},
@@ -90,10 +95,11 @@ const Row kRows[] = {
     {S::kFault, O::kShutdown, true, S::kFault, ""},
     {S::kFault, O::kView, true, S::kFault, ""},
     {S::kFault, O::kWebToken, true, S::kFault, ""},
+    {S::kFault, O::kVerify, false, S::kFault, "Fault"},
 };
 
 TEST(DaemonStateMachine, EveryCellOfTheTable) {
-  EXPECT_EQ(std::size(kRows), 6u * 11u);  // every state x every operation
+  EXPECT_EQ(std::size(kRows), 6u * 12u);  // every state x every operation
   for (const Row& row : kRows) {
     SCOPED_TRACE(std::string(to_string(row.state)) + " x " + to_string(row.operation));
     const DaemonTransition t = transition(row.state, row.operation);

@@ -129,6 +129,7 @@ Expected<std::vector<VerificationTrialRow>> run_verification_trials(const Simula
     auto ref = verification_reference(rig, base + 1, options);
     for (size_t i = 0; i < perturbations.size(); ++i) {
       VerificationTrialRow& row = rows[i];
+      if (perturbations[i].kind != "none" && options.perturbed_trials >= 0 && t >= options.perturbed_trials) continue;
       ++row.trials;
       if (!ref) {
         ++row.failures;

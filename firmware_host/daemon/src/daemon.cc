@@ -43,6 +43,7 @@ const Daemon::RequestEntry Daemon::kRequestHandlers[] = {
     {Operation::kReplay, &Daemon::on_replay},
     {Operation::kView, &Daemon::on_view},
     {Operation::kWebToken, &Daemon::on_web_token},
+    {Operation::kVerify, &Daemon::on_verify},
 };
 
 void block_daemon_signals() {
@@ -252,8 +253,12 @@ Daemon::Reply Daemon::on_new_session(const Request& request, const PendingReply&
   progress_.reset();
   last_result_.reset();
   last_view_.reset();
+  last_verification_.reset();
+  last_verdict_.reset();
+  verify_session_ = request.verify;
   set_state(DaemonState::kArmed, request.resume ? "resumed" : "");
-  nlohmann::json j = {{"session", name}, {"directory", dir->string()}, {"poses", writer_->pose_ids().size()}};
+  nlohmann::json j = {{"session", name}, {"directory", dir->string()}, {"poses", writer_->pose_ids().size()},
+                      {"mode", verify_session_ ? "verify" : "calibrate"}};
   if (request.resume) j["resumed"] = true;
   publish("session", j);
   return j;
@@ -277,6 +282,12 @@ Daemon::Reply Daemon::on_discard_last(const Request&, const PendingReply& from) 
 
 Daemon::Reply Daemon::on_calibrate(const Request& request, const PendingReply& from) {
   start_calibration(request.wait ? Later(from) : std::nullopt, "request");
+  if (request.wait) return kReplyLater;
+  return nlohmann::json{{"started", true}};
+}
+
+Daemon::Reply Daemon::on_verify(const Request& request, const PendingReply& from) {
+  start_verification(request.wait ? Later(from) : std::nullopt, "request");
   if (request.wait) return kReplyLater;
   return nlohmann::json{{"started", true}};
 }
@@ -362,6 +373,11 @@ void Daemon::on_pose(const Later& reply, const MeasuredPose& pose, const std::op
   const bool accepted = pose.quality.accepted;
   show(accepted ? acquire::LedPattern::kOn : acquire::LedPattern::kError, accepted ? 0 : kErrorHoldMs);
   set_state(DaemonState::kArmed, accepted ? "pose accepted" : "pose rejected");
+  if (verify_session_) {
+    // A verify session: every accepted pose (button or request) is tested with those before it.
+    if (accepted) start_verification(std::nullopt, "auto");
+    return;
+  }
   if (config_.auto_calibrate && pose.progress && pose.progress->enough) start_calibration(std::nullopt, "auto");
 }
 
@@ -416,6 +432,27 @@ void Daemon::on_calibrated(const Later& reply, const Expected<CalibrationOutcome
   set_state(DaemonState::kArmed, outcome->result.quality_passed ? "calibrated" : "calibration failed its quality checks");
 }
 
+void Daemon::start_verification(Later reply, const char* origin) {
+  set_state(DaemonState::kCalibrating, std::string("verifying (") + origin + ")");
+  worker_->submit([this, reply, dir = writer_->directory()] {
+    return std::bind_front(&Daemon::on_verified, this, reply, verify_session(dir, config_));
+  });
+}
+
+void Daemon::on_verified(const Later& reply, const Expected<VerificationOutcome>& outcome) {
+  if (!outcome) {
+    publish("verification_failed", error_json(outcome.error()));
+    reply_later(reply, outcome.error());
+    show(acquire::LedPattern::kError, kErrorHoldMs);
+    return set_state(DaemonState::kArmed, "verification failed");
+  }
+  last_verification_ = outcome->to_json();
+  last_verdict_ = outcome->record.result.verdict;
+  publish("verification", *last_verification_);
+  reply_later(reply, *last_verification_);
+  set_state(DaemonState::kArmed, std::string("verdict ") + to_string(*last_verdict_));
+}
+
 void Daemon::on_replayed(const Later& reply, DaemonState back_to, const Expected<nlohmann::json>& result) {
   if (result) publish("result", *result);
   else publish("replay_failed", error_json(result.error()));
@@ -442,7 +479,15 @@ void Daemon::set_state(DaemonState state, const std::string& detail) {
   if (before != state) publish("state", {{"state", to_string(state)}, {"from", to_string(before)}, {"detail", detail}});
   switch (state) {
     case DaemonState::kIdle: led_base_ = acquire::LedPattern::kOff; break;
-    case DaemonState::kArmed: led_base_ = progress_ && progress_->enough ? acquire::LedPattern::kBlinkSlow : acquire::LedPattern::kOn; break;
+    case DaemonState::kArmed:
+      led_base_ = progress_ && progress_->enough ? acquire::LedPattern::kBlinkSlow : acquire::LedPattern::kOn;
+      // After a verification the LED holds its verdict until the next one or a new session:
+      // steady on = pass, the error pattern = recalibrate, slow blink = cannot test (more poses).
+      if (last_verdict_)
+        led_base_ = *last_verdict_ == Verdict::kPass          ? acquire::LedPattern::kOn
+                    : *last_verdict_ == Verdict::kRecalibrate ? acquire::LedPattern::kError
+                                                              : acquire::LedPattern::kBlinkSlow;
+      break;
     case DaemonState::kCapturing:
     case DaemonState::kMeasuring:
     case DaemonState::kCalibrating: led_base_ = acquire::LedPattern::kBlinkFast; break;
@@ -487,6 +532,8 @@ nlohmann::json Daemon::status_json() const {
   if (last_pose_) j["last_pose"] = last_pose_->to_json();
   if (progress_) j["progress"] = progress_->to_json();
   if (last_result_) j["result"] = *last_result_;
+  if (writer_) j["mode"] = verify_session_ ? "verify" : "calibrate";
+  if (last_verification_) j["verification"] = *last_verification_;
   if (devices_) {
     j["devices"] = {{"line_camera", devices_->line_camera_name()}, {"frame_camera", devices_->frame_camera_name()}};
     j["led"] = acquire::to_string(devices_->led().pattern());

@@ -11,13 +11,13 @@ struct CommandSpec {
   Access access;
   std::set<std::string> string_args;  // allowed string arguments
   std::set<std::string> required;
-  std::set<std::string> bool_args;  // "wait", "resume"
+  std::set<std::string> bool_args;  // "wait", "resume", "verify"
 };
 
 const std::map<std::string, CommandSpec>& commands() {
   static const std::map<std::string, CommandSpec> table = {
       {"status", {Operation::kStatus, Access::kQuery, {}, {}, {}}},
-      {"new-session", {Operation::kNewSession, Access::kOperate, {"name"}, {"name"}, {"resume"}}},
+      {"new-session", {Operation::kNewSession, Access::kOperate, {"name"}, {"name"}, {"resume", "verify"}}},
       {"capture", {Operation::kCapture, Access::kOperate, {}, {}, {"wait"}}},
       {"discard-last", {Operation::kDiscardLast, Access::kOperate, {}, {}, {}}},
       {"calibrate", {Operation::kCalibrate, Access::kOperate, {}, {}, {"wait"}}},
@@ -27,6 +27,7 @@ const std::map<std::string, CommandSpec>& commands() {
       {"shutdown", {Operation::kShutdown, Access::kLocal, {}, {}, {}}},
       {"view", {Operation::kView, Access::kQuery, {}, {}, {}}},
       {"web-token", {Operation::kWebToken, Access::kLocal, {}, {}, {}}},
+      {"verify", {Operation::kVerify, Access::kOperate, {}, {}, {"wait"}}},
   };
   return table;
 }
@@ -112,7 +113,7 @@ ParsedRequest parse_request(const std::string& line) {
     if (key == "id" || key == "cmd") continue;
     if (spec.bool_args.count(key)) {
       if (!value.is_boolean()) return fail(kCodeBadRequest, cmd + ": \"" + key + "\" must be true or false", id);
-      (key == "wait" ? r.wait : r.resume) = value.get<bool>();
+      (key == "wait" ? r.wait : key == "resume" ? r.resume : r.verify) = value.get<bool>();
       continue;
     }
     if (!spec.string_args.count(key)) return fail(kCodeBadRequest, cmd + ": unexpected argument \"" + key + "\"", id);

@@ -434,6 +434,60 @@ Expected<CalibrationOutcome> calibrate_session(const std::filesystem::path& sess
   return out;
 }
 
+Expected<VerificationOutcome> verify_session(const std::filesystem::path& session_dir, const DaemonConfig& config) {
+  auto rig = load_rig_file(config.rig_file.string());
+  if (!rig) return rig.error().with_context(config.source + ": rig_file");
+  auto reference = reference_calibration(*rig, config.rig_file.string());
+  if (!reference) return reference.error();
+  auto session = load_session_for_measurement(session_dir);
+  if (!session) return session.error();
+  CollectedViews c = collect_views(*session, config);
+  if (c.input.views.empty())
+    return Error(ErrorCode::kDegenerate, session_dir.filename().string() + ": no accepted pose to verify with (capture 1 to 3 poses)");
+  c.input.frame_camera = rig->frame_camera;  // the stored calibration's frame camera sees the poses
+  auto result = verify_calibration(c.input, *reference);
+  if (!result) return result.error().with_context(session_dir.filename().string());
+  for (const auto& q : c.qualities)
+    if (!q.accepted) result->skipped.push_back({q.pose_id, q.problems.front()});
+  VerificationOutcome out;
+  VerificationRecord& r = out.record;
+  r.session = session_dir.filename().string();
+  r.rig_file = config.rig_file.string();
+  r.rig_id = rig->rig_id;
+  r.calibrated_utc = rig->calibration->calibrated_utc;
+  r.created_utc = utc_now();
+  r.software_version = software_version();
+  r.result = std::move(*result);
+  out.verification_json = session_dir / "verification.json";
+  out.verification_html = session_dir / "verification.html";
+  if (Status w = write_file_atomically(out.verification_json, verification_to_json(r).dump(2) + "\n"); !w) return w.error();
+  if (Status w = write_file_atomically(out.verification_html, render_verification_html(r)); !w) return w.error();
+  return out;
+}
+
+nlohmann::json VerificationOutcome::to_json() const {
+  const VerificationResult& v = record.result;
+  auto test = [](const VerificationTest& t) {
+    return nlohmann::json{{"made", t.made}, {"statistic", t.statistic}, {"dof", t.dof}, {"p_value", t.p_value}, {"rejected", t.rejected}};
+  };
+  nlohmann::json moved = nullptr;
+  if (v.moved)
+    for (const ParameterCheck& p : v.parameters)
+      if (p.name == *v.moved)
+        moved = {{"name", p.name}, {"unit", p.unit}, {"shift", p.shift}, {"sigma", p.shift_sigma}, {"z", p.z}};
+  return {{"session", record.session},
+          {"verdict", to_string(v.verdict)},
+          {"summary", v.summary},
+          {"moved", moved},
+          {"poses", v.views.size()},
+          {"residual_test", test(v.residual_test)},
+          {"drift_test", test(v.drift_test)},
+          {"alpha", v.alpha},
+          {"rig_file", record.rig_file},
+          {"verification_json", verification_json.string()},
+          {"verification_html", verification_html.string()}};
+}
+
 Expected<nlohmann::json> load_result_summary(const std::filesystem::path& session_dir) {
   auto text = read_file(session_dir / "result.json");
   if (!text) return Error(ErrorCode::kNotFound, session_dir.filename().string() + ": no result yet (run calibrate)");

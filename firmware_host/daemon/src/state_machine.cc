@@ -29,13 +29,14 @@ const char* to_string(Operation operation) {
     case Operation::kShutdown: return "shutdown";
     case Operation::kView: return "view";
     case Operation::kWebToken: return "web-token";
+    case Operation::kVerify: return "verify";
   }
   return "?";
 }
 
 namespace {
 constexpr int kStates = 6;
-constexpr int kOperations = 11;
+constexpr int kOperations = 12;
 
 struct Cell {
   bool allowed;
@@ -50,25 +51,25 @@ constexpr const char* kFaulted = "the daemon is in Fault: see status for the err
 
 // Rows: states in enum order; columns: operations in enum order.
 constexpr Cell kTable[kStates][kOperations] = {
-    // status            new-session              capture                 discard-last            calibrate                  result              replay                      watch               shutdown            view                web-token
+    // status            new-session              capture                 discard-last            calibrate                  result              replay                      watch               shutdown            view                web-token           verify
     /* Idle */
     {{true, S::kIdle, ""}, {true, S::kArmed, ""}, {false, S::kIdle, kNeedSession}, {false, S::kIdle, kNeedSession},
-     {false, S::kIdle, kNeedSession}, {true, S::kIdle, ""}, {true, S::kCalibrating, ""}, {true, S::kIdle, ""}, {true, S::kIdle, ""}, {true, S::kIdle, ""}, {true, S::kIdle, ""}},
+     {false, S::kIdle, kNeedSession}, {true, S::kIdle, ""}, {true, S::kCalibrating, ""}, {true, S::kIdle, ""}, {true, S::kIdle, ""}, {true, S::kIdle, ""}, {true, S::kIdle, ""}, {false, S::kIdle, kNeedSession}},
     /* Armed */
     {{true, S::kArmed, ""}, {true, S::kArmed, ""}, {true, S::kCapturing, ""}, {true, S::kArmed, ""},
-     {true, S::kCalibrating, ""}, {true, S::kArmed, ""}, {true, S::kCalibrating, ""}, {true, S::kArmed, ""}, {true, S::kArmed, ""}, {true, S::kArmed, ""}, {true, S::kArmed, ""}},
+     {true, S::kCalibrating, ""}, {true, S::kArmed, ""}, {true, S::kCalibrating, ""}, {true, S::kArmed, ""}, {true, S::kArmed, ""}, {true, S::kArmed, ""}, {true, S::kArmed, ""}, {true, S::kCalibrating, ""}},
     /* Capturing */
     {{true, S::kCapturing, ""}, {false, S::kCapturing, kBusy}, {false, S::kCapturing, kBusy}, {false, S::kCapturing, kBusy},
-     {false, S::kCapturing, kBusy}, {true, S::kCapturing, ""}, {false, S::kCapturing, kBusy}, {true, S::kCapturing, ""}, {true, S::kCapturing, ""}, {true, S::kCapturing, ""}, {true, S::kCapturing, ""}},
+     {false, S::kCapturing, kBusy}, {true, S::kCapturing, ""}, {false, S::kCapturing, kBusy}, {true, S::kCapturing, ""}, {true, S::kCapturing, ""}, {true, S::kCapturing, ""}, {true, S::kCapturing, ""}, {false, S::kCapturing, kBusy}},
     /* Measuring */
     {{true, S::kMeasuring, ""}, {false, S::kMeasuring, kBusy}, {false, S::kMeasuring, kBusy}, {false, S::kMeasuring, kBusy},
-     {false, S::kMeasuring, kBusy}, {true, S::kMeasuring, ""}, {false, S::kMeasuring, kBusy}, {true, S::kMeasuring, ""}, {true, S::kMeasuring, ""}, {true, S::kMeasuring, ""}, {true, S::kMeasuring, ""}},
+     {false, S::kMeasuring, kBusy}, {true, S::kMeasuring, ""}, {false, S::kMeasuring, kBusy}, {true, S::kMeasuring, ""}, {true, S::kMeasuring, ""}, {true, S::kMeasuring, ""}, {true, S::kMeasuring, ""}, {false, S::kMeasuring, kBusy}},
     /* Calibrating */
     {{true, S::kCalibrating, ""}, {false, S::kCalibrating, kBusy}, {false, S::kCalibrating, kBusy}, {false, S::kCalibrating, kBusy},
-     {false, S::kCalibrating, kBusy}, {true, S::kCalibrating, ""}, {false, S::kCalibrating, kBusy}, {true, S::kCalibrating, ""}, {true, S::kCalibrating, ""}, {true, S::kCalibrating, ""}, {true, S::kCalibrating, ""}},
+     {false, S::kCalibrating, kBusy}, {true, S::kCalibrating, ""}, {false, S::kCalibrating, kBusy}, {true, S::kCalibrating, ""}, {true, S::kCalibrating, ""}, {true, S::kCalibrating, ""}, {true, S::kCalibrating, ""}, {false, S::kCalibrating, kBusy}},
     /* Fault */
     {{true, S::kFault, ""}, {true, S::kArmed, ""}, {false, S::kFault, kFaulted}, {false, S::kFault, kFaulted},
-     {false, S::kFault, kFaulted}, {true, S::kFault, ""}, {false, S::kFault, kFaulted}, {true, S::kFault, ""}, {true, S::kFault, ""}, {true, S::kFault, ""}, {true, S::kFault, ""}},
+     {false, S::kFault, kFaulted}, {true, S::kFault, ""}, {false, S::kFault, kFaulted}, {true, S::kFault, ""}, {true, S::kFault, ""}, {true, S::kFault, ""}, {true, S::kFault, ""}, {false, S::kFault, kFaulted}},
 };
 }  // namespace
 

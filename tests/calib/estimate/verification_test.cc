@@ -223,6 +223,23 @@ TEST(VerificationTrials, ShortRunOfTheDocumentedTable) {
   EXPECT_NE(to_csv(rows->front()).find("\"none (clean)\",4,0,"), std::string::npos) << to_csv(rows->front());
 }
 
+// The rendered table's short version (docs/method.md: `lscal simulate --experiment verification
+// --rendered --issue-set`): one clean trial on rendered and measured images. The stored calibration
+// carries its estimated noise and redundancy, so verify makes F-tests, and the clean rig passes.
+TEST(VerificationTrials, RenderedCleanTrialPassesWithFTests) {
+  VerificationTrialOptions o;
+  o.rendered = true;
+  o.diff = false;
+  auto ref = verification_reference(paper_rig(), 7, o);
+  ASSERT_TRUE(ref) << ref.error().message;
+  EXPECT_GT(ref->edge_redundancy, 10);
+  EXPECT_GT(ref->marker_redundancy, 10);
+  auto v = verify_calibration(verification_poses(paper_rig(), 17, o), *ref);
+  ASSERT_TRUE(v) << v.error().message;
+  EXPECT_GT(v->residual_test.denominator_dof, 0);
+  EXPECT_EQ(v->verdict, Verdict::kPass) << v->summary;
+}
+
 TEST(RigParameters, NamesReadAndWriteTheCameraAndTheirUnits) {
   SimulatedRig rig = paper_rig();
   EXPECT_EQ(rig_parameter_unit("f"), "px");

@@ -35,6 +35,9 @@ struct VerificationTrialOptions {
   NoiseModel noise{0.1, 0.05, 1e-4};  // simulated detections (marker, edge sigma in px)
   double alpha = 0.01;
   bool diff = true;  // also compare two independent calibrations (a second reference per trial)
+  // Trials that also verify the perturbed rigs (the first ones); -1: all. The clean rig is verified
+  // in every trial (the false-alarm rate needs the most trials; rendered trials are slow).
+  int perturbed_trials = -1;
 };
 
 // The stored calibration: the rig calibrated (MLE, its own distortion model) from M1..M8.

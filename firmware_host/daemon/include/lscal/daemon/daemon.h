@@ -113,6 +113,7 @@ class Daemon {
   Reply on_replay(const Request& request, const PendingReply& from);
   Reply on_view(const Request& request, const PendingReply& from);
   Reply on_web_token(const Request& request, const PendingReply& from);
+  Reply on_verify(const Request& request, const PendingReply& from);
 
   // Work: started on the loop, run on the worker (the *_work functions, which read only what they
   // are given and the config), finished on the loop.
@@ -125,6 +126,8 @@ class Daemon {
   void start_calibration(Later reply, const char* origin);
   void on_calibrated(const Later& reply, const Expected<CalibrationOutcome>& outcome);
   void on_replayed(const Later& reply, DaemonState back_to, const Expected<nlohmann::json>& result);
+  void start_verification(Later reply, const char* origin);
+  void on_verified(const Later& reply, const Expected<VerificationOutcome>& outcome);
   void reply_later(const Later& reply, const Expected<nlohmann::json>& result);
 
   void set_state(DaemonState state, const std::string& detail = "");
@@ -162,6 +165,9 @@ class Daemon {
   std::optional<OperatorMove> last_move_;
   std::optional<nlohmann::json> last_result_;  // summary of the current session's last calibration
   std::optional<nlohmann::json> last_view_;    // the current session's last pose as `view` shows it
+  bool verify_session_ = false;  // new-session --verify: each accepted pose is verified
+  std::optional<nlohmann::json> last_verification_;  // the current session's last verdict
+  std::optional<Verdict> last_verdict_;
   acquire::LedPattern led_base_ = acquire::LedPattern::kOff;
   int64_t led_restore_at_ns_ = 0;
   int64_t last_watchdog_ns_ = 0;

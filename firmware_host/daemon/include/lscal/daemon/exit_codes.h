@@ -35,6 +35,8 @@ enum CtlExit : int {
   kCtlNoDaemon = 3,       // cannot connect to the control socket
   kCtlRefused = 4,        // not allowed in the daemon's current state
   kCtlQualityFailed = 5,  // a calibration ran but failed its quality checks
+  kCtlRecalibrate = 6,    // verify: the rig no longer holds its calibration
+  kCtlCannotTest = 7,     // verify: nothing could be tested (no covariance, no redundancy)
 };
 
 }  // namespace lscal::daemon

@@ -27,6 +27,7 @@ struct Request {
   std::string session;  // new-session: the name; replay/result: the session (optional for result)
   bool wait = false;    // capture/calibrate: reply only when the work is done
   bool resume = false;  // new-session: append to the existing session NAME (after a restart)
+  bool verify = false;  // new-session: a verify session (each accepted pose is verified against the rig file)
 };
 
 // Error codes of the protocol ("code" of an error reply).

@@ -21,6 +21,7 @@
 #include "lscal/calib/model/pattern.h"
 #include "lscal/calib/session/result_io.h"
 #include "lscal/calib/session/session.h"
+#include "lscal/calib/session/verification_io.h"
 #include "lscal/calib/simulate/simulation.h"
 #include "lscal/daemon/config.h"
 #include "lscal/daemon/rig_devices.h"
@@ -130,6 +131,23 @@ struct CalibrationOutcome {
 // beside it; the rig file (config.rig_file) updated only if `update_rig` and the quality checks pass.
 Expected<CalibrationOutcome> calibrate_session(const std::filesystem::path& session_dir, const DaemonConfig& config,
                                                bool update_rig);
+
+// --- Verification (lscal verify) -------------------------------------------------------------
+
+struct VerificationOutcome {
+  VerificationRecord record;
+  std::filesystem::path verification_json;
+  std::filesystem::path verification_html;
+
+  nlohmann::json to_json() const;  // verdict, summary, moved parameter, tests, files
+};
+
+// Tests the session's accepted poses against the calibration in the rig file (config.rig_file) and
+// its covariance, as `lscal verify SESSION --rig RIG` does (verification.h); writes
+// verification.json and verification.html beside the session. Fails on a rig file without a
+// calibration or a session without a usable pose; a rig file without covariance gives the verdict
+// cannot-test with its reason.
+Expected<VerificationOutcome> verify_session(const std::filesystem::path& session_dir, const DaemonConfig& config);
 
 // The summary of a result.json on disk (for `result` on an old session).
 Expected<nlohmann::json> load_result_summary(const std::filesystem::path& session_dir);

@@ -3,7 +3,8 @@
 //   Idle --new_session--> Armed --capture/button--> Capturing --pair stored--> Measuring --> Armed
 //                           |  ^                                                              |
 //                           |  +-------------------- calibrated / failed --- Calibrating <----+ (auto: enough)
-//                           +--calibrate--> Calibrating
+//                           +--calibrate / verify--> Calibrating
+//   (a verify session: each accepted pose starts a verification, as `verify` does)
 //   any --device or session failure--> Fault --new_session (reopens the devices)--> Armed
 //
 // Every control request and the capture button map to an Operation; the loop asks transition()
@@ -28,6 +29,7 @@ enum class Operation {
   kShutdown,
   kView,      // the last pose as the operator sees it (pose_view.h)
   kWebToken,  // the web console's operator token (control socket only)
+  kVerify,    // test the session's poses against the rig file's calibration (lscal verify)
 };
 
 const char* to_string(DaemonState state);

@@ -1,4 +1,8 @@
-// Diagnostic (temporary): verify's clean-rig alarms by variant.
+// Why verify raised false alarms (docs/method.md, "Verification"): on clean rigs, the residual and
+// drift tests' rejections for three ways of treating the stored noise: the stated noise (factors
+// 1, the stored covariance computed with the estimated noise), the estimated factors taken as
+// exact (chi-square tests), and the estimated factors with their redundancy (F-tests, what verify
+// does). Usage: lscal_verification_bench TRIALS SEED RENDERED(0|1).
 #include <cstdio>
 #include <cstdlib>
 #include <random>

@@ -19,6 +19,10 @@ if(LSCAL_WITH_ARAVIS)
   target_link_libraries(lscal_acquire_bench PRIVATE lscal::acquire benchmark::benchmark lscal::compile_options)
 endif()
 
+# Scan acquisition on the simulated rig: a long scan to disk, lines/s, losses by cause, memory, CPU.
+add_executable(lscal_scan_record_bench scan_record_bench.cc)
+target_link_libraries(lscal_scan_record_bench PRIVATE lscal::acquire lscal::compile_options)
+
 # Soak: >= 10,000 trigger -> pair -> measure cycles on the simulated rig as lscald builds it;
 # prints lost / mispaired pairs, resident memory and file descriptors (docs/reliability.md).
 add_executable(lscal_soak_bench soak_bench.cc)

@@ -25,7 +25,7 @@ Expected<MeasuredScan> measure_chessboard_scan(const cv::Mat& scan_image, const 
       return Error(ErrorCode::kInvalidArgument,
                    strprintf("%s: %d x %d pixels, but the rig's frame camera is %d x %d (is it the right rig file?)", name(k + 1).c_str(),
                              img.cols, img.rows, rig.frame_camera.width, rig.frame_camera.height));
-    auto found = detect_chessboard(img, board);
+    auto found = detect_frame_chessboard_edges(img, board);
     if (!found) {
       out.notes.push_back(name(k + 1) + ": skipped: " + found.error().message);
       continue;
@@ -80,13 +80,9 @@ Expected<MeasuredScan> measure_scan_directory(const ScanDirectory& scan, const C
   if (scan.target != ScanTargetKind::kChessboard)
     return Error(ErrorCode::kInvalidArgument,
                  scan.path("scan.json") + ": target.kind: pattern scans are not measured yet (use a chessboard scan)");
-  const std::string scan_path = scan.path(scan.image);
-  auto img = read_gray_image(scan_path);
+  const std::string scan_path = scan.recorded() ? scan.path(scan.journal) : scan.path(scan.image);
+  auto img = read_scan_image(scan);
   if (!img) return img.error();
-  if (img->rows != scan.lines || img->cols != scan.sensor_pixels)
-    return Error(ErrorCode::kInvalidArgument,
-                 strprintf("%s: %d lines x %d pixels, but scan.json says scan.lines %d, scan.sensor_pixels %d (fix scan.json or the image)",
-                           scan_path.c_str(), img->rows, img->cols, scan.lines, scan.sensor_pixels));
   std::vector<std::pair<double, cv::Mat>> frames;
   std::vector<std::string> names = {scan_path};
   for (const ScanTrigger& t : scan.triggers) {

@@ -137,8 +137,12 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
 
   auto lose = [&](int first, int count, const std::string& cause) {
     if (count <= 0) return;
-    result.losses.push_back({first, count, cause});
-    // Consecutive losses of one cause merge into one record.
+    // Consecutive losses of one cause merge into one range (in the result as in the journal).
+    if (!result.losses.empty() && result.losses.back().first_line + result.losses.back().lines == first &&
+        result.losses.back().cause == cause)
+      result.losses.back().lines += count;
+    else
+      result.losses.push_back({first, count, cause});
     if (pending_lost > 0 && pending_lost_first + pending_lost == first && pending_cause == cause) {
       pending_lost += count;
       return;

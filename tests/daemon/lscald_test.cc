@@ -248,15 +248,16 @@ TEST(Lscald, GuidedSessionCalibratesWithinThreeSigmaAndReplaysToTheSameResult) {
   r = run(ctl(socket) + "new-session ver1 --verify");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(reply_of(r)["result"]["mode"], "verify");
-  for (int i = 0; i < 2; ++i) {
+  nlohmann::json status;
+  for (int pose = 1; pose <= 2; ++pose) {
     r = run(ctl(socket) + "capture");
     ASSERT_EQ(r.exit_code, 0) << r.output;
-  }
-  nlohmann::json status;
-  for (int i = 0; i < 200; ++i) {  // the verification after the second pose runs on the worker
-    status = reply_of(run(ctl(socket) + "status"))["result"];
-    if (status["state"] == "Armed" && status.contains("verification") && status["verification"]["poses"] == 2) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    // The pose's verification runs on the worker (state Calibrating: the next capture waits for it).
+    for (int i = 0; i < 400; ++i) {
+      status = reply_of(run(ctl(socket) + "status"))["result"];
+      if (status["state"] == "Armed" && status.contains("verification") && status["verification"]["poses"] == pose) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
   }
   ASSERT_TRUE(status.contains("verification")) << status.dump();
   EXPECT_EQ(status["mode"], "verify");

@@ -12,6 +12,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <limits>
 #include <random>
 
 #include "lscal/calib/estimate/calibrate.h"
@@ -19,6 +20,7 @@
 #include "lscal/calib/measure/pose_estimation.h"
 #include "lscal/calib/simulate/simulation.h"
 #include "lscal/calib/estimate/uncertainty.h"
+#include "lscal/calib/estimate/view_plane_accuracy.h"
 
 namespace {
 
@@ -128,6 +130,105 @@ void BM_GuidedSessionVersusPaperPoses(benchmark::State& state) {
               o.reached && o.poses <= 6 ? "reached with <= 6 poses" : "NOT reached with <= 6 poses", o.seconds_per_advice);
 }
 BENCHMARK(BM_GuidedSessionVersusPaperPoses)->Arg(1)->Arg(2)->Arg(3)->Iterations(1)->Unit(benchmark::kSecond);
+
+// Issue 15: guidance to the user's accuracy in mm versus guidance to sigma targets of the same
+// strictness. Both targets are what the paper's M1..M10 reach (Cramer-Rao bound at the truth): the
+// worst position error on the view plane at 1 m along the whole sensor (mm mode), or sigma(f) and
+// sigma(v0) (sigma mode, the default guidance). Each session starts from M1, follows the advice as
+// above and stops when its own target is met by the bound at the truth of the poses shown
+// (kMaxTargetPoses at most). Prints both sessions' pose counts and what each reached in both units.
+constexpr int kMaxTargetPoses = 14;
+constexpr double kWorkingDistanceM = 1.0;
+
+struct Reached {
+  double f = 0, v0 = 0, worst_mm = 0;
+};
+
+Reached reached_at_truth(const SimulatedRig& rig, const std::vector<Rigid3d>& poses) {
+  Reached r;
+  auto structure = simulate_observations(rig, poses, {kMarkerSigma, kEdgeSigma, 1e-4}, nullptr);
+  CalibrationState truth = true_state(rig, poses);
+  truth.camera.intrinsics.distortion = LineDistortion::kNone;
+  truth.camera.intrinsics.k = {};
+  auto c = structure ? cramer_rao_bound(*structure, truth, MleOptions{}) : Expected<ParameterCovariance>(Error(ErrorCode::kDegenerate, "no observations"));
+  r.f = r.v0 = r.worst_mm = std::numeric_limits<double>::infinity();
+  if (!c) return r;
+  r.f = c->stddev("f"), r.v0 = c->stddev("v0");
+  if (auto p = position_error_profile(truth.camera, *c, kWorkingDistanceM)) r.worst_mm = p->worst_mm;
+  return r;
+}
+
+int guided_poses(const SimulatedRig& rig, const GuidanceOptions& options, const Reached& target, bool mm, uint64_t seed, Reached* at) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  LineScanCamera nominal = rig.line_camera;
+  nominal.intrinsics.f *= 1.03;
+  nominal.intrinsics.v0 += 15.0;
+  nominal.intrinsics.distortion = LineDistortion::kNone;
+  nominal.intrinsics.k = {};
+  nominal.line_from_frame.translation += Eigen::Vector3d(0.005, 0.005, 0.0);
+  std::vector<Rigid3d> shown = {paper_pose(rig.pattern, 1)};
+  auto met = [&](const Reached& r) { return mm ? r.worst_mm <= target.worst_mm : r.f <= target.f && r.v0 <= target.v0; };
+  while (static_cast<int>(shown.size()) < kMaxTargetPoses) {
+    if (shown.size() >= static_cast<size_t>(options.min_poses) && met(reached_at_truth(rig, shown))) break;
+    auto input = simulate_observations(rig, shown, {kMarkerSigma, kEdgeSigma, 1e-4}, &rng);
+    if (!input) break;
+    CalibrationState current;
+    current.frame_camera = rig.frame_camera;
+    current.camera = nominal;
+    bool estimated = false;
+    if (shown.size() >= 3) {
+      CalibrationOptions co;
+      co.select_distortion = false;
+      co.mle.compute_covariance = false;
+      if (auto r = calibrate(*input, co)) current = r->state, estimated = true;
+    }
+    if (!estimated)
+      for (const auto& v : input->views)
+        current.frame_from_pattern.push_back(estimate_pattern_pose(rig.frame_camera, rig.pattern, v.markers)->frame_from_pattern);
+    auto g = advise_next_pose(*input, current, options);
+    if (!g || !g->next) break;
+    const PoseSuggestion& s = *g->next;
+    shown.push_back(candidate_pose(rig.line_camera, rig.pattern, s.distance_m + 0.02 * gauss(rng), s.tilt_deg + 3.0 * gauss(rng),
+                                   s.turn_deg + 3.0 * gauss(rng), s.cut_position, s.sensor_position));
+  }
+  *at = reached_at_truth(rig, shown);
+  return static_cast<int>(shown.size());
+}
+
+void BM_MillimetreTargetVersusSigmaTargets(benchmark::State& state) {
+  const SimulatedRig rig = paper_rig();
+  std::vector<int> all;
+  for (int j = 1; j <= 10; ++j) all.push_back(j);
+  // Targets: M1..M10's figures times the strictness (range(1) percent).
+  Reached paper = reached_at_truth(rig, paper_poses(rig.pattern, all));
+  const double strict = static_cast<double>(state.range(1)) / 100.0;
+  paper.f *= strict, paper.v0 *= strict, paper.worst_mm *= strict;
+  GuidanceOptions sigma;
+  sigma.target_f_relative = paper.f / rig.line_camera.intrinsics.f;
+  sigma.target_v0_px = paper.v0;
+  GuidanceOptions mm = sigma;
+  mm.accuracy = AccuracyTarget{paper.worst_mm, kWorkingDistanceM};
+  Reached by_sigma, by_mm;
+  int n_sigma = 0, n_mm = 0;
+  const uint64_t seed = static_cast<uint64_t>(state.range(0));
+  for (auto _ : state) {
+    n_sigma = guided_poses(rig, sigma, paper, false, seed, &by_sigma);
+    n_mm = guided_poses(rig, mm, paper, true, seed, &by_mm);
+  }
+  state.counters["mm_poses"] = n_mm;
+  state.counters["sigma_poses"] = n_sigma;
+  std::printf("seed %lld, targets %lld %% of M1..M10's: %.4f mm worst at %.1f m, sigma(f) %.4f px, sigma(v0) %.4f px | mm guidance: %d poses "
+              "(worst %.4f mm, sigma(f) %.4f, sigma(v0) %.4f)%s | sigma guidance: %d poses (worst %.4f mm, sigma(f) %.4f, sigma(v0) "
+              "%.4f)%s\n",
+              static_cast<long long>(seed), static_cast<long long>(state.range(1)), paper.worst_mm, kWorkingDistanceM, paper.f, paper.v0, n_mm, by_mm.worst_mm, by_mm.f, by_mm.v0,
+              by_mm.worst_mm <= paper.worst_mm ? " reached" : " NOT reached", n_sigma, by_sigma.worst_mm, by_sigma.f, by_sigma.v0,
+              by_sigma.f <= paper.f && by_sigma.v0 <= paper.v0 ? " reached" : " NOT reached");
+}
+BENCHMARK(BM_MillimetreTargetVersusSigmaTargets)
+    ->ArgsProduct({{1, 2, 3}, {50, 30}})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
 
 }  // namespace
 

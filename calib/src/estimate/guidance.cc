@@ -14,6 +14,7 @@ namespace lscal {
 Status GuidanceOptions::check() const {
   if (Status s = kTargetFRelativeLimits.check("guidance.target_f_relative", target_f_relative); !s) return s;
   if (Status s = kTargetV0PxLimits.check("guidance.target_v0_px", target_v0_px); !s) return s;
+  if (Status s = accuracy.check(); !s) return s.error().with_context("guidance.accuracy");
   if (min_poses < 2) return Error(ErrorCode::kInvalidArgument, "guidance.min_poses: must be at least 2");
   if (!(max_distortion_sigma_px > 0)) return Error(ErrorCode::kInvalidArgument, "guidance.max_distortion_sigma_px: must be positive");
   if (tilt_deg.empty() || turn_deg.empty() || distance_m.empty() || cut_position.empty() || sensor_position.empty())
@@ -84,17 +85,29 @@ struct Bound {
   double f = std::numeric_limits<double>::infinity();
   double v0 = std::numeric_limits<double>::infinity();
   double distortion_px = std::numeric_limits<double>::infinity();
+  double position_mm = std::numeric_limits<double>::infinity();  // worst over the sensor (accuracy target)
+  std::optional<PositionErrorProfile> profile;
 };
 
-Bound bound(const CalibrationInput& structure, const CalibrationState& state, const MleOptions& mle) {
+// `profile_samples` > 0: also the position error profile at the target's working distance.
+Bound bound(const CalibrationInput& structure, const CalibrationState& state, const MleOptions& mle,
+            const AccuracyTarget& target = {}, int profile_samples = 0) {
   Bound b;
   if (structure.views.size() < 2) return b;
   auto crlb = cramer_rao_bound(structure, state, mle);
   if (!crlb) return b;
   const double sf = crlb->stddev("f"), sv = crlb->stddev("v0");
   if (std::isfinite(sf) && std::isfinite(sv)) b.f = sf, b.v0 = sv;
+  if (target.set() && profile_samples > 0 && std::isfinite(sf)) {
+    auto p = position_error_profile(state.camera, *crlb, target.working_distance_m, profile_samples);
+    if (p && std::isfinite(p->worst_mm)) {
+      b.position_mm = p->worst_mm;
+      b.profile = std::move(*p);
+    }
+  }
   return b;
 }
+constexpr int kCandidateProfileSamples = 9;  // per candidate; the current profile uses kProfileSamples
 
 // The bound on a k1 term, as its bend at the farther sensor end: f sigma(k1) s_end^3.
 double distortion_bound_px(const CalibrationInput& structure, CalibrationState state) {
@@ -143,7 +156,9 @@ Expected<Guidance> advise_next_pose(const CalibrationInput& poses, const Calibra
   if (state.camera.intrinsics.sensor_pixels == 0) state.camera.intrinsics.sensor_pixels = poses.line_sensor_pixels;
   CalibrationInput structure = poses;
   structure.frame_camera = current.frame_camera;
-  Bound now = bound(structure, state, mle);
+  const AccuracyTarget& target = options.accuracy;
+  Bound now = bound(structure, state, mle, target, kProfileSamples);
+  if (now.profile) g.position_error = now.profile;
   now.distortion_px = distortion_bound_px(structure, state);
   g.sigma_f_px = now.f;
   g.sigma_v0_px = now.v0;
@@ -152,12 +167,24 @@ Expected<Guidance> advise_next_pose(const CalibrationInput& poses, const Calibra
   // While the distortion is not decidable, a candidate also scores by how far it resolves it.
   const bool seek_distortion = !g.distortion_decidable;
   auto score = [&](const Bound& b) {
-    const double a = b.f / g.f_px / options.target_f_relative, c = b.v0 / options.target_v0_px;
     const double d = seek_distortion ? b.distortion_px / options.max_distortion_sigma_px : 0.0;
+    if (target.set()) {
+      const double m = b.position_mm / target.position_mm;
+      return m * m + d * d;
+    }
+    const double a = b.f / g.f_px / options.target_f_relative, c = b.v0 / options.target_v0_px;
     return a * a + c * c + d * d;
   };
-  const bool targets_met = now.f / g.f_px < options.target_f_relative && now.v0 < options.target_v0_px;
+  const bool targets_met = target.set() ? now.position_mm <= target.position_mm
+                                        : now.f / g.f_px < options.target_f_relative && now.v0 < options.target_v0_px;
   g.enough = targets_met && g.distortion_decidable && g.poses >= options.min_poses;
+  if (g.enough && target.set()) {
+    g.summary = detail::strprintf("Enough: %d poses; predicted position error on the view plane at %.2f m: at most %.3g mm (at pixel %.0f), "
+                                  "target %.3g mm at every sensor position; distortion resolved to %.2g px at the sensor ends.",
+                                  g.poses, target.working_distance_m, now.position_mm, now.profile->worst_v_px, target.position_mm,
+                                  now.distortion_px);
+    return g;
+  }
   if (g.enough) {
     g.summary = detail::strprintf("Enough: %d poses, predicted sigma(f) = %.3g px (%.2g of f, target %.2g), sigma(v0) = %.3g px "
                                   "(target %.3g px), distortion resolved to %.2g px at the sensor ends.",
@@ -180,7 +207,7 @@ Expected<Guidance> advise_next_pose(const CalibrationInput& poses, const Calibra
             view->id = "candidate-" + std::to_string(g.candidates_evaluated);
             structure.views.back() = *view;
             state.frame_from_pattern.back() = T;
-            Bound b = bound(structure, state, mle);
+            Bound b = bound(structure, state, mle, target, kCandidateProfileSamples);
             if (seek_distortion) b.distortion_px = distortion_bound_px(structure, state);
             ++g.candidates_evaluated;
             const double sc = score(b);
@@ -195,12 +222,21 @@ Expected<Guidance> advise_next_pose(const CalibrationInput& poses, const Calibra
             s.frame_from_pattern = T;
             s.predicted_sigma_f_px = b.f;
             s.predicted_sigma_v0_px = b.v0;
+            s.predicted_position_mm = b.position_mm;
             g.next = s;
           }
   std::string now_text = std::isfinite(now.f)
                              ? detail::strprintf("Predicted now: sigma(f) = %.3g px (%.2g of f; target %.2g), sigma(v0) = %.3g px (target %.3g px). ",
                                                  now.f, now.f / g.f_px, options.target_f_relative, now.v0, options.target_v0_px)
                              : std::string("f and v0 are not yet determined by these poses (at least 2 distinct poses are needed). ");
+  if (target.set() && now.profile) {
+    int within = 0;
+    for (const auto& p : now.profile->points) within += p.radius_mm <= target.position_mm;
+    now_text += detail::strprintf("Position error on the view plane at %.2f m: at most %.3g mm (pixel %.0f), target %.3g mm; %d of %zu "
+                                  "sensor positions within it. ",
+                                  target.working_distance_m, now.position_mm, now.profile->worst_v_px, target.position_mm, within,
+                                  now.profile->points.size());
+  }
   if (std::isfinite(now.f) && !g.distortion_decidable)
     now_text += detail::strprintf("The distortion is not yet decidable (a k1 term is resolved to %.2g px at the sensor ends, %.2g px "
                                   "needed): show the pattern near both ends of the sensor. ",

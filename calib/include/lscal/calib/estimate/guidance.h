@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "lscal/calib/estimate/calibration_result.h"
+#include "lscal/calib/estimate/view_plane_accuracy.h"
 #include "lscal/calib/core/expected.h"
 #include "lscal/calib/core/limits.h"
 #include "lscal/calib/model/line_camera.h"
@@ -34,6 +35,11 @@ struct GuidanceOptions {
   // and f, and the result could not tell whether the lens distorts).
   double target_f_relative = 2e-4;  // sigma(f) / f
   double target_v0_px = 0.5;        // sigma(v0), pixels
+  // The user's accuracy instead (rig file `accuracy`, view_plane_accuracy.h): when set, "enough"
+  // needs the predicted position error on the view plane at the working distance, propagated from
+  // the full covariance, within position_mm at every sensor position (the sigma targets above are
+  // then not used), and candidates are scored by the worst position error they leave.
+  AccuracyTarget accuracy;
   int min_poses = kMinRecommendedPoses;
   double max_distortion_sigma_px = 0.25;
   // The allowed targets, for check() and every reader of these options (lscald's guidance.*).
@@ -64,6 +70,7 @@ struct PoseSuggestion {
   Rigid3d frame_from_pattern;
   double predicted_sigma_f_px = 0.0;   // after adding this pose
   double predicted_sigma_v0_px = 0.0;
+  double predicted_position_mm = 0.0;  // worst over the sensor, with an accuracy target
   std::string instruction;             // one sentence for the operator
 };
 
@@ -77,6 +84,9 @@ struct Guidance {
   double edge_sigma_px = 0.0;          // noise used for the next pose
   double marker_sigma_px = 0.0;
   bool enough = false;
+  // With an accuracy target: the predicted position error along the whole sensor now (how close
+  // each part of the sensor is to the target).
+  std::optional<PositionErrorProfile> position_error;
   std::optional<PoseSuggestion> next;  // empty when enough or when no candidate is usable
   int candidates_evaluated = 0;
   std::string summary;                 // plain language

@@ -94,6 +94,48 @@ TEST(Guidance, EnoughWhenBothTargetsAreMet) {
   EXPECT_TRUE(g->next);
 }
 
+// With the user's accuracy (mm on the view plane at a working distance) "enough" follows the
+// predicted position error along the whole sensor, which is the full covariance's CRLB propagated
+// to the plane (checked against position_error_profile of the bound itself).
+TEST(Guidance, AccuracyTargetInMillimetresAlongTheWholeSensor) {
+  const SimulatedRig rig = paper_rig();
+  const std::vector<int> poses = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+  const CalibrationInput input = testing::paper_input(rig, poses, kNoise, 2);
+  const CalibrationState state = truth_without_k(rig, paper_poses(rig.pattern, poses));
+  GuidanceOptions options;
+  options.tilt_deg = {-30, 30};
+  options.turn_deg = {0};
+  options.distance_m = {0.8, 1.2};
+  options.cut_position = {0.5};
+  options.sensor_position = {0.0};
+  options.max_distortion_sigma_px = 1e9;
+  auto crlb = cramer_rao_bound(input, state, MleOptions{});
+  ASSERT_TRUE(crlb);
+  auto truth_profile = position_error_profile(state.camera, *crlb, 1.0);
+  ASSERT_TRUE(truth_profile);
+  options.accuracy = AccuracyTarget{1.01 * truth_profile->worst_mm, 1.0};
+  auto g = advise_next_pose(input, state, options);
+  ASSERT_TRUE(g);
+  ASSERT_TRUE(g->position_error);
+  EXPECT_EQ(g->position_error->points.size(), static_cast<size_t>(kProfileSamples));
+  EXPECT_NEAR(g->position_error->worst_mm, truth_profile->worst_mm, 1e-9 * truth_profile->worst_mm);
+  EXPECT_TRUE(g->enough) << g->summary;
+  EXPECT_NE(g->summary.find("mm"), std::string::npos) << g->summary;
+  // Just out of reach: not enough, and the suggested pose lowers the worst position error.
+  options.accuracy.position_mm = 0.99 * truth_profile->worst_mm;
+  g = advise_next_pose(input, state, options);
+  ASSERT_TRUE(g);
+  EXPECT_FALSE(g->enough);
+  ASSERT_TRUE(g->next);
+  EXPECT_LT(g->next->predicted_position_mm, truth_profile->worst_mm);
+  EXPECT_NE(g->summary.find("sensor positions within it"), std::string::npos) << g->summary;
+  GuidanceOptions bad = options;
+  bad.accuracy.working_distance_m = -1;
+  auto e = advise_next_pose(input, state, bad);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().message.find("working_distance"), std::string::npos) << e.error().message;
+}
+
 // One rule with the result's "Too few poses" warning, and no "enough" while the poses cannot decide
 // whether the lens distorts: five poses whose edges all image below v0.
 TEST(Guidance, EnoughNeedsFivePosesAndADecidableDistortion) {

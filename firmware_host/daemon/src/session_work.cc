@@ -267,6 +267,14 @@ nlohmann::json SessionProgress::to_json() const {
     j["sigma_f_px"] = std::isfinite(guidance->sigma_f_px) ? nlohmann::json(guidance->sigma_f_px) : nlohmann::json(nullptr);
     j["sigma_v0_px"] = std::isfinite(guidance->sigma_v0_px) ? nlohmann::json(guidance->sigma_v0_px) : nlohmann::json(nullptr);
     j["f_px"] = guidance->f_px;
+    if (guidance->position_error) {
+      // How close each part of the sensor is to the user's target (worst first is in the summary).
+      const PositionErrorProfile& pe = *guidance->position_error;
+      nlohmann::json points = nlohmann::json::array();
+      for (const auto& pt : pe.points) points.push_back({{"v_px", pt.v_px}, {"radius_mm", pt.radius_mm}});
+      j["position_error"] = {{"working_distance_m", pe.working_distance_m}, {"worst_mm", pe.worst_mm}, {"worst_v_px", pe.worst_v_px},
+                             {"points", points}};
+    }
     if (guidance->next)
       j["next"] = {{"distance_m", guidance->next->distance_m},
                    {"tilt_deg", guidance->next->tilt_deg},
@@ -300,6 +308,8 @@ Expected<SessionProgress> evaluate_progress(const Session& session, const Daemon
     return p;
   }
   GuidanceOptions g = config.guidance;
+  // The user's accuracy in the session's rig file (mm on the view plane) replaces the sigma targets.
+  if (session.rig.accuracy && session.rig.accuracy->set()) g.accuracy = *session.rig.accuracy;
   auto guidance = advise_next_pose(c.input, estimate->state, g);
   if (!guidance) {
     p.advice = "guidance unavailable: " + guidance.error().message;

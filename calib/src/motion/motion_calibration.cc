@@ -11,6 +11,7 @@
 #include <opencv2/core/eigen.hpp>
 
 #include "core/strprintf.h"
+#include "lscal/calib/estimate/rig_parameters.h"
 #include "lscal/calib/motion/motion_cost_functions.h"
 #include "motion/motion_problem.h"
 
@@ -350,6 +351,67 @@ Expected<Eigen::MatrixXd> motion_crlb(const CalibrationState& rig, const ScanGeo
   if (!problem.covariance(&C))
     return Error(ErrorCode::kDegenerate, "motion CRLB: the design does not determine V and the pose");
   return C;
+}
+
+Expected<StaticUncertainty> static_uncertainty(const CalibrationState& rig, const ParameterCovariance& S,
+                                               const ScanObservations& obs, const MotionOptions& options,
+                                               const MotionCalibration& joint) {
+  if (Status s = check_inputs(rig, options); !s) return s.error();
+  if (!S.valid || S.covariance.rows() != static_cast<Eigen::Index>(S.names.size()))
+    return Error(ErrorCode::kInvalidArgument, "static uncertainty: the static calibration has no covariance");
+  const int np = static_cast<int>(joint.covariance.rows());
+  if (np < 9 || joint.covariance.cols() != np)
+    return Error(ErrorCode::kInvalidArgument, "static uncertainty: the joint estimate has no covariance");
+  const bool refined = np > 9;
+  // The rig as the joint estimate saw it: its line intrinsics are the estimate's.
+  LineScanCamera camera = rig.camera;
+  camera.intrinsics = joint.geometry.intrinsics;
+  auto residuals_at = [&](const LineScanCamera& c, const FrameCamera& fc, Eigen::VectorXd* r, Eigen::MatrixXd* J) {
+    CalibrationState state = rig;
+    state.camera = c;
+    state.frame_camera = fc;
+    ScanGeometry g = joint.geometry;
+    g.intrinsics = c.intrinsics;
+    detail::MotionProblem problem(state, obs, options, g);
+    return problem.evaluate(r, J);
+  };
+  Eigen::MatrixXd J;
+  if (!residuals_at(camera, rig.frame_camera, nullptr, &J) || J.cols() != np)
+    return Error(ErrorCode::kInternal, "static uncertainty: the joint problem could not be evaluated");
+  StaticUncertainty out;
+  std::vector<int> index;
+  std::vector<Eigen::VectorXd> columns;
+  for (size_t i = 0; i < S.names.size(); ++i) {
+    const std::string& name = S.names[i];
+    const bool line_intrinsic = name == "f" || name == "v0" || (name.rfind("k", 0) == 0);
+    if (refined && line_intrinsic) continue;
+    const double sigma = std::sqrt(std::max(0.0, S.covariance(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(i))));
+    Expected<double> value = rig_parameter(name, camera, rig.frame_camera);
+    if (!value || !(sigma > 0)) continue;
+    const double h = 1e-2 * sigma;
+    Eigen::VectorXd rp, rm;
+    bool ok = true;
+    for (int side : {+1, -1}) {
+      LineScanCamera c = camera;
+      FrameCamera fc = rig.frame_camera;
+      if (Status s = set_rig_parameter(name, *value + side * h, &c, &fc); !s) ok = false;
+      if (ok && !residuals_at(c, fc, side > 0 ? &rp : &rm, nullptr)) ok = false;
+    }
+    if (!ok || rp.size() != J.rows() || rm.size() != J.rows()) continue;
+    out.parameters.push_back(name);
+    index.push_back(static_cast<int>(i));
+    columns.push_back((rp - rm) / (2 * h));
+  }
+  const int ns = static_cast<int>(index.size());
+  Eigen::MatrixXd Js(J.rows(), ns), Sp(ns, ns);
+  for (int a = 0; a < ns; ++a) {
+    Js.col(a) = columns[static_cast<size_t>(a)];
+    for (int b = 0; b < ns; ++b) Sp(a, b) = S.covariance(index[static_cast<size_t>(a)], index[static_cast<size_t>(b)]);
+  }
+  out.sensitivity = -joint.covariance * J.transpose() * Js;
+  out.added = out.sensitivity * Sp * out.sensitivity.transpose();
+  out.covariance = joint.covariance + out.added;
+  return out;
 }
 
 Expected<MotionEstimates> calibrate_motion(const CalibrationState& rig, const ScanObservations& obs,

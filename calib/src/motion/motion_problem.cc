@@ -106,7 +106,7 @@ void MotionProblem::describe(std::vector<std::string>* names, std::vector<std::s
   }
 }
 
-bool MotionProblem::covariance(Eigen::MatrixXd* C) {
+bool MotionProblem::evaluate(Eigen::VectorXd* residuals, Eigen::MatrixXd* J) {
   std::vector<double*> blocks = {v_.data(), r_.data(), t_.data()};
   if (num_parameters() > 9) {
     blocks.push_back(f_v0_.data());
@@ -115,10 +115,20 @@ bool MotionProblem::covariance(Eigen::MatrixXd* C) {
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks = blocks;
   ceres::CRSMatrix crs;
-  if (!problem_.Evaluate(eo, nullptr, nullptr, nullptr, &crs)) return false;
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-  for (int r = 0; r < crs.num_rows; ++r)
-    for (int i = crs.rows[r]; i < crs.rows[r + 1]; ++i) J(r, crs.cols[i]) = crs.values[i];
+  std::vector<double> r;
+  if (!problem_.Evaluate(eo, nullptr, residuals ? &r : nullptr, nullptr, J ? &crs : nullptr)) return false;
+  if (residuals) *residuals = Eigen::Map<const Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size()));
+  if (J) {
+    *J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+    for (int row = 0; row < crs.num_rows; ++row)
+      for (int i = crs.rows[row]; i < crs.rows[row + 1]; ++i) (*J)(row, crs.cols[i]) = crs.values[i];
+  }
+  return true;
+}
+
+bool MotionProblem::covariance(Eigen::MatrixXd* C) {
+  Eigen::MatrixXd J;
+  if (!evaluate(nullptr, &J)) return false;
   // Columns scaled to unit norm (V in m/line and f in px differ by 10 orders of magnitude).
   const Eigen::VectorXd scale = J.colwise().norm().transpose();
   if (J.cols() != num_parameters() || (scale.array() <= 0).any()) return false;

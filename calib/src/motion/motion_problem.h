@@ -30,6 +30,8 @@ class MotionProblem {
   int num_residuals() const { return problem_.NumResiduals(); }
   // (J^T J)^-1 of the whitened problem over the reported parameters; false when rank deficient.
   bool covariance(Eigen::MatrixXd* C);
+  // The whitened residuals and their Jacobian over the reported parameters (either may be null).
+  bool evaluate(Eigen::VectorXd* residuals, Eigen::MatrixXd* J);
   // The parameter names and units, MotionCalibration order.
   void describe(std::vector<std::string>* names, std::vector<std::string>* units) const;
 

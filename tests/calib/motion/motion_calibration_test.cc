@@ -10,6 +10,7 @@
 #include "calib/motion/motion_fixture.h"
 #include "lscal/calib/motion/motion_calibration.h"
 #include "lscal/calib/motion/motion_cost_functions.h"
+#include "lscal/calib/estimate/rig_parameters.h"
 
 namespace lscal {
 namespace {
@@ -334,6 +335,74 @@ TEST(MotionCalibration, CalibrateMotionEstimatesTheNoiseFromTheResiduals) {
   EXPECT_LT(std::abs(estimated->joint.parameters[0] - guessed->joint.parameters[0]), 0.5 * guessed->joint.stddev(0));
   // Under the estimated noise the error is consistent with the stated sigma (one run: |z| < 4).
   EXPECT_LT(std::abs(estimated->joint.parameters[0] - truth.velocity.x()), 4 * estimated->joint.stddev(0));
+}
+
+// The static calibration's uncertainty in V (static_uncertainty): its sensitivity A is what
+// re-estimating the joint motion under a changed static calibration gives (first order), and
+// A S A^T enlarges the joint covariance.
+TEST(MotionCalibration, StaticUncertaintyIsTheJointEstimatesSensitivityToTheRig) {
+  const CalibrationState rig = testing::motion_rig();
+  const ScanGeometry truth = testing::motion_truth(rig);
+  FeatureNoise noise;
+  noise.scan_px = 0.1;
+  noise.frame_px = 0.2;
+  std::mt19937_64 rng(31);
+  const ScanObservations obs = testing::simulate_scan(rig, truth, testing::trigger_lines(), noise, &rng);
+  const MotionOptions options;
+  auto joint = calibrate_motion_joint(rig, obs, options);
+  ASSERT_TRUE(joint && joint->success) << (joint ? joint->message : joint.error().message);
+  // A static calibration's covariance: sigmas of the size lscal calibrate reports, one correlation.
+  ParameterCovariance S;
+  S.names = {"f", "v0", "k", "r1", "r2", "r3", "t1", "t2", "t3", "frame.fx"};
+  const std::vector<double> sigma = {0.5, 0.3, 2e-5, 2e-4, 2e-4, 1e-4, 2e-4, 1e-4, 3e-4, 0.5};
+  const Eigen::Index n = static_cast<Eigen::Index>(sigma.size());
+  S.covariance = Eigen::MatrixXd::Zero(n, n);
+  for (Eigen::Index i = 0; i < n; ++i) S.covariance(i, i) = sigma[static_cast<size_t>(i)] * sigma[static_cast<size_t>(i)];
+  S.covariance(0, 8) = S.covariance(8, 0) = 0.5 * sigma[0] * sigma[8];  // f with t3
+  S.valid = true;
+  auto su = static_uncertainty(rig, S, obs, options, *joint);
+  ASSERT_TRUE(su) << su.error().message;
+  ASSERT_EQ(su->parameters.size(), sigma.size());
+  ASSERT_EQ(su->sensitivity.rows(), 9);
+  // Three static errors of about half a sigma (first order: the effect on V is 30x V's own sigma
+  // here, so larger errors show the second order): the joint estimate re-run under each moves as A
+  // predicts.
+  std::normal_distribution<double> gauss;
+  const Eigen::LLT<Eigen::MatrixXd> llt(S.covariance);
+  for (int draw = 0; draw < 3; ++draw) {
+    Eigen::VectorXd z(n);
+    for (Eigen::Index i = 0; i < n; ++i) z[i] = 0.5 * gauss(rng);
+    const Eigen::VectorXd ds = llt.matrixL() * z;
+    CalibrationState moved = rig;
+    ASSERT_TRUE(set_rig_parameters(S.names, [&] {
+                  Eigen::VectorXd v(n);
+                  for (Eigen::Index i = 0; i < n; ++i)
+                    v[i] = *rig_parameter(S.names[static_cast<size_t>(i)], rig.camera, rig.frame_camera) + ds[i];
+                  return v;
+                }(), &moved.camera, &moved.frame_camera));
+    ScanGeometry start = joint->geometry;
+    start.intrinsics = moved.camera.intrinsics;
+    auto again = calibrate_motion_joint(moved, obs, options, start);
+    ASSERT_TRUE(again) << again.error().message;
+    ASSERT_TRUE(again->success) << again->message << " " << again->termination;
+    const Eigen::VectorXd predicted = su->sensitivity * ds;
+    const Eigen::VectorXd actual = again->parameters.head(9) - joint->parameters.head(9);
+    for (int i = 0; i < 3; ++i)
+      EXPECT_NEAR(actual[i], predicted[i], 0.02 * std::abs(predicted[i]) + 0.01 * joint->stddev(i)) << "draw " << draw << " V " << i;
+  }
+  // The added covariance is positive semi-definite and enlarges every sigma of V.
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(su->added);
+  EXPECT_GT(eig.eigenvalues().minCoeff(), -1e-12 * eig.eigenvalues().maxCoeff());
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_GT(su->covariance(i, i), joint->covariance(i, i));
+    std::printf("V_%c: sigma %.3g -> %.3g m/line with the static calibration's uncertainty; from each:", "xyz"[i], joint->stddev(i),
+                std::sqrt(su->covariance(i, i)));
+    for (size_t j = 0; j < su->parameters.size(); ++j)
+      std::printf(" %s %.2g", su->parameters[j].c_str(), std::abs(su->sensitivity(i, static_cast<Eigen::Index>(j))) * sigma[j]);
+    std::printf("\n");
+  }
+  // Without a covariance it says so.
+  EXPECT_FALSE(static_uncertainty(rig, ParameterCovariance{}, obs, options, *joint));
 }
 
 }  // namespace

@@ -15,7 +15,7 @@
 //
 // The static calibration is a CalibrationState (estimate/calibration_result.h): its camera (line
 // intrinsics, line_from_frame) and frame_camera; its pattern poses are not used. It is held fixed:
-// the covariances here are conditional on it (its own uncertainty is not propagated).
+// the covariances here are conditional on it; static_uncertainty adds its own uncertainty.
 #pragma once
 
 #include <optional>
@@ -124,6 +124,24 @@ Expected<MotionEstimates> calibrate_motion(const CalibrationState& rig, const Sc
 // MotionCalibration's parameter order.
 Expected<Eigen::MatrixXd> motion_crlb(const CalibrationState& rig, const ScanGeometry& truth,
                                       const ScanObservations& design, const MotionOptions& options);
+
+// The static calibration's own uncertainty in a joint estimate (first order; docs/method.md, "Scans
+// of moving targets"). The joint estimate theta minimises the whitened residuals r(theta, s) at the
+// static calibration s (f, v0, the free k, line_from_frame, the frame camera's parameters: the
+// names of rig_parameters.h); an error ds of s moves it by A ds, A = -(J^T J)^-1 J^T J_s with J_s =
+// dr/ds at the estimate (central differences). With the static covariance S:
+//   covariance = joint.covariance + A S A^T.
+// The static parameters the joint estimate refined itself (f, v0, k with refine_line_intrinsics)
+// and those without a sigma in S are left out.
+struct StaticUncertainty {
+  std::vector<std::string> parameters;  // the static parameters propagated (columns of A)
+  Eigen::MatrixXd sensitivity;          // A: d(joint parameters) / d(static parameters)
+  Eigen::MatrixXd added;                // A S A^T
+  Eigen::MatrixXd covariance;           // joint.covariance + added (MotionCalibration order)
+};
+Expected<StaticUncertainty> static_uncertainty(const CalibrationState& rig, const ParameterCovariance& static_covariance,
+                                               const ScanObservations& obs, const MotionOptions& options,
+                                               const MotionCalibration& joint);
 
 // Draréni's linear method from scans of a planar board (chessboard corners in the scan), with the
 // line-scan intrinsics known. Per scan, u is affine and s = d^-1((v - v0) / f) is a 1-D homography

@@ -43,6 +43,10 @@ options:
   --frame-sigma PX      frame corner noise, per coordinate (default 0.2)
   --stated-noise        keep these as the noise; by default they only start the fit, and each
                         group's noise is then estimated from the joint fit's residuals
+  --static-uncertainty  add the static calibration's own uncertainty (RIG's covariance of f, v0,
+                        k, line_from_frame and the frame camera) to the joint estimate's sigmas,
+                        the plane file's covariance and so the rectification's sigma map; by
+                        default they are conditional on the static calibration
 )";
 
 void print_quantity(const char* name, const Quantity& q, double scale, const char* unit, int digits) {
@@ -79,7 +83,7 @@ void print_result(const MotionCalibration& m, const MotionOutputsOptions& oo, co
 }  // namespace
 
 int run_calibrate_motion(const Argv& argv) {
-  auto args = Args::parse(argv, {"help", "refine-intrinsics", "update-rig", "stated-noise"},
+  auto args = Args::parse(argv, {"help", "refine-intrinsics", "update-rig", "stated-noise", "static-uncertainty"},
                           {"rig", "out", "report", "speed", "working-distance", "scan-sigma", "frame-sigma"});
   if (!args) return report_error("calibrate-motion", args.error());
   if (args->flag("help")) {
@@ -96,6 +100,11 @@ int run_calibrate_motion(const Argv& argv) {
   if (!rig->calibration)
     return report_error("calibrate-motion", Error(ErrorCode::kInvalidArgument,
                                                   *rig_path + ": calibration: missing (calibrate the rig first: lscal calibrate SESSION --rig RIG)"));
+  const bool with_static = args->flag("static-uncertainty");
+  if (with_static && !rig->calibration->covariance.valid)
+    return report_error("calibrate-motion", Error(ErrorCode::kInvalidArgument,
+                                                  *rig_path + ": calibration: covariance: missing, so --static-uncertainty has nothing "
+                                                              "to add (write the rig with lscal calibrate SESSION --rig-out RIG)"));
   MotionOptions mo;
   mo.refine_line_intrinsics = args->flag("refine-intrinsics");
   auto scan_sigma = args->number("scan-sigma", mo.scan_sigma_px);
@@ -127,6 +136,14 @@ int run_calibrate_motion(const Argv& argv) {
   const std::optional<MotionCalibration>& frames_only = estimates->frames_only;
   const MotionCalibration* joint = &estimates->joint;
   const MotionOptions& used = estimates->options;
+  if (with_static && joint->success) {
+    auto su = static_uncertainty(state, rig->calibration->covariance, measured->observations, used, *joint);
+    if (!su) return report_error("calibrate-motion", su.error());
+    estimates->joint.covariance = su->covariance;
+    std::printf("joint sigmas include the static calibration's uncertainty (%zu parameters: sigma(V_x) %.2g -> %.2g mm/line)\n",
+                su->parameters.size(), 1e3 * std::sqrt(std::max(0.0, (su->covariance - su->added)(0, 0))),
+                1e3 * std::sqrt(su->covariance(0, 0)));
+  }
   std::printf("noise %s: scan corners %.4f px, frame points %.4f px per coordinate\n",
               estimates->noise_estimated ? "estimated from the joint fit's residuals" : "as stated", used.scan_sigma_px,
               used.frame_sigma_px);

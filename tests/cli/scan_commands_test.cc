@@ -109,6 +109,12 @@ TEST(ScanCommands, BadScanDirectoriesAreRefusedWithTheFileFieldAndFix) {
     EXPECT_NE(out.find("lscal render --scan"), std::string::npos) << out;
   }
   {
+    // The rendered rig holds the truth, without a covariance: nothing to propagate.
+    auto [code, out] = run_cli("calibrate-motion " + scan_dir() + " --rig " + rig + " --static-uncertainty");
+    EXPECT_EQ(code, 2) << out;
+    EXPECT_NE(out.find("covariance: missing, so --static-uncertainty has nothing to add"), std::string::npos) << out;
+  }
+  {
     const std::string d = copy_of_scan("lscal_scan_missing_frame");
     std::filesystem::remove(d + "/frames/line_000250.png");
     auto [code, out] = run_cli("calibrate-motion " + d + " --rig " + rig);

@@ -116,6 +116,7 @@ Expected<ScanExperimentSummary> run_scan_experiment(const ScanScene& scene, int 
     az2_joint += std::pow((t->along_joint - t->along_truth) / t->along_joint_sigma, 2);
     az2_frames += std::pow((t->along_frames - t->along_truth) / t->along_frames_sigma, 2);
     r.along_max_rel_joint = std::max(r.along_max_rel_joint, std::abs(t->along_joint / t->along_truth - 1));
+    r.along_mae_rel_joint += std::abs(t->along_joint / t->along_truth - 1);
     for (size_t i = 0; i < t->map_error_mm.size(); ++i) {
       map_z2 += std::pow(t->map_error_mm[i] / t->map_sigma_mm[i], 2);
       rect2 += std::pow(t->rectified_error_mm[i], 2);
@@ -125,6 +126,7 @@ Expected<ScanExperimentSummary> run_scan_experiment(const ScanScene& scene, int 
   if (r.succeeded == 0) return Error(ErrorCode::kNotConverged, "scan experiment: every run failed (" + r.failures.front() + ")");
   const double n = r.succeeded;
   for (int i = 0; i < 3; ++i) r.mae_joint[i] /= n, r.mae_frames[i] /= n, r.crlb_mae[i] /= n;
+  r.along_mae_rel_joint /= n;
   r.v_z_rms_joint = std::sqrt(vz2_joint / (3 * n));
   r.v_z_rms_frames = std::sqrt(vz2_frames / (3 * n));
   r.along_z_rms_joint = std::sqrt(az2_joint / n);
@@ -149,8 +151,9 @@ std::string to_text(const ScanExperimentSummary& s) {
   }
   std::snprintf(buf, sizeof buf, "  V z RMS (per component): joint %.3f, frames-only %.3f\n", s.v_z_rms_joint, s.v_z_rms_frames);
   out += buf;
-  std::snprintf(buf, sizeof buf, "  along-track pixel size: max |relative error| joint %.2e; z RMS joint %.3f, frames-only %.3f\n",
-                s.along_max_rel_joint, s.along_z_rms_joint, s.along_z_rms_frames);
+  std::snprintf(buf, sizeof buf,
+                "  along-track pixel size: |relative error| joint mean %.2e, max %.2e; z RMS joint %.3f, frames-only %.3f\n",
+                s.along_mae_rel_joint, s.along_max_rel_joint, s.along_z_rms_joint, s.along_z_rms_frames);
   out += buf;
   std::snprintf(buf, sizeof buf, "  rectified at 0.1 mm/px: corner RMS %.5f mm; sigma-map z RMS %.3f (%d corners)\n", s.rectified_rms_mm,
                 s.sigma_map_z_rms, s.corners);

@@ -7,7 +7,6 @@
 #include <cstdlib>
 #include <fstream>
 #include <random>
-#include <regex>
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
@@ -59,10 +58,25 @@ MotionCell motion_cell(const std::string& html, const std::string& key, int col)
   const size_t row = html.find("<tr data-quantity='" + key + "'>");
   if (row == std::string::npos) return {};
   const std::string tr = html.substr(row, html.find("</tr>", row) - row);
-  static const std::regex cell("<td class='n'>([-0-9.e+]+)(?: &plusmn; ([-0-9.e+]+))?</td>");
+  // Cells "<td class='n'>V</td>" or "<td class='n'>V &plusmn; S</td>" (V, S numbers), in order;
+  // parsed by hand: std::regex trips g++ 12's -Wmaybe-uninitialized in the ASan build (-O1).
+  auto number = [](const std::string& t, double* out) {
+    if (t.empty() || t.find_first_not_of("-0123456789.e+") != std::string::npos) return false;
+    *out = std::stod(t);
+    return true;
+  };
+  static const std::string kOpen = "<td class='n'>", kPm = " &plusmn; ";
   int k = 0;
-  for (auto it = std::sregex_iterator(tr.begin(), tr.end(), cell); it != std::sregex_iterator(); ++it, ++k)
-    if (k == col) return {std::stod((*it)[1]), (*it)[2].matched ? std::stod((*it)[2]) : std::nan("")};
+  for (size_t at = tr.find(kOpen); at != std::string::npos; at = tr.find(kOpen, at + 1)) {
+    const size_t start = at + kOpen.size(), end = tr.find("</td>", start);
+    if (end == std::string::npos) break;
+    const std::string text = tr.substr(start, end - start);
+    const size_t pm = text.find(kPm);
+    MotionCell c;
+    if (!number(text.substr(0, pm), &c.value)) continue;
+    if (pm != std::string::npos && !number(text.substr(pm + kPm.size()), &c.sigma)) continue;
+    if (k++ == col) return c;
+  }
   return {};
 }
 

@@ -19,6 +19,10 @@ if(LSCAL_WITH_ARAVIS)
   target_link_libraries(lscal_acquire_bench PRIVATE lscal::acquire benchmark::benchmark lscal::compile_options)
 endif()
 
+# Scan acquisition on the simulated rig: a long scan to disk, lines/s, losses by cause, memory, CPU.
+add_executable(lscal_scan_record_bench scan_record_bench.cc)
+target_link_libraries(lscal_scan_record_bench PRIVATE lscal::acquire lscal::compile_options)
+
 # Soak: >= 10,000 trigger -> pair -> measure cycles on the simulated rig as lscald builds it;
 # prints lost / mispaired pairs, resident memory and file descriptors (docs/reliability.md).
 add_executable(lscal_soak_bench soak_bench.cc)
@@ -49,3 +53,7 @@ target_link_libraries(lscal_scan_bench PRIVATE lscal::calib opencv_core lscal::c
 add_executable(lscal_motion_bench motion_bench.cc)
 target_include_directories(lscal_motion_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(lscal_motion_bench PRIVATE lscal::calib opencv_core benchmark::benchmark lscal::compile_options)
+
+# verify's clean-rig alarms by treatment of the stored noise (docs/method.md, "Verification").
+add_executable(lscal_verification_bench verification_bench.cc)
+target_link_libraries(lscal_verification_bench PRIVATE lscal::calib lscal::compile_options)

@@ -51,6 +51,35 @@ Expected<double> bound(const SimulatedRig& rig, const std::vector<Rigid3d>& pose
   return c->stddev("f");
 }
 
+// The line camera the guidance starts from before anything is calibrated: the rig's nominal
+// design, a few per cent and pixels off the truth, without distortion.
+LineScanCamera nominal_camera(const SimulatedRig& rig) {
+  LineScanCamera nominal = rig.line_camera;
+  nominal.intrinsics.f *= 1.03;
+  nominal.intrinsics.v0 += 15.0;
+  nominal.intrinsics.distortion = LineDistortion::kNone;
+  nominal.intrinsics.k = {};
+  nominal.line_from_frame.translation += Eigen::Vector3d(0.005, 0.005, 0.0);
+  return nominal;
+}
+
+// What the guidance knows after the poses of `input`: a calibration once three are in, else the
+// nominal camera with each pattern pose from its markers (PnP).
+CalibrationState current_estimate(const SimulatedRig& rig, const LineScanCamera& nominal, const CalibrationInput& input) {
+  if (input.views.size() >= 3) {
+    CalibrationOptions co;
+    co.select_distortion = false;
+    co.mle.compute_covariance = false;
+    if (auto r = calibrate(input, co)) return r->state;
+  }
+  CalibrationState current;
+  current.frame_camera = rig.frame_camera;
+  current.camera = nominal;
+  for (const auto& v : input.views)
+    current.frame_from_pattern.push_back(estimate_pattern_pose(rig.frame_camera, rig.pattern, v.markers)->frame_from_pattern);
+  return current;
+}
+
 Outcome run(uint64_t seed) {
   Outcome out;
   const SimulatedRig rig = paper_rig();
@@ -64,12 +93,7 @@ Outcome run(uint64_t seed) {
   options.target_f_relative = out.ref_f / rig.line_camera.intrinsics.f;
   options.target_v0_px = out.ref_v0;
 
-  LineScanCamera nominal = rig.line_camera;
-  nominal.intrinsics.f *= 1.03;
-  nominal.intrinsics.v0 += 15.0;
-  nominal.intrinsics.distortion = LineDistortion::kNone;
-  nominal.intrinsics.k = {};
-  nominal.line_from_frame.translation += Eigen::Vector3d(0.005, 0.005, 0.0);
+  const LineScanCamera nominal = nominal_camera(rig);
 
   std::vector<Rigid3d> shown = {paper_pose(rig.pattern, 1)};
   double advice_seconds = 0;
@@ -77,22 +101,7 @@ Outcome run(uint64_t seed) {
   while (static_cast<int>(shown.size()) < kMaxPoses) {
     auto input = simulate_observations(rig, shown, {kMarkerSigma, kEdgeSigma, 1e-4}, &rng);
     if (!input) break;
-    CalibrationState current;
-    current.frame_camera = rig.frame_camera;
-    current.camera = nominal;
-    bool estimated = false;
-    if (shown.size() >= 3) {
-      CalibrationOptions co;
-      co.select_distortion = false;
-      co.mle.compute_covariance = false;
-      if (auto r = calibrate(*input, co)) {
-        current = r->state;
-        estimated = true;
-      }
-    }
-    if (!estimated) {
-      for (const auto& v : input->views) current.frame_from_pattern.push_back(estimate_pattern_pose(rig.frame_camera, rig.pattern, v.markers)->frame_from_pattern);
-    }
+    const CalibrationState current = current_estimate(rig, nominal, *input);
     const auto t0 = std::chrono::steady_clock::now();
     auto g = advise_next_pose(*input, current, options);
     advice_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -161,31 +170,14 @@ Reached reached_at_truth(const SimulatedRig& rig, const std::vector<Rigid3d>& po
 int guided_poses(const SimulatedRig& rig, const GuidanceOptions& options, const Reached& target, bool mm, uint64_t seed, Reached* at) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> gauss(0.0, 1.0);
-  LineScanCamera nominal = rig.line_camera;
-  nominal.intrinsics.f *= 1.03;
-  nominal.intrinsics.v0 += 15.0;
-  nominal.intrinsics.distortion = LineDistortion::kNone;
-  nominal.intrinsics.k = {};
-  nominal.line_from_frame.translation += Eigen::Vector3d(0.005, 0.005, 0.0);
+  const LineScanCamera nominal = nominal_camera(rig);
   std::vector<Rigid3d> shown = {paper_pose(rig.pattern, 1)};
   auto met = [&](const Reached& r) { return mm ? r.worst_mm <= target.worst_mm : r.f <= target.f && r.v0 <= target.v0; };
   while (static_cast<int>(shown.size()) < kMaxTargetPoses) {
     if (shown.size() >= static_cast<size_t>(options.min_poses) && met(reached_at_truth(rig, shown))) break;
     auto input = simulate_observations(rig, shown, {kMarkerSigma, kEdgeSigma, 1e-4}, &rng);
     if (!input) break;
-    CalibrationState current;
-    current.frame_camera = rig.frame_camera;
-    current.camera = nominal;
-    bool estimated = false;
-    if (shown.size() >= 3) {
-      CalibrationOptions co;
-      co.select_distortion = false;
-      co.mle.compute_covariance = false;
-      if (auto r = calibrate(*input, co)) current = r->state, estimated = true;
-    }
-    if (!estimated)
-      for (const auto& v : input->views)
-        current.frame_from_pattern.push_back(estimate_pattern_pose(rig.frame_camera, rig.pattern, v.markers)->frame_from_pattern);
+    const CalibrationState current = current_estimate(rig, nominal, *input);
     auto g = advise_next_pose(*input, current, options);
     if (!g || !g->next) break;
     const PoseSuggestion& s = *g->next;

@@ -44,6 +44,17 @@ const std::string& scan_dir() {
   return dir;
 }
 
+// The plane file's V against the truth of the shared scan, within 5 of its sigma.
+void expect_velocity_of_the_rendered_scan(const std::string& plane) {
+  auto p = load_scan_plane(plane);
+  ASSERT_TRUE(p.has_value()) << p.error().message;
+  const auto truth = nlohmann::json::parse(slurp(scan_dir() + "/scan.json"))["truth"];
+  for (int i = 0; i < 3; ++i) {
+    const double v = truth["velocity_m_per_line"][i].get<double>();
+    EXPECT_LT(std::abs(p->geometry.velocity[i] - v), 5 * std::sqrt(p->covariance(i, i)) + 1e-12) << "V " << i;
+  }
+}
+
 // A copy of the shared directory to break.
 std::string copy_of_scan(const std::string& name) {
   const std::string d = temp_dir(name);
@@ -80,13 +91,7 @@ TEST(ScanCommands, CalibrateMotionAndRectifyAgreeWithTheTruth) {
   for (const char* s : {"noise estimated from the joint fit's residuals", "frames-only: ok", "joint: ok", "along-track pixel on the target",
                         "line rate for square pixels", "shear"})
     EXPECT_NE(out.find(s), std::string::npos) << s << "\n" << out;
-  auto p = load_scan_plane(plane);
-  ASSERT_TRUE(p.has_value()) << p.error().message;
-  const auto truth = nlohmann::json::parse(slurp(d + "/scan.json"))["truth"];
-  for (int i = 0; i < 3; ++i) {
-    const double v = truth["velocity_m_per_line"][i].get<double>();
-    EXPECT_LT(std::abs(p->geometry.velocity[i] - v), 5 * std::sqrt(p->covariance(i, i)) + 1e-12) << "V " << i;
-  }
+  expect_velocity_of_the_rendered_scan(plane);
   const std::string metric = d + "/metric.png", sigma = d + "/sigma.tiff";
   auto [c2, o2] = run_cli("rectify " + d + "/scan.png --rig " + d + "/rig.yaml --plane " + plane + " --pixel 0.1 --out " + metric +
                           " --sigma-map " + sigma + " --region -15,-15,95,65");
@@ -128,13 +133,7 @@ TEST(ScanCommands, CalibrateMotionReadsTheScansOfASession) {
   ASSERT_EQ(code, 0) << out;
   EXPECT_NE(out.find("scans/s001: 600 lines (5 chunks, 0 lost), 6 frames, recording complete"), std::string::npos) << out;
   EXPECT_NE(out.find("joint: ok"), std::string::npos) << out;
-  auto p = load_scan_plane(plane);
-  ASSERT_TRUE(p.has_value()) << p.error().message;
-  const auto truth = nlohmann::json::parse(slurp(d + "/scan.json"))["truth"];
-  for (int i = 0; i < 3; ++i) {
-    const double v = truth["velocity_m_per_line"][i].get<double>();
-    EXPECT_LT(std::abs(p->geometry.velocity[i] - v), 5 * std::sqrt(p->covariance(i, i)) + 1e-12) << "V " << i;
-  }
+  expect_velocity_of_the_rendered_scan(plane);
   auto [c2, o2] = run_cli("rectify " + session + "/scans/s001 --rig " + session + "/rig.yaml --plane " + plane +
                           " --pixel 0.2 --out " + session + "/metric.png --region -15,-15,95,65");
   ASSERT_EQ(c2, 0) << o2;

@@ -17,12 +17,14 @@ add_library(lscal_fuzz_readers STATIC
   ${calib_src}/model/line_camera.cc
   ${calib_src}/model/pattern.cc
   ${calib_src}/model/scan_model.cc
+  ${calib_src}/model/calibration_targets.cc
   ${calib_src}/estimate/rig_parameters.cc
   ${calib_src}/estimate/view_plane_accuracy.cc
   ${calib_src}/session/covariance_yaml.cc
   ${calib_src}/session/rig_file.cc
   ${calib_src}/session/session_format.cc
   ${calib_src}/session/session_reader.cc
+  ${calib_src}/session/scan_directory.cc
   ${calib_src}/measure/image_io.cc
   ${daemon_src}/protocol.cc
   ${daemon_src}/state_machine.cc
@@ -35,7 +37,7 @@ target_include_directories(lscal_fuzz_readers
   PRIVATE ${calib_src})
 target_link_libraries(lscal_fuzz_readers
   PUBLIC Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json opencv_core Boost::headers
-  PRIVATE opencv_imgproc opencv_imgcodecs yaml-cpp lscal::compile_options)
+  PRIVATE opencv_imgproc opencv_imgcodecs opencv_aruco yaml-cpp lscal::compile_options)
 target_compile_definitions(lscal_fuzz_readers PUBLIC _USE_MATH_DEFINES)
 
 set(targets fuzz_pattern_yaml fuzz_rig_yaml fuzz_session_manifest fuzz_session_journal fuzz_image

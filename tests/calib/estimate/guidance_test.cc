@@ -66,18 +66,26 @@ TEST(Guidance, SuggestionIsUsableAndBeatsThePapersNextPose) {
   EXPECT_LT(score_advice, score_m4);
 }
 
+// A small grid of candidate poses keeps the tests with all ten paper poses fast (ten poses make
+// each bound costlier); the paper's poses cannot decide the distortion (its own test), so its
+// sigma is not a target here.
+GuidanceOptions small_grid_options() {
+  GuidanceOptions options;
+  options.tilt_deg = {-30, 30};
+  options.turn_deg = {0};
+  options.distance_m = {0.8, 1.2};
+  options.cut_position = {0.5};
+  options.sensor_position = {0.0};
+  options.max_distortion_sigma_px = 1e9;
+  return options;
+}
+
 TEST(Guidance, EnoughWhenBothTargetsAreMet) {
   const SimulatedRig rig = paper_rig();
   const std::vector<int> poses = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
   const CalibrationInput input = testing::paper_input(rig, poses, kNoise, 2);
   const CalibrationState state = truth_without_k(rig, paper_poses(rig.pattern, poses));
-  GuidanceOptions options;
-  options.tilt_deg = {-30, 30};  // a small grid keeps this test fast (ten poses make each bound costlier)
-  options.turn_deg = {0};
-  options.distance_m = {0.8, 1.2};
-  options.cut_position = {0.5};
-  options.sensor_position = {0.0};
-  options.max_distortion_sigma_px = 1e9;  // the paper's poses cannot decide it (next test)
+  GuidanceOptions options = small_grid_options();
   auto first = advise_next_pose(input, state, options);
   ASSERT_TRUE(first);
   options.target_f_relative = 1.01 * first->sigma_f_px / 5000;
@@ -102,13 +110,7 @@ TEST(Guidance, AccuracyTargetInMillimetresAlongTheWholeSensor) {
   const std::vector<int> poses = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
   const CalibrationInput input = testing::paper_input(rig, poses, kNoise, 2);
   const CalibrationState state = truth_without_k(rig, paper_poses(rig.pattern, poses));
-  GuidanceOptions options;
-  options.tilt_deg = {-30, 30};
-  options.turn_deg = {0};
-  options.distance_m = {0.8, 1.2};
-  options.cut_position = {0.5};
-  options.sensor_position = {0.0};
-  options.max_distortion_sigma_px = 1e9;
+  GuidanceOptions options = small_grid_options();
   auto crlb = cramer_rao_bound(input, state, MleOptions{});
   ASSERT_TRUE(crlb);
   auto truth_profile = position_error_profile(state.camera, *crlb, 1.0);

@@ -37,6 +37,7 @@ set(estimate_sources
   src/estimate/calibration_problem.cc
   src/estimate/calibration_result.cc
   src/estimate/closed_form.cc
+  src/estimate/cost_functions.cc
   src/estimate/correspondences.cc
   src/estimate/guidance.cc
   src/estimate/mle_refinement.cc
@@ -101,6 +102,15 @@ target_link_libraries(lscal_calib
   PUBLIC Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json opencv_core
   PRIVATE opencv_imgproc opencv_calib3d opencv_imgcodecs opencv_aruco yaml-cpp lscal::compile_options)
 target_compile_definitions(lscal_calib PUBLIC _USE_MATH_DEFINES)
+# Under ASan, Ceres' autodiff of the cost functors (Jets of up to 19 derivatives, hundreds of
+# short-lived stack temporaries per residual) was 70 % of a calibration's time, most of it ASan
+# poisoning and unpoisoning each temporary's scope: `lscal calibrate` of tests/data/sessions/tilts-8bit
+# took 10.3 s of CPU against 1.1 s in release, and 3.4 s with use-after-scope off in this one unit.
+# The unit keeps every other ASan check (heap, globals, stack overflows) and UBSan.
+if(LSCAL_SANITIZE MATCHES "address")
+  set_property(SOURCE src/estimate/cost_functions.cc APPEND PROPERTY COMPILE_OPTIONS
+               -fno-sanitize-address-use-after-scope)
+endif()
 set_property(SOURCE src/session/session_format.cc APPEND PROPERTY COMPILE_DEFINITIONS
              LSCAL_SOFTWARE_VERSION="${PROJECT_VERSION}")
 

@@ -1,6 +1,9 @@
 // Ceres cost functors. Residuals are whitened (divided by their standard deviation), so a sum of
 // squares is a chi-square and the Ceres covariance is the parameter covariance.
 //
+// The functors' create() are defined in cost_functions.cc, the one unit that instantiates their
+// autodiff evaluation (see calib/CMakeLists.txt for why it matters under ASan).
+//
 // Parameter blocks (shared by every estimator):
 //   line_intrinsics [f, v0]           line_distortion [k0, k1, k2, k3]
 //   line_from_frame rotation vector r [3] (Rodrigues, as the paper's r1 r2 r3), translation t [3]
@@ -10,7 +13,7 @@
 
 #include <array>
 
-#include <ceres/autodiff_cost_function.h>
+#include <ceres/cost_function.h>
 #include <ceres/rotation.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -61,10 +64,7 @@ struct LineEdgeResidual {
     return true;
   }
 
-  static ceres::CostFunction* create(const Eigen::Vector3d& feature_line, double v, double sigma) {
-    return new ceres::AutoDiffCostFunction<LineEdgeResidual, 1, 2, 4, 3, 3, 4, 3>(
-        new LineEdgeResidual(feature_line, v, sigma));
-  }
+  static ceres::CostFunction* create(const Eigen::Vector3d& feature_line, double v, double sigma);
 
  private:
   Eigen::Vector3d line_;
@@ -93,10 +93,7 @@ struct FrameReprojectionResidual {
   }
 
   static ceres::CostFunction* create(const Eigen::Vector3d& point, const Eigen::Vector2d& pixel,
-                                     const Eigen::Matrix2d& sqrt_information) {
-    return new ceres::AutoDiffCostFunction<FrameReprojectionResidual, 2, FrameCamera::kNumParams, 4, 3>(
-        new FrameReprojectionResidual(point, pixel, sqrt_information));
-  }
+                                     const Eigen::Matrix2d& sqrt_information);
 
  private:
   Eigen::Vector3d point_;
@@ -117,10 +114,7 @@ struct FramePriorResidual {
     return true;
   }
 
-  static ceres::CostFunction* create(const Params& mean, const Params& sigma) {
-    return new ceres::AutoDiffCostFunction<FramePriorResidual, FrameCamera::kNumParams, FrameCamera::kNumParams>(
-        new FramePriorResidual(mean, sigma));
-  }
+  static ceres::CostFunction* create(const Params& mean, const Params& sigma);
 
  private:
   Params mean_;

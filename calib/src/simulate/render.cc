@@ -91,6 +91,7 @@ PlanarTarget pattern_target(const Pattern& p) {
     t.black.push_back(rectangle(x, y, x + s, y + s));
     t.black.push_back(rectangle(x - s, y - s, x, y));
   }
+  t.index();
   return t;
 }
 
@@ -101,6 +102,7 @@ PlanarTarget board_target(const ChessboardTarget& b) {
   for (int r = -1; r < b.inner_rows; ++r)
     for (int c = -1; c < b.inner_cols; ++c)
       if (((c + r) % 2 + 2) % 2 == 0) t.black.push_back(rectangle(c * q, r * q, (c + 1) * q, (r + 1) * q));
+  t.index();
   return t;
 }
 
@@ -127,7 +129,50 @@ PlanarTarget charuco_target(const CharucoTarget& b, const internal::CharucoLayou
         i = e;
       }
   }
+  t.index();
   return t;
+}
+
+namespace {
+Eigen::AlignedBox2d bounds_of(const Polygon& p) {
+  Eigen::AlignedBox2d box;
+  for (const auto& v : p) box.extend(v);
+  return box;
+}
+}  // namespace
+
+void PlanarTarget::index() {
+  sheet_bounds = bounds_of(sheet);
+  black_bounds.clear();
+  Eigen::AlignedBox2d all;
+  for (const auto& b : black) all.extend(black_bounds.emplace_back(bounds_of(b)));
+  grid.clear();
+  grid_cols = grid_rows = 0;
+  if (black.empty()) return;
+  // About one shape per cell, at most 256 x 256 cells.
+  const Eigen::Vector2d size = all.sizes();
+  grid_cell = std::max({std::sqrt(size.x() * size.y() / static_cast<double>(black.size())), size.x() / 256,
+                        size.y() / 256, 1e-9});
+  grid_origin = all.min();
+  grid_cols = static_cast<int>(size.x() / grid_cell) + 1;
+  grid_rows = static_cast<int>(size.y() / grid_cell) + 1;
+  grid.assign(static_cast<size_t>(grid_cols) * static_cast<size_t>(grid_rows), {});
+  for (int k = 0; k < static_cast<int>(black.size()); ++k) {
+    const auto& b = black_bounds[static_cast<size_t>(k)];
+    const auto lo = grid_cell_of(b.min()), hi = grid_cell_of(b.max());
+    for (int r = lo[1]; r <= hi[1]; ++r)
+      for (int c = lo[0]; c <= hi[0]; ++c) grid[static_cast<size_t>(r * grid_cols + c)].push_back(k);
+  }
+}
+
+std::array<int, 2> PlanarTarget::grid_cell_of(const Eigen::Vector2d& p) const {
+  // floor, then clamp: monotone in p, so a box that meets another covers a cell range that meets
+  // the other's.
+  const auto cell = [&](double x, double x0, int n) {
+    const double c = std::floor((x - x0) / grid_cell);
+    return static_cast<int>(std::clamp(c, 0.0, static_cast<double>(n - 1)));
+  };
+  return {cell(p.x(), grid_origin.x(), grid_cols), cell(p.y(), grid_origin.y(), grid_rows)};
 }
 
 namespace {
@@ -167,9 +212,8 @@ Polygon clip_polygon(Polygon subject, const Polygon& clip) {
   return subject;
 }
 
-double overlap_area(const Polygon& quad, const Eigen::AlignedBox2d& qbox, const Polygon& shape) {
-  Eigen::AlignedBox2d sbox;
-  for (const auto& v : shape) sbox.extend(v);
+double overlap_area(const Polygon& quad, const Eigen::AlignedBox2d& qbox, const Polygon& shape,
+                    const Eigen::AlignedBox2d& sbox) {
   if (!qbox.intersects(sbox)) return 0.0;
   const Polygon c = clip_polygon(quad, shape);
   return c.size() < 3 ? 0.0 : std::abs(signed_area(c));
@@ -181,11 +225,25 @@ double overlap_area(const Polygon& quad, const Eigen::AlignedBox2d& qbox, const 
 double footprint_level(const Polygon& quad, const PlanarTarget& t, const RenderOptions& o) {
   const double total = std::abs(signed_area(quad));
   if (!(total > 0)) return o.background;
-  Eigen::AlignedBox2d box;
-  for (const auto& v : quad) box.extend(v);
-  const double sheet = std::min(1.0, overlap_area(quad, box, t.sheet) / total);
+  const Eigen::AlignedBox2d box = bounds_of(quad);
+  const double sheet = std::min(1.0, overlap_area(quad, box, t.sheet, t.sheet_bounds) / total);
   double black = 0;
-  for (const auto& b : t.black) black += overlap_area(quad, box, b);
+  if (!t.grid.empty()) {
+    // The shapes listed in the cells the footprint's box covers, each once, in ascending order.
+    const auto lo = t.grid_cell_of(box.min()), hi = t.grid_cell_of(box.max());
+    std::vector<int> near;
+    for (int r = lo[1]; r <= hi[1]; ++r)
+      for (int c = lo[0]; c <= hi[0]; ++c) {
+        const auto& cell = t.grid[static_cast<size_t>(r * t.grid_cols + c)];
+        near.insert(near.end(), cell.begin(), cell.end());
+      }
+    if (lo != hi) {
+      std::sort(near.begin(), near.end());
+      near.erase(std::unique(near.begin(), near.end()), near.end());
+    }
+    for (int k : near)
+      black += overlap_area(quad, box, t.black[static_cast<size_t>(k)], t.black_bounds[static_cast<size_t>(k)]);
+  }
   black = std::min(black / total, sheet);
   return o.background * (1 - sheet) + o.white * (sheet - black) + o.black * black;
 }

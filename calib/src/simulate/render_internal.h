@@ -5,12 +5,14 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <random>
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <opencv2/core/mat.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -35,6 +37,19 @@ using Polygon = std::vector<Eigen::Vector2d>;
 struct PlanarTarget {
   std::vector<Polygon> black;  // disjoint, all on the sheet
   Polygon sheet;               // white
+
+  // Filled by index() (the builders below call it): each shape's bounding box, and a uniform grid
+  // listing, per cell, the black shapes whose box meets it, in ascending order. A pixel's footprint
+  // is then clipped only against the shapes near it, in the order of `black`, so the summed areas
+  // are the same numbers as a pass over every shape (a ChArUco board has hundreds).
+  void index();
+  std::array<int, 2> grid_cell_of(const Eigen::Vector2d& p) const;  // (column, row), clamped
+  std::vector<Eigen::AlignedBox2d> black_bounds;
+  Eigen::AlignedBox2d sheet_bounds;
+  Eigen::Vector2d grid_origin = Eigen::Vector2d::Zero();
+  double grid_cell = 1.0;
+  int grid_cols = 0, grid_rows = 0;
+  std::vector<std::vector<int>> grid;  // grid_rows x grid_cols, row-major
 };
 PlanarTarget pattern_target(const Pattern& p);
 PlanarTarget board_target(const ChessboardTarget& b);

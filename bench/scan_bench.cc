@@ -5,6 +5,8 @@
 //                                                                    # which group makes the joint V_x inefficient
 //   build/release/bench/lscal_scan_bench experiment [N [BLUR [DN]]]  # N (50) rendered 2048 x 2400 scans, 12 triggers,
 //                                                                    # blur (1 px), read noise (2 DN of 255; 0: noise-free)
+//   build/release/bench/lscal_scan_bench pattern [N [BLUR [DN]]]     # the same with lscal's triangle pattern: its edges in
+//                                                                    # every row and its markers in the frames (no rectification)
 // The experiment prints, over N trials of the paper scene (paper_scan_scene: 0.1 mm per line, the
 // target about 1 m away): the joint and frames-only V errors against the CRLB-implied mean absolute
 // error, the along-track pixel size's error and z, and the rectified chessboard at 0.1 mm per pixel
@@ -73,8 +75,8 @@ int bench_rectify() {
   return 0;
 }
 
-int bench_experiment(int runs, double blur, double noise_dn) {
-  const ScanScene scene = paper_scan_scene(ScanTargetKind::kChessboard, 2400, 1e-4, 12);
+int bench_experiment(int runs, double blur, double noise_dn, ScanTargetKind kind = ScanTargetKind::kChessboard) {
+  const ScanScene scene = paper_scan_scene(kind, 2400, 1e-4, 12);
   ScanTrialOptions options;
   options.render.image.bit_depth = 16;
   options.render.image.blur_sigma_px = blur;
@@ -87,7 +89,8 @@ int bench_experiment(int runs, double blur, double noise_dn) {
     std::fprintf(stderr, "%s\n", summary.error().message.c_str());
     return 1;
   }
-  std::printf("scan-rendered (2048 x 2400, 0.1 mm/line, 12 triggers, blur %.2f px, %.1f DN%s, 16 bit), %.1f s: %s", blur, noise_dn,
+  std::printf("scan-rendered %s (2048 x 2400, 0.1 mm/line, 12 triggers, blur %.2f px, %.1f DN%s, 16 bit), %.1f s: %s",
+              kind == ScanTargetKind::kPattern ? "pattern" : "chessboard", blur, noise_dn,
               noise_dn > 0 ? " + shot noise" : "", s, to_text(*summary).c_str());
   return 0;
 }
@@ -260,8 +263,10 @@ int main(int argc, char** argv) {
   if (what == "corners") return bench_corners(argc > 2 ? std::atof(argv[2]) : 1.0);
   if (what == "groups") return bench_groups(argc > 2 ? std::atoi(argv[2]) : 20, argc > 3 ? std::atof(argv[3]) : 1.0,
                                              argc > 4 ? std::atof(argv[4]) : 2.0);
+  if (what == "pattern") return bench_experiment(argc > 2 ? std::atoi(argv[2]) : 50, argc > 3 ? std::atof(argv[3]) : 1.0,
+                                                  argc > 4 ? std::atof(argv[4]) : 2.0, ScanTargetKind::kPattern);
   if (what == "experiment") return bench_experiment(argc > 2 ? std::atoi(argv[2]) : 50, argc > 3 ? std::atof(argv[3]) : 1.0,
                                                      argc > 4 ? std::atof(argv[4]) : 2.0);
-  std::fprintf(stderr, "usage: lscal_scan_bench rectify | corners [BLUR] | groups [N [BLUR [DN]]] | experiment [N [BLUR [DN]]]\n");
+  std::fprintf(stderr, "usage: lscal_scan_bench rectify | corners [BLUR] | groups [N [BLUR [DN]]] | experiment [N [BLUR [DN]]] | pattern [N [BLUR [DN]]]\n");
   return 2;
 }

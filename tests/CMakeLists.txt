@@ -36,7 +36,7 @@ set(motion_tests calib/motion/motion_calibration_test.cc calib/motion/motion_out
 set(session_tests calib/session/session_test.cc calib/session/rig_file_test.cc calib/session/result_io_test.cc
   calib/session/report_test.cc calib/session/session_doc_test.cc calib/session/serialization_test.cc
   calib/session/fuzz_regression_test.cc calib/session/scan_record_test.cc)
-set(simulate_tests calib/simulate/render_test.cc calib/simulate/render_scan_test.cc calib/simulate/scan_corner_test.cc calib/simulate/rectification_test.cc calib/simulate/end_to_end_test.cc calib/simulate/corpus_test.cc)
+set(simulate_tests calib/simulate/render_test.cc calib/simulate/render_scan_test.cc calib/simulate/scan_corner_test.cc calib/simulate/pattern_scan_test.cc calib/simulate/rectification_test.cc calib/simulate/end_to_end_test.cc calib/simulate/corpus_test.cc)
 add_custom_target(lscal_calib_tests)
 foreach(layer IN LISTS calib_test_layers)
   add_executable(lscal_${layer}_tests ${${layer}_tests})

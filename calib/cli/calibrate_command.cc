@@ -212,12 +212,10 @@ int run_calibrate(const Argv& argv) {
   }
 
   if (Status s = write_result_files(session->directory, result); !s) return report_error("calibrate", s.error());
-  if (Status s = write_file_atomically(session->directory / "report.html", render_report_html(result, report_poses)); !s)
-    return report_error("calibrate", s.error());
 
   // The session's scans (docs/session-format.md, "Scans"): the motion of each through the new
-  // calibration, as lscal calibrate-motion SESSION computes it; a scan that fails is named, the
-  // static calibration stands.
+  // calibration, as lscal calibrate-motion SESSION computes it, in report.html; a scan that fails
+  // is named, the static calibration stands.
   std::vector<ReportMotion> motions;
   std::vector<std::string> motion_lines;
   for (const ScanDirectory& scan : session->scans) {
@@ -248,9 +246,9 @@ int run_calibrate(const Argv& argv) {
                            " frames):\n" + motion_summary_text(rm.joint, *out, rm.outputs));
     motions.push_back(std::move(rm));
   }
-  if (!motions.empty())
-    if (Status s = write_file_atomically(session->directory / "motion.html", render_motion_report_html(result.session, motions)); !s)
-      return report_error("calibrate", s.error());
+  // One report: the static calibration, then a motion section per scan.
+  if (Status s = write_file_atomically(session->directory / "report.html", render_report_html(result, report_poses, motions)); !s)
+    return report_error("calibrate", s.error());
 
   std::optional<RigUpdate> rig_update;
   if (rig_out) {
@@ -272,7 +270,7 @@ int run_calibrate(const Argv& argv) {
     if (result.guidance) std::printf("guidance: %s\n", result.guidance->summary.c_str());
     std::printf("wrote %s/{result.yaml,result.json,report.html}\n", session->directory.string().c_str());
     for (const std::string& m : motion_lines) std::printf("%s\n", m.c_str());
-    if (!motions.empty()) std::printf("wrote %s/motion.html\n", session->directory.string().c_str());
+    if (!motions.empty()) std::printf("report.html: a motion section for each of %zu scans\n", motions.size());
   }
   // Said even with --quiet: a script must know whether its rig file changed.
   if (rig_update) std::printf("%s\n", rig_update->message.c_str());

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <sstream>
 
@@ -176,7 +177,7 @@ namespace {
 // A session that also holds a recorded scan (the paper rig's scan of a moving chessboard, 600
 // lines, 3 frames, rendered): lscal calibrate calibrates the poses, then the scan's motion through
 // the new calibration, prints V +- sigma, the along-track pixel and the square-pixel line rate,
-// and writes motion.html. V against the scene's: the printed sigma is conditional on the static
+// and adds the scan's motion section to report.html. V against the scene's: the printed sigma is conditional on the static
 // calibration (motion_calibration.h), whose own error (simulated detections of 8 poses) it does not
 // include; measured here 0.6 to 5 sigma. So: within 3 sigma plus 0.1 % of |V| (the static
 // calibration's share; measured 0.009 % along V_x, 0.07 % of |V| along V_z).
@@ -205,9 +206,20 @@ TEST(CalibrateCommand, IncludesTheMotionOfTheSessionsScans) {
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const auto at = r.out.find("scan 's001' (600 lines, 3 frames):\nmotion (joint): V = (");
   ASSERT_NE(at, std::string::npos) << r.out;
-  for (const char* s : {"along-track pixel size on the target", "line rate", "motion.html"})
+  for (const char* s : {"along-track pixel size on the target", "line rate", "report.html: a motion section for each of 1 scans"})
     EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
-  EXPECT_TRUE(fs::exists(dir / "motion.html"));
+  // The session's report holds the scan's motion section after the static calibration: V, both pixel
+  // sizes, the shear, the square-pixel line rate and where the rectified image would come from.
+  EXPECT_FALSE(fs::exists(dir / "motion.html"));
+  std::ifstream report_file(dir / "report.html");
+  const std::string html((std::istreambuf_iterator<char>(report_file)), std::istreambuf_iterator<char>());
+  const auto section = html.find("<h2>Motion: ");
+  ASSERT_NE(section, std::string::npos) << "no motion section in report.html";
+  EXPECT_NE(html.find("s001", section), std::string::npos);
+  for (const char* q : {"V_x", "V_y", "V_z", "along_track", "across_track", "shear", "line_rate"})
+    EXPECT_NE(html.find(std::string("data-quantity='") + q + "'", section), std::string::npos) << q;
+  EXPECT_NE(html.find("No rectified scan (<code>lscal rectify", section), std::string::npos);
+  EXPECT_NE(html.find("scan corners", section), std::string::npos);
   // "V = (x +- sx mm/line, y +- sy mm/line, z +- sz mm/line)"
   std::istringstream in(r.out.substr(r.out.find("V = (", at) + 5));
   for (int i = 0; i < 3; ++i) {

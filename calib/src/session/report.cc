@@ -334,10 +334,11 @@ std::string motion_section_html(const ReportMotion& r) {
   else if (std::isfinite(jo->square_pixel_line_rate_hz.value))
     o << strprintf("<p>Set the line rate to <b>%.1f Hz</b> for square pixels at %.5g m/s.</p>\n", jo->square_pixel_line_rate_hz.value,
                    r.outputs.speed_m_per_s);
-  o << strprintf("<p>Noise %s: scan corners %.4g px%s, frame points %.4g px per coordinate.</p>\n",
-                 r.noise_estimated ? "estimated from the joint fit's residuals" : "as stated", r.options.scan_sigma_px,
-                 j.residuals.edges.empty() ? "" : strprintf(", scan edges %.4g px", r.options.edge_sigma_px).c_str(),
-                 r.options.frame_sigma_px);
+  std::string groups;
+  if (!j.residuals.scan.empty()) groups += strprintf("scan corners %.4g px (%zu), ", r.options.scan_sigma_px, j.residuals.scan.size());
+  if (!j.residuals.edges.empty()) groups += strprintf("scan edges %.4g px (%zu), ", r.options.edge_sigma_px, j.residuals.edges.size());
+  o << strprintf("<p>Noise %s: %sframe points %.4g px per coordinate.</p>\n",
+                 r.noise_estimated ? "estimated from the joint fit's residuals" : "as stated", groups.c_str(), r.options.frame_sigma_px);
   o << "<p class='legend'>Pixel sizes at the sensor coordinate " << num(std::isfinite(r.outputs.v_px) ? r.outputs.v_px : j.geometry.intrinsics.v0, 6)
     << " px on the calibrated target plane. The &sigma; are conditional on the static calibration (f, v0, distortion, "
        "line_from_frame held fixed) unless the joint estimate refined the line intrinsics; the frames-only &sigma; assumes "

@@ -25,8 +25,6 @@ double along_track(const MotionCalibration& m, double* sigma) {
 }  // namespace
 
 Expected<ScanTrial> run_scan_trial(const ScanScene& scene, uint64_t seed, const ScanTrialOptions& options) {
-  if (scene.target != ScanTargetKind::kChessboard)
-    return Error(ErrorCode::kInvalidArgument, "scan trial: the scene's target must be a chessboard");
   ScanRenderOptions ro = options.render;
   ro.image.seed = seed;
   auto scan = render_scan(scene, ro);
@@ -37,7 +35,9 @@ Expected<ScanTrial> run_scan_trial(const ScanScene& scene, uint64_t seed, const 
   rig.frame_camera = scene.frame_camera;
   std::vector<std::pair<double, cv::Mat>> frames;
   for (const auto& f : scan->frames) frames.emplace_back(f.line, f.image);
-  auto measured = measure_chessboard_scan(scan->image, frames, scene.board, rig, options.motion, {});
+  const bool pattern = scene.target == ScanTargetKind::kPattern;
+  auto measured = pattern ? measure_pattern_scan(scan->image, frames, scene.pattern, rig, options.motion, {})
+                          : measure_chessboard_scan(scan->image, frames, scene.board, rig, options.motion, {});
   if (!measured) return measured.error();
   const ScanObservations& obs = measured->observations;
 
@@ -56,7 +56,7 @@ Expected<ScanTrial> run_scan_trial(const ScanScene& scene, uint64_t seed, const 
   t.along_truth = along_track(truth, nullptr);
   t.along_joint = along_track(t.joint, &t.along_joint_sigma);
   t.along_frames = along_track(t.frames_only, &t.along_frames_sigma);
-  if (!options.rectify) return t;
+  if (!options.rectify || pattern) return t;  // the rectified corners: chessboard scans only
 
   // The board's region with a border of 1.5 squares.
   const ChessboardTarget& b = scene.board;
@@ -155,6 +155,11 @@ std::string to_text(const ScanExperimentSummary& s) {
                 "  along-track pixel size: |relative error| joint mean %.2e, max %.2e; z RMS joint %.3f, frames-only %.3f\n",
                 s.along_mae_rel_joint, s.along_max_rel_joint, s.along_z_rms_joint, s.along_z_rms_frames);
   out += buf;
+  if (s.corners == 0) return out + [&] {
+    std::string f;
+    for (const auto& x : s.failures) f += "  failed: " + x + "\n";
+    return f;
+  }();
   std::snprintf(buf, sizeof buf, "  rectified at 0.1 mm/px: corner RMS %.5f mm; sigma-map z RMS %.3f (%d corners)\n", s.rectified_rms_mm,
                 s.sigma_map_z_rms, s.corners);
   out += buf;

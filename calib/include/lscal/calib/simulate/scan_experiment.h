@@ -1,7 +1,8 @@
-// The rendered scan experiment (issue 13): a scan of a moving chessboard and its trigger frames
-// rendered (render_scan.h), measured as lscal calibrate-motion measures them (scan_measurement_io.h),
+// The rendered scan experiment (issue 13): a scan of a moving chessboard (or of lscal's triangle
+// pattern) and its trigger frames rendered (render_scan.h), measured as lscal calibrate-motion
+// measures them (scan_measurement_io.h: corners, or the pattern's edges in every row and its markers),
 // the frames-only and the joint motion estimates with their covariances beside the CRLB, and the
-// scan rectified at 0.1 mm per pixel with its sigma map, each against the exact truth.
+// scan rectified at 0.1 mm per pixel with its sigma map (chessboard only), each against the exact truth.
 #pragma once
 
 #include <cstdint>

@@ -29,7 +29,8 @@ const char* kHelp = R"(usage: lscal calibrate-motion DIR --rig RIG [--out PLANE]
 The motion of the target in a scan directory DIR (docs/scan-format.md; lscal render --scan writes
 one), or in each scan a rig recorded into SESSION (docs/session-format.md, "Scans"), relative to a rig calibrated by lscal calibrate (RIG holds the line-scan intrinsics,
 line_from_frame and the frame camera): chessboard corners in the scan and in the frames at the
-trigger lines, the frames-only estimate (the target pose at every trigger through the static
+trigger lines (or, for lscal's triangle pattern, its 2n edges in every scan row and its markers in
+the frames), the frames-only estimate (the target pose at every trigger through the static
 calibration, V by least squares) and the joint maximum-likelihood estimate (V, the pose at line 0,
 optionally the line-scan intrinsics) with covariance. Prints V +- sigma, the pixel sizes on the
 target plane, the shear of the motion, and the line rate (or encoder divider) for square pixels.
@@ -85,7 +86,10 @@ void print_result(const MotionCalibration& m, const MotionOutputsOptions& oo, co
     print_quantity("encoder divider for square pixels", out->square_pixel_encoder_divider, 1, "ticks/line", 3);
     std::printf("  %-34s %d (along/across %.4f)\n", "set the encoder divider to", out->encoder_divider, out->encoder_aspect);
   }
-  std::printf("  residuals: scan %.3f px, frames %.3f px RMS\n", m.residuals.scan_rms, m.residuals.frame_rms);
+  if (!m.residuals.edges.empty())
+    std::printf("  residuals: scan edges %.3f px, frames %.3f px RMS\n", m.residuals.edge_rms, m.residuals.frame_rms);
+  else
+    std::printf("  residuals: scan %.3f px, frames %.3f px RMS\n", m.residuals.scan_rms, m.residuals.frame_rms);
 }
 }  // namespace
 
@@ -160,8 +164,12 @@ int run_calibrate_motion(const Argv& argv) {
                   scan->lost_lines(), scan->triggers.size(), scan->ended ? scan->end_status.c_str() : "interrupted");
     auto measured = measure_scan_directory(*scan, state, mo);
     if (!measured) return report_error("calibrate-motion", measured.error());
-    std::printf("%s: %zu scan corners, %zu frames\n", name.c_str(), measured->observations.scan_points.size(),
-                measured->observations.frames.size());
+    if (scan->target == ScanTargetKind::kPattern)
+      std::printf("%s: %zu pattern edges in %d rows, %zu frames\n", name.c_str(), measured->observations.edge_points.size(),
+                  measured->edge_rows, measured->observations.frames.size());
+    else
+      std::printf("%s: %zu scan corners, %zu frames\n", name.c_str(), measured->observations.scan_points.size(),
+                  measured->observations.frames.size());
     for (const auto& n : measured->notes) std::printf("  %s\n", n.c_str());
 
     MotionOutputsOptions oo;
@@ -180,9 +188,10 @@ int run_calibrate_motion(const Argv& argv) {
                   su->parameters.size(), 1e3 * std::sqrt(std::max(0.0, (su->covariance - su->added)(0, 0))),
                   1e3 * std::sqrt(su->covariance(0, 0)));
     }
-    std::printf("noise %s: scan corners %.4f px, frame points %.4f px per coordinate\n",
-                estimates->noise_estimated ? "estimated from the joint fit's residuals" : "as stated", used.scan_sigma_px,
-                used.frame_sigma_px);
+    std::printf("noise %s: %s %.4f px, frame points %.4f px per coordinate\n",
+                estimates->noise_estimated ? "estimated from the joint fit's residuals" : "as stated",
+                scan->target == ScanTargetKind::kPattern ? "scan edges" : "scan corners",
+                scan->target == ScanTargetKind::kPattern ? used.edge_sigma_px : used.scan_sigma_px, used.frame_sigma_px);
     const double line_speed = joint->geometry.velocity.norm();
     oo.speed_m_per_s = *speed >= 0 ? *speed : (scan->clock.kind == LineClock::Kind::kTime ? line_speed * scan->clock.line_rate_hz : 0.0);
     if (scan->clock.kind == LineClock::Kind::kTime)

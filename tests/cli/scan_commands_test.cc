@@ -44,11 +44,11 @@ const std::string& scan_dir() {
   return dir;
 }
 
-// The plane file's V against the truth of the shared scan, within 5 of its sigma.
-void expect_velocity_of_the_rendered_scan(const std::string& plane) {
+// The plane file's V against the truth of a rendered scan (default: the shared one), within 5 of its sigma.
+void expect_velocity_of_the_rendered_scan(const std::string& plane, const std::string& dir = scan_dir()) {
   auto p = load_scan_plane(plane);
   ASSERT_TRUE(p.has_value()) << p.error().message;
-  const auto truth = nlohmann::json::parse(slurp(scan_dir() + "/scan.json"))["truth"];
+  const auto truth = nlohmann::json::parse(slurp(dir + "/scan.json"))["truth"];
   for (int i = 0; i < 3; ++i) {
     const double v = truth["velocity_m_per_line"][i].get<double>();
     EXPECT_LT(std::abs(p->geometry.velocity[i] - v), 5 * std::sqrt(p->covariance(i, i)) + 1e-12) << "V " << i;
@@ -76,6 +76,23 @@ TEST(ScanCommands, RenderWritesADocumentedScanDirectory) {
   EXPECT_EQ(scan.rows, 600);
   EXPECT_EQ(scan.cols, 800);
   EXPECT_EQ(scan.depth(), CV_16U);
+}
+
+// lscal's triangle pattern: a small rendered scan (its 2n edges in every row, its markers in the
+// frames) through calibrate-motion, V against the truth.
+TEST(ScanCommands, CalibrateMotionReadsAPatternScan) {
+  const std::string d = temp_dir("lscal_pattern_scan_cli");
+  std::filesystem::remove_all(d);
+  auto [c0, o0] = run_cli("render --scan --target pattern --scene small --out " + d);
+  ASSERT_EQ(c0, 0) << o0;
+  EXPECT_TRUE(std::filesystem::exists(d + "/pattern.yaml"));
+  auto [code, out] = run_cli("calibrate-motion " + d + " --rig " + d + "/rig.yaml --out " + d + "/plane.yaml");
+  ASSERT_EQ(code, 0) << out;
+  for (const char* s : {"pattern edges in", "6 frames", "noise estimated from the joint fit's residuals: scan edges", "joint: ok",
+                        "residuals: scan edges"})
+    EXPECT_NE(out.find(s), std::string::npos) << s << "\n" << out;
+  expect_velocity_of_the_rendered_scan(d + "/plane.yaml", d);
+  std::filesystem::remove_all(d);
 }
 
 TEST(ScanCommands, CalibrateMotionAndRectifyAgreeWithTheTruth) {

@@ -281,10 +281,12 @@ std::string motion_row(const char* key, const std::string& label, const Quantity
 }
 
 std::string estimator_line(const MotionCalibration& m) {
-  return strprintf("<b>%s</b>: %s, %d iterations, &chi;&sup2;/dof %.3g; residuals RMS: scan corners %.4g px, frame points %.4g px%s.",
-                   esc(m.estimator).c_str(), m.success ? "<span class='ok'>converged</span>" : "<span class='bad'>FAILED</span>",
-                   m.iterations, m.degrees_of_freedom > 0 ? m.chi2 / m.degrees_of_freedom : 0.0, m.residuals.scan_rms,
-                   m.residuals.frame_rms, m.residuals.edges.empty() ? "" : strprintf(", edges %.4g px", m.residuals.edge_rms).c_str());
+  std::string groups;
+  if (!m.residuals.scan.empty()) groups += strprintf("scan corners %.4g px, ", m.residuals.scan_rms);
+  if (!m.residuals.edges.empty()) groups += strprintf("scan edges %.4g px, ", m.residuals.edge_rms);
+  return strprintf("<b>%s</b>: %s, %d iterations, &chi;&sup2;/dof %.3g; residuals RMS: %sframe points %.4g px.", esc(m.estimator).c_str(),
+                   m.success ? "<span class='ok'>converged</span>" : "<span class='bad'>FAILED</span>", m.iterations,
+                   m.degrees_of_freedom > 0 ? m.chi2 / m.degrees_of_freedom : 0.0, groups.c_str(), m.residuals.frame_rms);
 }
 
 }  // namespace

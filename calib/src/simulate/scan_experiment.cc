@@ -114,6 +114,7 @@ Expected<ScanExperimentSummary> run_scan_experiment(const ScanScene& scene, int 
       vz2_frames += ef * ef / t->frames_only.covariance(i, i);
     }
     az2_joint += std::pow((t->along_joint - t->along_truth) / t->along_joint_sigma, 2);
+    r.along_max_z_joint = std::max(r.along_max_z_joint, std::abs(t->along_joint - t->along_truth) / t->along_joint_sigma);
     az2_frames += std::pow((t->along_frames - t->along_truth) / t->along_frames_sigma, 2);
     r.along_max_rel_joint = std::max(r.along_max_rel_joint, std::abs(t->along_joint / t->along_truth - 1));
     r.along_mae_rel_joint += std::abs(t->along_joint / t->along_truth - 1);
@@ -152,8 +153,8 @@ std::string to_text(const ScanExperimentSummary& s) {
   std::snprintf(buf, sizeof buf, "  V z RMS (per component): joint %.3f, frames-only %.3f\n", s.v_z_rms_joint, s.v_z_rms_frames);
   out += buf;
   std::snprintf(buf, sizeof buf,
-                "  along-track pixel size: |relative error| joint mean %.2e, max %.2e; z RMS joint %.3f, frames-only %.3f\n",
-                s.along_mae_rel_joint, s.along_max_rel_joint, s.along_z_rms_joint, s.along_z_rms_frames);
+                "  along-track pixel size: |relative error| joint mean %.2e, max %.2e (max |z| %.2f); z RMS joint %.3f, frames-only %.3f\n",
+                s.along_mae_rel_joint, s.along_max_rel_joint, s.along_max_z_joint, s.along_z_rms_joint, s.along_z_rms_frames);
   out += buf;
   if (s.corners == 0) return out + [&] {
     std::string f;

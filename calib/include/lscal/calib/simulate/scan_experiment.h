@@ -46,6 +46,7 @@ struct ScanExperimentSummary {
   double v_z_rms_joint = 0, v_z_rms_frames = 0;                    // per component, against each estimator's own sigma
   double along_max_rel_joint = 0, along_z_rms_joint = 0, along_z_rms_frames = 0;
   double along_mae_rel_joint = 0;  // mean |relative error| of the joint along-track pixel size
+  double along_max_z_joint = 0;    // the largest |error| / stated sigma of it over the runs
   double rectified_rms_mm = 0, sigma_map_z_rms = 0;
   int corners = 0;
   std::vector<std::string> failures;

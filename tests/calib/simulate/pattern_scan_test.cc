@@ -34,9 +34,12 @@ const RenderedScan& rendered(bool noisy) {
     EXPECT_TRUE(r.has_value()) << r.error().message;
     return r ? std::move(*r) : RenderedScan{};
   };
-  static const RenderedScan exact = render(false);
-  static const RenderedScan noisy_scan = render(true);
-  return noisy ? noisy_scan : exact;
+  if (noisy) {
+    static const RenderedScan noisy_scan = render(true);
+    return noisy_scan;
+  }
+  static const RenderedScan exact = render(false);  // each rendered only by the tests that use it (ctest: a process per test)
+  return exact;
 }
 
 CalibrationState rig() {

@@ -148,6 +148,20 @@ TEST(PatternScan, NoisyScanIsWithinItsSigmaAndAtTheBound) {
               est->options.edge_sigma_px, est->options.frame_sigma_px, j.geometry.velocity.x(), j.stddev(0), scene().geometry.velocity.x(),
               est->frames_only->stddev(0), e, along->along_track_mm_per_line.sigma);
   EXPECT_LT(std::abs(e), 4 * along->along_track_mm_per_line.sigma);
+  // With the line intrinsics refined too (f, v0, k1: the rows' edges see the whole sensor span the
+  // pattern covers), at the noise just estimated.
+  MotionOptions with_intrinsics = est->options;
+  with_intrinsics.refine_line_intrinsics = true;
+  auto ji = calibrate_motion_joint(rig(), m->observations, with_intrinsics, j.geometry);
+  ASSERT_TRUE(ji.has_value()) << ji.error().message;
+  ASSERT_EQ(ji->covariance.rows(), 12);
+  const LineScanIntrinsics& in = scene().geometry.intrinsics;
+  std::printf("  intrinsics refined: f %.2f +- %.2f (truth %.1f), v0 %.4f +- %.2g (truth %.1f), V_x +- %.1e\n", ji->geometry.intrinsics.f,
+              ji->stddev(9), in.f, ji->geometry.intrinsics.v0, ji->stddev(10), in.v0, ji->stddev(0));
+  EXPECT_LT(std::abs(ji->geometry.intrinsics.f - in.f), 4 * ji->stddev(9));
+  EXPECT_LT(std::abs(ji->geometry.intrinsics.v0 - in.v0), 4 * ji->stddev(10));
+  for (int i = 0; i < 3; ++i)
+    EXPECT_LT(std::abs(ji->geometry.velocity[i] - scene().geometry.velocity[i]), 4 * ji->stddev(i)) << "V " << i;
 }
 
 TEST(PatternScan, NeedsTwoFramesAndThePatternInTheScan) {

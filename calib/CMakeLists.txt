@@ -12,6 +12,7 @@ set(core_sources
   src/core/file_io.cc
   src/core/json_fields.cc
   src/core/rigid.cc
+  src/core/singular_vectors.cc
   src/core/yaml_fields.cc
 )
 set(model_sources
@@ -54,6 +55,7 @@ set(estimate_sources
 set(motion_sources
   src/motion/closed_form_motion.cc
   src/motion/motion_calibration.cc
+  src/motion/motion_cost_functions.cc
   src/motion/motion_outputs.cc
   src/motion/motion_problem.cc
   src/motion/rectification.cc
@@ -108,7 +110,7 @@ target_compile_definitions(lscal_calib PUBLIC _USE_MATH_DEFINES)
 # took 10.3 s of CPU against 1.1 s in release, and 3.4 s with use-after-scope off in this one unit.
 # The unit keeps every other ASan check (heap, globals, stack overflows) and UBSan.
 if(LSCAL_SANITIZE MATCHES "address")
-  set_property(SOURCE src/estimate/cost_functions.cc APPEND PROPERTY COMPILE_OPTIONS
+  set_property(SOURCE src/estimate/cost_functions.cc src/motion/motion_cost_functions.cc APPEND PROPERTY COMPILE_OPTIONS
                -fno-sanitize-address-use-after-scope)
 endif()
 set_property(SOURCE src/session/session_format.cc APPEND PROPERTY COMPILE_DEFINITIONS

@@ -13,6 +13,7 @@ add_library(lscal_fuzz_readers STATIC
   ${calib_src}/core/json_fields.cc
   ${calib_src}/core/yaml_fields.cc
   ${calib_src}/core/rigid.cc
+  ${calib_src}/core/singular_vectors.cc
   ${calib_src}/model/frame_camera.cc
   ${calib_src}/model/line_camera.cc
   ${calib_src}/model/pattern.cc

@@ -5,6 +5,7 @@
 
 #include <Eigen/Dense>
 
+#include "lscal/calib/core/singular_vectors.h"
 namespace lscal {
 
 namespace {
@@ -31,13 +32,6 @@ Eigen::Matrix<double, Dim + 1, Dim + 1> hartley(const std::vector<Eigen::Matrix<
   T.template topLeftCorner<Dim, Dim>() *= s;
   T.template topRightCorner<Dim, 1>() = -s * c;
   return T;
-}
-
-// Homogeneous least squares: the right singular vector of the smallest singular value.
-Eigen::VectorXd null_vector(const Eigen::MatrixXd& A, Eigen::VectorXd* singular_values = nullptr) {
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
-  if (singular_values) *singular_values = svd.singularValues();
-  return svd.matrixV().col(A.cols() - 1);
 }
 
 // The view plane n.x + d = 0 (|n| = 1) through all points (eq. 17).

@@ -6,10 +6,10 @@
 #include <ceres/solver.h>
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
-#include <Eigen/SVD>
 
 #include "core/strprintf.h"
 #include "estimate/calibration_problem.h"
+#include "lscal/calib/core/singular_vectors.h"
 #include "lscal/calib/estimate/model_selection.h"
 #include "lscal/calib/estimate/rig_parameters.h"
 #include "lscal/calib/estimate/view_rejection.h"
@@ -114,12 +114,12 @@ Expected<Linearised> linearise(const CalibrationInput& input, const detail::Prob
   Eigen::MatrixXd Jt(J.rows(), p);
   for (Eigen::Index i = 0; i < p; ++i) Jt.col(order[static_cast<size_t>(i)]) = J.col(i);
   const Eigen::MatrixXd Jp = J.rightCols(J.cols() - p);
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Jp, Eigen::ComputeFullU);
-  const Eigen::VectorXd sv = svd.singularValues();
+  const SingularVectors svd = left_singular_vectors(Jp);
+  const Eigen::VectorXd& sv = svd.values;
   Eigen::Index rank = 0;
   for (Eigen::Index i = 0; i < sv.size(); ++i)
     if (sv[i] > 1e-10 * sv[0]) ++rank;
-  const Eigen::MatrixXd Q = svd.matrixU().rightCols(J.rows() - rank);
+  const Eigen::MatrixXd Q = svd.vectors.rightCols(J.rows() - rank);
   Linearised out;
   out.z = Q.transpose() * r;
   out.A = Q.transpose() * Jt;

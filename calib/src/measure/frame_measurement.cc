@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "lscal/calib/measure/image_io.h"
+#include "lscal/calib/core/singular_vectors.h"
 
 namespace lscal {
 
@@ -207,8 +208,7 @@ Eigen::Matrix3d homography_ls(const std::vector<Eigen::Vector2d>& src, const std
     A.row(2 * i) << s.x(), s.y(), 1, 0, 0, 0, -d.x() * s.x(), -d.x() * s.y(), -d.x();
     A.row(2 * i + 1) << 0, 0, 0, s.x(), s.y(), 1, -d.y() * s.x(), -d.y() * s.y(), -d.y();
   }
-  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
-  const Eigen::VectorXd h = svd.matrixV().col(8);
+  const Eigen::VectorXd h = null_vector(A);
   Eigen::Matrix3d H;
   H << h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8];
   return Td.inverse() * H * Ts;

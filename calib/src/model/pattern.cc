@@ -5,10 +5,10 @@
 #include <sstream>
 
 #include <Eigen/Geometry>
-#include <Eigen/SVD>
 #include <yaml-cpp/yaml.h>
 
 #include "core/yaml_fields.h"
+#include "lscal/calib/core/singular_vectors.h"
 #include "lscal/calib/core/file_io.h"
 
 namespace lscal {
@@ -160,8 +160,7 @@ Expected<PatternCut> cut_from_edges_least_squares(const Pattern& pattern, const 
     const double u = (v[2 * k + 1] - mean) / scale;
     A.row(k) << u, 1.0, -k * u, -static_cast<double>(k);
   }
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
-  const Eigen::Vector4d H = svd.matrixV().col(3);
+  const Eigen::Vector4d H = null_vector(A);
   auto lambda = [&](double vi) {
     const double u = (vi - mean) / scale;
     return (H[0] * u + H[1]) / (H[2] * u + H[3]);

@@ -4,6 +4,7 @@
 #include <Eigen/Dense>
 
 #include "core/strprintf.h"
+#include "lscal/calib/core/singular_vectors.h"
 #include "lscal/calib/motion/motion_calibration.h"
 
 namespace lscal {
@@ -68,14 +69,14 @@ Expected<ScanFit> fit_scan(const LineScanIntrinsics& in, const std::vector<ScanP
     for (int j = 0; j < 3; ++j) A(2 * i + 1, 6 + j) = -q[j];
     for (int j = 0; j < 3; ++j) A(2 * i + 1, 9 + j) = sv * q[j];
   }
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
-  const Eigen::VectorXd sv = svd.singularValues();
+  const SingularVectors svd = right_singular_vectors(A);
+  const Eigen::VectorXd& sv = svd.values;
   if (!(sv[10] > 1e-9 * sv[0]))
     return Error(ErrorCode::kDegenerate,
                  strprintf("closed-form motion: scan %d: the corners do not determine the scan's homography (collinear "
                            "corners, or a board seen edge-on)",
                            index));
-  const Eigen::VectorXd h = svd.matrixV().col(11);
+  const Eigen::VectorXd h = svd.vectors.col(11);
   const double hX = h[0], hY = h[1], h1 = h[2], hXX = h[3], hYY = h[4];
   Eigen::Vector3d bn = h.segment<3>(6), cn = h.segment<3>(9), an;
   if (options.donne_normalisation) {

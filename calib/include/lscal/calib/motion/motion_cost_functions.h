@@ -1,6 +1,7 @@
 // Ceres cost functors of the motion estimators (motion_calibration.h), in the manner of
 // estimate/cost_functions.h: residuals whitened by their standard deviation, so a sum of squares
-// is a chi-square and (J^T J)^-1 the covariance.
+// is a chi-square and (J^T J)^-1 the covariance. Their create() are defined in
+// motion_cost_functions.cc, the one unit that instantiates their autodiff (as estimate/cost_functions.h).
 //
 // Parameter blocks:
 //   line_intrinsics [f, v0]   line_distortion [k0, k1, k2, k3]   (as in estimate/cost_functions.h)
@@ -10,7 +11,7 @@
 
 #include <array>
 
-#include <ceres/autodiff_cost_function.h>
+#include <ceres/cost_function.h>
 #include <ceres/rotation.h>
 #include <Eigen/Core>
 
@@ -36,10 +37,7 @@ struct ScanPointResidual {
     return true;
   }
 
-  static ceres::CostFunction* create(const Eigen::Vector2d& target, const Eigen::Vector2d& scan, double sigma) {
-    return new ceres::AutoDiffCostFunction<ScanPointResidual, 2, 2, 4, 3, 3, 3>(
-        new ScanPointResidual(target, scan, sigma));
-  }
+  static ceres::CostFunction* create(const Eigen::Vector2d& target, const Eigen::Vector2d& scan, double sigma);
 
  private:
   Eigen::Vector2d target_;
@@ -80,10 +78,7 @@ struct ScanEdgeResidual {
     return true;
   }
 
-  static ceres::CostFunction* create(double line, double v, const Eigen::Vector3d& target_line, double sigma) {
-    return new ceres::AutoDiffCostFunction<ScanEdgeResidual, 1, 2, 4, 3, 3, 3>(
-        new ScanEdgeResidual(line, v, target_line, sigma));
-  }
+  static ceres::CostFunction* create(double line, double v, const Eigen::Vector3d& target_line, double sigma);
 
  private:
   double line_;
@@ -117,10 +112,7 @@ struct TriggerFrameResidual {
   }
 
   static ceres::CostFunction* create(double line, const Eigen::Vector2d& target, const Eigen::Vector2d& pixel,
-                                     double sigma, const Rigid3d& frame_from_line, const FrameCamera& frame) {
-    return new ceres::AutoDiffCostFunction<TriggerFrameResidual, 2, 3, 3, 3>(
-        new TriggerFrameResidual(line, target, pixel, sigma, frame_from_line, frame));
-  }
+                                     double sigma, const Rigid3d& frame_from_line, const FrameCamera& frame);
 
  private:
   double line_;

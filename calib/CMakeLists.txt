@@ -66,6 +66,7 @@ set(session_sources
   src/session/scan_directory.cc
   src/session/scan_writer.cc
   src/session/scan_measurement_io.cc
+  src/session/scan_motion.cc
   src/session/scan_plane.cc
   src/session/serialization.cc
   src/session/session_format.cc

@@ -83,6 +83,18 @@ calibration:
 watchdog_ms: 0
 min_free_mb: 64
 
+# lscalctl scan [--lines N]: the line camera streams free running at line_rate_hz (here 250 frames
+# of 8 lines a second from the fake GigE camera) while the frame camera is triggered every
+# trigger_every lines; the scan goes to SESSION/scans/sNNN in chunks (docs/session-format.md).
+scan:
+  lines: 600
+  line_rate_hz: 2000
+  trigger_every: 100
+  first_trigger: 50
+  chunk_lines: 256
+  ring_chunks: 8
+  board: { inner_cols: 9, inner_rows: 6, square_mm: 20 }   # the chessboard the conveyor carries
+
 simulation:
   # guided: the operator holds the pattern where the guidance advises next (with hand-held
   # jitter); the listed paper poses are shown only until the guidance can advise (3 good poses).
@@ -95,3 +107,6 @@ simulation:
   read_noise_dn: 2.0
   bit_depth: 8
   truth: { f_px: 5000, v0_px: 1024, k1: 0.001 }
+  # The conveyor that carries the chessboard past the rig during a scan: 0.8 m/s at 2000 lines/s is
+  # 0.4 mm per line; the direction is in the line camera's frame (x crosses the view plane).
+  conveyor: { speed_mm_per_s: 800, direction: [0.995, 0.05, 0.087] }

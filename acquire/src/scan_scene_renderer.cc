@@ -39,4 +39,61 @@ std::optional<Expected<cv::Mat>> ScanSceneRenderer::moving_frame(uint64_t trigge
   return Expected<cv::Mat>(scan_.frames[trigger_sequence - 1].image.clone());
 }
 
+Status ConveyorRenderer::begin_scan() {
+  std::lock_guard lock(mutex_);
+  if (!conveyor_) {
+    auto c = ScanSceneRenderer::create(scene_, options_);  // seconds, on the caller's thread
+    if (!c) return c.error();
+    conveyor_ = std::move(*c);
+  }
+  scanning_ = true;
+  next_capture_ = next_frame_ = 1;
+  return Status::ok();
+}
+
+void ConveyorRenderer::end_scan() {
+  std::lock_guard lock(mutex_);
+  scanning_ = false;
+}
+
+bool ConveyorRenderer::scanning() const {
+  std::lock_guard lock(mutex_);
+  return scanning_;
+}
+
+std::shared_ptr<const ScanSceneRenderer> ConveyorRenderer::rendered() const {
+  std::lock_guard lock(mutex_);
+  return conveyor_;
+}
+
+Expected<cv::Mat> ConveyorRenderer::render_line(const Rigid3d& frame_from_pattern, int lines) {
+  return still_->render_line(frame_from_pattern, lines);
+}
+
+Expected<cv::Mat> ConveyorRenderer::render_frame(const Rigid3d& frame_from_pattern) { return still_->render_frame(frame_from_pattern); }
+
+std::optional<Expected<cv::Mat>> ConveyorRenderer::moving_lines(uint64_t /*sequence*/, int lines) {
+  std::shared_ptr<ScanSceneRenderer> c;
+  uint64_t k = 0;
+  {
+    std::lock_guard lock(mutex_);
+    if (!scanning_) return std::nullopt;
+    c = conveyor_;
+    k = next_capture_++;
+  }
+  return c->moving_lines(k, lines);
+}
+
+std::optional<Expected<cv::Mat>> ConveyorRenderer::moving_frame(uint64_t /*trigger_sequence*/) {
+  std::shared_ptr<ScanSceneRenderer> c;
+  uint64_t k = 0;
+  {
+    std::lock_guard lock(mutex_);
+    if (!scanning_) return std::nullopt;
+    c = conveyor_;
+    k = next_frame_++;
+  }
+  return c->moving_frame(k);
+}
+
 }  // namespace lscal::acquire

@@ -11,17 +11,18 @@ const char* to_string(LedPattern pattern) {
     case LedPattern::kBlinkSlow: return "blink_slow";
     case LedPattern::kBlinkFast: return "blink_fast";
     case LedPattern::kError: return "error";
+    case LedPattern::kScanning: return "scanning";
   }
   return "?";
 }
 
 Expected<LedPattern> parse_led_pattern(const std::string& text) {
   for (LedPattern p : {LedPattern::kOff, LedPattern::kOn, LedPattern::kBlinkSlow, LedPattern::kBlinkFast,
-                       LedPattern::kError}) {
+                       LedPattern::kError, LedPattern::kScanning}) {
     if (text == to_string(p)) return p;
   }
   return Error(ErrorCode::kInvalidArgument,
-               "unknown LED pattern '" + text + "' (use off, on, blink_slow, blink_fast or error)");
+               "unknown LED pattern '" + text + "' (use off, on, blink_slow, blink_fast, error or scanning)");
 }
 
 const std::vector<LedStep>& led_steps(LedPattern pattern) {
@@ -33,12 +34,14 @@ const std::vector<LedStep>& led_steps(LedPattern pattern) {
                                           {false, milliseconds(100)},
                                           {true, milliseconds(100)},
                                           {false, milliseconds(700)}};
+  static const std::vector<LedStep> scanning{{true, milliseconds(900)}, {false, milliseconds(100)}};
   switch (pattern) {
     case LedPattern::kOff: return off;
     case LedPattern::kOn: return on;
     case LedPattern::kBlinkSlow: return slow;
     case LedPattern::kBlinkFast: return fast;
     case LedPattern::kError: return error;
+    case LedPattern::kScanning: return scanning;
   }
   return off;
 }

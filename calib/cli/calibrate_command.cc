@@ -14,7 +14,7 @@
 #include "lscal/calib/estimate/guidance.h"
 #include "lscal/calib/motion/motion_calibration.h"
 #include "lscal/calib/motion/motion_outputs.h"
-#include "lscal/calib/session/scan_measurement_io.h"
+#include "lscal/calib/session/scan_motion.h"
 #include "lscal/calib/session/pose_measurement.h"
 #include "lscal/calib/session/report.h"
 #include "lscal/calib/session/result_io.h"
@@ -212,8 +212,6 @@ int run_calibrate(const Argv& argv) {
   }
 
   if (Status s = write_result_files(session->directory, result); !s) return report_error("calibrate", s.error());
-  if (Status s = write_file_atomically(session->directory / "report.html", render_report_html(result, report_poses)); !s)
-    return report_error("calibrate", s.error());
 
   // The session's scans (docs/session-format.md, "Scans"): the motion of each through the new
   // calibration, as lscal calibrate-motion SESSION computes it; a scan that fails is named, the
@@ -224,30 +222,23 @@ int run_calibrate(const Argv& argv) {
     const std::string id = Session::scan_id(scan);
     CalibrationState state = result.calibration.result.state;
     state.camera.intrinsics.sensor_pixels = session->rig.line_sensor_pixels;
-    MotionOptions mo;
-    auto measured = measure_scan_directory(scan, state, mo);
-    auto estimates = measured ? calibrate_motion(state, measured->observations, mo, true) : Expected<MotionEstimates>(measured.error());
-    if (!estimates || !estimates->joint.success) {
-      motion_lines.push_back("warning: scan '" + id + "': no motion: " + (estimates ? estimates->joint.message : estimates.error().message));
-      continue;
-    }
-    ReportMotion rm;
-    rm.scan = scan.dir;
-    rm.joint = estimates->joint;
-    rm.frames_only = estimates->frames_only;
-    rm.options = estimates->options;
-    rm.noise_estimated = estimates->noise_estimated;
-    rm.outputs.clock = scan.clock;
-    if (scan.clock.kind == LineClock::Kind::kTime) rm.outputs.speed_m_per_s = rm.joint.geometry.velocity.norm() * scan.clock.line_rate_hz;
-    auto out = motion_outputs(rm.joint, rm.outputs);
-    if (!out) {
-      motion_lines.push_back("warning: scan '" + id + "': " + out.error().message);
+    ScanMotionOptions mo;
+    mo.static_covariance = result.calibration.result.parameters;  // V's sigma covers the static calibration's error
+    mo.rectified_image = session->directory / ("rectified-" + id + ".png");
+    const ScanMotion sm = scan_motion(scan, state, mo);
+    if (!sm.report || !sm.outputs) {
+      motion_lines.push_back("warning: scan '" + id + "': no motion: " + (sm.problems.empty() ? "?" : sm.problems.front()));
       continue;
     }
     motion_lines.push_back("scan '" + id + "' (" + std::to_string(scan.lines) + " lines, " + std::to_string(scan.triggers.size()) +
-                           " frames):\n" + motion_summary_text(rm.joint, *out, rm.outputs));
-    motions.push_back(std::move(rm));
+                           " frames):\n" + sm.summary);
+    for (const std::string& p : sm.problems) motion_lines.push_back("warning: scan '" + id + "': " + p);
+    if (!sm.report->rectified_image.empty()) motion_lines.push_back("wrote " + sm.report->rectified_image + " (the rectified scan)");
+    motions.push_back(*sm.report);
   }
+  // The report shows the motion of each scan too.
+  if (Status s = write_file_atomically(session->directory / "report.html", render_report_html(result, report_poses, motions)); !s)
+    return report_error("calibrate", s.error());
   if (!motions.empty())
     if (Status s = write_file_atomically(session->directory / "motion.html", render_motion_report_html(result.session, motions)); !s)
       return report_error("calibrate", s.error());

@@ -2,7 +2,7 @@
 //
 //   lscalctl [--socket PATH] [--json] [--timeout SECONDS] COMMAND [ARGS]
 //     status | new-session NAME [--resume] [--verify] | capture [--no-wait] | discard-last | calibrate [--no-wait]
-//     verify [--no-wait]
+//     verify [--no-wait] | scan [--lines N] [--no-wait]
 //     result [SESSION] | watch [--count N] | replay SESSION | view | web-token | shutdown
 //
 // Prints the daemon's reply (JSON, indented; --json: one line). Exit codes: exit_codes.h (CtlExit).
@@ -31,6 +31,10 @@ constexpr const char* kUsage =
     "  capture [--no-wait]     take one stereo pair; prints its quality and the guidance\n"
     "  discard-last            leave the last pose out of the calibration\n"
     "  calibrate [--no-wait]   calibrate the current session now\n"
+    "  scan [--lines N] [--no-wait]\n"
+    "                          record a scan of the moving target into the session (N lines; default\n"
+    "                          the config's scan.lines); prints its lines, losses, frames, and whether\n"
+    "                          it was usable for the motion, with how to move the target\n"
     "  verify [--no-wait]      test the session's poses against the rig file's calibration (pass:\n"
     "                          exit 0, recalibrate: 6, cannot test: 7)\n"
     "  result [SESSION]        the last calibration result\n"
@@ -50,6 +54,9 @@ int exit_code(const nlohmann::json& reply) {
   if (reply.value("ok", false)) {
     const auto& r = reply["result"];
     if (r.is_object() && r.contains("quality_passed") && r["quality_passed"].is_boolean() && !r["quality_passed"].get<bool>())
+      return lscal::daemon::kCtlQualityFailed;
+    // A scan that cannot give the motion (target not seen, rotation, speed not constant).
+    if (r.is_object() && r.contains("usable") && r["usable"].is_boolean() && !r["usable"].get<bool>())
       return lscal::daemon::kCtlQualityFailed;
     if (r.is_object() && r.contains("verdict") && r["verdict"].is_string()) {
       if (r["verdict"] == "recalibrate") return lscal::daemon::kCtlRecalibrate;
@@ -96,7 +103,15 @@ int main(int argc, char** argv) {
   bool wait = true;
   for (size_t i = 1; i < args.size(); ++i) {
     const std::string& a = args[i];
-    if (a == "--no-wait" && (command == "capture" || command == "calibrate" || command == "replay" || command == "verify")) wait = false;
+    if (a == "--no-wait" && (command == "capture" || command == "calibrate" || command == "replay" || command == "verify" || command == "scan"))
+      wait = false;
+    else if (a == "--lines" && command == "scan" && i + 1 < args.size()) {
+      const std::string n = args[++i];
+      char* end = nullptr;
+      const long v = std::strtol(n.c_str(), &end, 10);
+      if (n.empty() || *end != '\0' || v < 1 || v > (1L << 30)) return usage("scan: --lines must be a positive integer, not '" + n + "'");
+      request["lines"] = v;
+    }
     else if (a == "--resume" && command == "new-session") request["resume"] = true;
     else if (a == "--verify" && command == "new-session") request["verify"] = true;
     else if (a == "--count" && command == "watch" && i + 1 < args.size()) watch_count = std::atoi(args[++i].c_str());
@@ -106,7 +121,7 @@ int main(int argc, char** argv) {
   }
   if (command == "new-session" && !request.contains("name")) return usage("new-session needs NAME");
   if (command == "replay" && !request.contains("session")) return usage("replay needs SESSION");
-  if (command == "capture" || command == "calibrate" || command == "replay" || command == "verify") request["wait"] = wait;
+  if (command == "capture" || command == "calibrate" || command == "replay" || command == "verify" || command == "scan") request["wait"] = wait;
 
   auto client = lscal::daemon::ControlClient::connect(socket);
   if (!client) return transport_error(client.error());

@@ -169,7 +169,10 @@ struct SimulatedGigeCamera::Impl {
     cv::Mat unpacked;
     cv::Mat out = packed ? (unpacked = cv::Mat(h, w, CV_16UC1)) : cv::Mat(h, w, CV_MAKETYPE(depth, 1), data);
     out.setTo(0);
-    auto img = renderer->render_line(scene_operator->pose(), h);
+    // A moving target (a conveyor: SceneRenderer::moving_lines) first, in the order the fake sends
+    // its frames; else the pose the operator holds.
+    auto moving = renderer->moving_lines(rendered + 1, h);
+    auto img = moving ? std::move(*moving) : renderer->render_line(scene_operator->pose(), h);
     if (!img) {
       set_error(img.error().with_context("simulated GigE camera"));
       return;

@@ -179,10 +179,14 @@ ScanScene scene_with_target(ScanScene s, ScanTargetKind kind, double y, double z
 }  // namespace
 
 ScanScene paper_scan_scene(ScanTargetKind kind, int lines, double metres_per_line, int triggers) {
+  return paper_scan_scene(kind, lines, metres_per_line * Eigen::Vector3d(0.995, 0.05, 0.087).normalized(), triggers);
+}
+
+ScanScene paper_scan_scene(ScanTargetKind kind, int lines, const Eigen::Vector3d& velocity_m_per_line, int triggers) {
   const SimulatedRig paper = paper_rig();
   ScanScene s;
   s.geometry.intrinsics = paper.line_camera.intrinsics;
-  s.geometry.velocity = metres_per_line * Eigen::Vector3d(0.995, 0.05, 0.087).normalized();
+  s.geometry.velocity = velocity_m_per_line;
   s.lines = lines;
   s.clock.kind = LineClock::Kind::kTime;
   s.clock.line_rate_hz = 10000;

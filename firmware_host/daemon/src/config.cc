@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <set>
 
@@ -199,7 +200,7 @@ Status parse_capture(const Block& b, acquire::StereoCaptureOptions& o) {
 }
 
 Status parse_simulation(const Block& b, SimulationConfig& sim) {
-  LSCAL_TRY(b.check_known({"operator", "poses", "jitter", "seed", "blur_sigma_px", "read_noise_dn", "bit_depth", "truth"}));
+  LSCAL_TRY(b.check_known({"operator", "poses", "jitter", "seed", "blur_sigma_px", "read_noise_dn", "bit_depth", "truth", "conveyor"}));
   sim.enabled = true;
   if (b.has("operator")) {
     std::string mode;
@@ -227,12 +228,48 @@ Status parse_simulation(const Block& b, SimulationConfig& sim) {
   LSCAL_TRY(b.number("read_noise_dn", sim.render.read_noise_dn, RenderOptions::kReadNoiseDnLimits));
   LSCAL_TRY(b.read("bit_depth", sim.render.bit_depth, "an integer"));
   LSCAL_TRY(b.checked(sim.render.check()));  // bit_depth: 8, 12 or 16
+  if (b.has("conveyor")) {
+    auto conveyor = b.child("conveyor");
+    if (!conveyor) return conveyor.error();
+    LSCAL_TRY(conveyor->check_known({"speed_mm_per_s", "direction"}));
+    LSCAL_TRY(conveyor->number("speed_mm_per_s", sim.conveyor_speed_mm_per_s, Limits::closed(1, 1e5)));
+    std::vector<double> d;
+    LSCAL_TRY(conveyor->read("direction", d, "a list of 3 numbers (x, y, z in the line camera's frame)"));
+    if (conveyor->has("direction")) {
+      const double n = d.size() == 3 ? std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) : 0.0;
+      if (d.size() != 3 || !(n > 0) || !(std::abs(d[0]) > 0.1 * n))
+        return conveyor->error("direction", "must be 3 numbers (x, y, z in the line camera's frame) with x not near 0 (x crosses the view plane)");
+      sim.conveyor_direction = {d[0] / n, d[1] / n, d[2] / n};
+    }
+  }
   auto truth = b.child("truth");
   if (!truth) return truth.error();
   LSCAL_TRY(truth->check_known({"f_px", "v0_px", "k1"}));
   LSCAL_TRY(truth->number("f_px", sim.line_f_px, Limits::closed(100, 1e6)));
   LSCAL_TRY(truth->number("v0_px", sim.line_v0_px, Limits::closed(0, 1e5)));
   LSCAL_TRY(truth->number("k1", sim.line_k1, Limits::closed(-1, 1)));
+  return Status::ok();
+}
+
+Status parse_scan(const Block& b, ScanConfig& scan) {
+  LSCAL_TRY(b.check_known({"lines", "line_rate_hz", "trigger_every", "first_trigger", "chunk_lines", "ring_chunks", "board", "max_lines"}));
+  LSCAL_TRY(b.integer("max_lines", scan.max_lines, Limits::closed(2, 100000000)));
+  LSCAL_TRY(b.integer("lines", scan.lines, Limits::closed(2, scan.max_lines)));
+  LSCAL_TRY(b.number("line_rate_hz", scan.line_rate_hz, Limits::closed(1, 1e6)));
+  LSCAL_TRY(b.integer("trigger_every", scan.trigger_every, Limits::closed(1, 1 << 30)));
+  LSCAL_TRY(b.integer("first_trigger", scan.first_trigger, Limits::closed(0, 1 << 30)));
+  LSCAL_TRY(b.integer("chunk_lines", scan.chunk_lines, Limits::closed(1, 1 << 20)));
+  LSCAL_TRY(b.integer("ring_chunks", scan.ring_chunks, Limits::closed(1, 4096)));
+  if (b.has("board")) {
+    auto board = b.child("board");
+    if (!board) return board.error();
+    LSCAL_TRY(board->check_known({"inner_cols", "inner_rows", "square_mm"}));
+    LSCAL_TRY(board->integer("inner_cols", scan.board.inner_cols, Limits::closed(2, 1000)));
+    LSCAL_TRY(board->integer("inner_rows", scan.board.inner_rows, Limits::closed(2, 1000)));
+    double square_mm = scan.board.square * 1e3;
+    LSCAL_TRY(board->number("square_mm", square_mm, Limits::closed(0.1, 1e4)));
+    scan.board.square = square_mm * 1e-3;
+  }
   return Status::ok();
 }
 
@@ -253,7 +290,7 @@ Expected<DaemonConfig> parse_daemon_config(const std::string& yaml_text, const s
   LSCAL_TRY(top.check_map());
   LSCAL_TRY(top.check_known({"control", "web", "session_root", "rig_file", "rig_id", "pattern_file", "devices", "capture",
                              "pose_quality", "quality", "guidance", "calibration", "watchdog_ms", "min_free_mb",
-                             "simulation"}));
+                             "scan", "simulation"}));
 
   auto control = top.child("control");
   if (!control) return control.error();
@@ -313,6 +350,10 @@ Expected<DaemonConfig> parse_daemon_config(const std::string& yaml_text, const s
   int free_mb = static_cast<int>(c.min_free_bytes >> 20);
   LSCAL_TRY(top.integer("min_free_mb", free_mb, Limits::closed(0, 1 << 30)));
   c.min_free_bytes = static_cast<uint64_t>(free_mb) << 20;
+
+  auto scan = top.child("scan");
+  if (!scan) return scan.error();
+  LSCAL_TRY(parse_scan(*scan, c.scan));
 
   if (top.has("simulation")) {
     auto sim = top.child("simulation");

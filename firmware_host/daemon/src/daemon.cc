@@ -44,6 +44,7 @@ const Daemon::RequestEntry Daemon::kRequestHandlers[] = {
     {Operation::kView, &Daemon::on_view},
     {Operation::kWebToken, &Daemon::on_web_token},
     {Operation::kVerify, &Daemon::on_verify},
+    {Operation::kScan, &Daemon::on_scan},
 };
 
 void block_daemon_signals() {
@@ -105,7 +106,28 @@ Status Daemon::open_devices() {
   if (!context_.gpio) {
     context_.gpio = std::make_shared<acquire::InMemoryGpioChip>();
     if (truth_) {
-      context_.renderer = std::make_shared<acquire::CalibSceneRenderer>(*truth_, config_.simulation.render);
+      // The calibration poses the operator holds, and the conveyor that carries the chessboard
+      // past the rig during a scan (rendered at the first scan).
+      const ScanScene scene = conveyor_scene(*truth_, config_.simulation, config_.scan);
+      ScanRenderOptions scan_render;
+      scan_render.image = config_.simulation.render;
+      conveyor_ = std::make_shared<acquire::ConveyorRenderer>(
+          std::make_shared<acquire::CalibSceneRenderer>(*truth_, config_.simulation.render), scene, scan_render);
+      context_.renderer = conveyor_;
+      MotionCalibration truth_motion;
+      truth_motion.geometry = scene.geometry;
+      MotionOutputsOptions oo;
+      oo.clock = scene.clock;
+      oo.speed_m_per_s = scene.geometry.velocity.norm() * scene.clock.line_rate_hz;
+      if (auto out = motion_outputs(truth_motion, oo)) {
+        const Eigen::Vector3d v = scene.geometry.velocity * 1e3;
+        conveyor_truth_ = nlohmann::json{{"velocity_mm_per_line", {v.x(), v.y(), v.z()}},
+                                         {"speed_m_per_s", oo.speed_m_per_s},
+                                         {"along_track_mm_per_line", out->along_track_mm_per_line.value},
+                                         {"across_track_mm_per_px", out->across_track_mm_per_px.value},
+                                         {"square_pixel_line_rate_hz", out->square_pixel_line_rate_hz.value},
+                                         {"line_rate_hz", scene.clock.line_rate_hz}};
+      }
       operator_ = std::make_shared<GuidedOperator>(config_.simulation, pattern_);
       context_.scene_operator = operator_->hands();
     }
@@ -253,6 +275,7 @@ Daemon::Reply Daemon::on_new_session(const Request& request, const PendingReply&
   progress_.reset();
   last_result_.reset();
   last_view_.reset();
+  last_scan_.reset();
   last_verification_.reset();
   last_verdict_.reset();
   verify_session_ = request.verify;
@@ -290,6 +313,22 @@ Daemon::Reply Daemon::on_verify(const Request& request, const PendingReply& from
   start_verification(request.wait ? Later(from) : std::nullopt, "request");
   if (request.wait) return kReplyLater;
   return nlohmann::json{{"started", true}};
+}
+
+Daemon::Reply Daemon::on_scan(const Request& request, const PendingReply& from) {
+  if (Status s = check_free_space(config_); !s) return s.error();
+  const int lines = request.lines.value_or(config_.scan.lines);
+  if (lines < 2 || lines > config_.scan.max_lines)
+    return Error(ErrorCode::kInvalidArgument, "scan: --lines " + std::to_string(lines) + " is outside [2, " +
+                                                  std::to_string(config_.scan.max_lines) + "] (" + config_.source + ": scan.max_lines)");
+  const Later reply = request.wait ? Later(from) : std::nullopt;
+  ScanJob job{reply, writer_, devices_.get(), conveyor_, next_scan_id(writer_->directory()), lines};
+  set_state(DaemonState::kScanning, "scan " + job.scan_id);
+  publish("scan_started", {{"scan", job.scan_id}, {"lines", lines}, {"line_rate_hz", config_.scan.line_rate_hz},
+                           {"trigger_every", config_.scan.trigger_every}});
+  worker_->submit(std::bind_front(&Daemon::scan_work, this, job));
+  if (request.wait) return kReplyLater;
+  return nlohmann::json{{"started", true}, {"scan", job.scan_id}};
 }
 
 Daemon::Reply Daemon::on_result(const Request& request, const PendingReply&) {
@@ -411,6 +450,61 @@ void Daemon::on_discarded(const Later& reply, const std::string& pose_id, const 
   reply_later(reply, j);
 }
 
+EventLoop::Task Daemon::scan_work(const ScanJob& job) {
+  const auto failed = [&](const Error& e, bool device) -> EventLoop::Task {
+    return std::bind_front(&Daemon::on_scan_failed, this, job.reply, job.scan_id, e, device);
+  };
+  // The simulated conveyor renders its scene at the first scan (seconds), then serves it.
+  if (job.conveyor)
+    if (Status s = job.conveyor->begin_scan(); !s) return failed(s.error().with_context("the simulated conveyor"), false);
+  const ChessboardTarget board = job.conveyor ? job.conveyor->scene().board : config_.scan.board;
+  auto writer = job.writer->begin_scan(job.scan_id, scan_description(*job.devices, config_.scan.line_rate_hz, board));
+  if (!writer) {
+    if (job.conveyor) job.conveyor->end_scan();
+    return failed(writer.error().with_context("scan " + job.scan_id), false);
+  }
+  acquire::ScanRecordOptions o;
+  o.lines = job.lines;
+  o.trigger_every = config_.scan.trigger_every;
+  o.first_trigger = config_.scan.first_trigger;
+  o.chunk_lines = config_.scan.chunk_lines;
+  o.ring_chunks = static_cast<size_t>(config_.scan.ring_chunks);
+  bool restored = true;
+  auto recorded = job.devices->record_scan(*writer, o, config_.scan.line_rate_hz, restored);
+  if (job.conveyor) job.conveyor->end_scan();
+  if (!recorded) return failed(recorded.error(), !restored || recorded.error().code == ErrorCode::kUnavailable);
+  if (!restored) return failed(Error(ErrorCode::kUnavailable, "the cameras did not come back from the scan"), true);
+  loop_->post(std::bind_front(&Daemon::set_state, this, DaemonState::kMeasuring, std::string("checking scan ") + job.scan_id));
+  ScanOutcome out;
+  out.scan_id = job.scan_id;
+  out.directory = writer->directory();
+  out.record = std::move(*recorded);
+  out.motion = check_scan(job.writer->directory(), job.scan_id, config_);
+  return std::bind_front(&Daemon::on_scanned, this, job.reply, std::move(out));
+}
+
+void Daemon::on_scan_failed(const Later& reply, const std::string& scan_id, const Error& error, bool device) {
+  const Error e = error.code == ErrorCode::kNoSpace
+                      ? Error(error.code, "scan " + scan_id + " not recorded: the session root " + config_.session_root.string() +
+                                              " is full (" + error.message + "); free space and scan again")
+                      : error;
+  publish("scan_failed", {{"scan", scan_id}, {"error", error_json(e)}});
+  reply_later(reply, e);
+  if (device) return enter_fault(e, /*device=*/true);
+  show(acquire::LedPattern::kError, kErrorHoldMs);
+  set_state(DaemonState::kArmed, "scan failed");
+}
+
+void Daemon::on_scanned(const Later& reply, const ScanOutcome& outcome) {
+  last_scan_ = outcome.to_json();
+  publish("scan", *last_scan_);
+  reply_later(reply, *last_scan_);
+  const bool complete = outcome.record.status == "complete";
+  const bool good = complete && outcome.motion.usable;
+  if (!good) show(acquire::LedPattern::kError, kErrorHoldMs);
+  set_state(DaemonState::kArmed, "scan " + outcome.scan_id + (good ? " usable" : complete ? " not usable" : " ended: " + outcome.record.status));
+}
+
 void Daemon::start_calibration(Later reply, const char* origin) {
   set_state(DaemonState::kCalibrating, origin);
   worker_->submit([this, reply, dir = writer_->directory()] {
@@ -492,6 +586,7 @@ void Daemon::set_state(DaemonState state, const std::string& detail) {
     case DaemonState::kMeasuring:
     case DaemonState::kCalibrating: led_base_ = acquire::LedPattern::kBlinkFast; break;
     case DaemonState::kFault: led_base_ = acquire::LedPattern::kError; break;
+    case DaemonState::kScanning: led_base_ = acquire::LedPattern::kScanning; break;
   }
   if (led_restore_at_ns_ == 0) show(led_base_);
 }
@@ -534,6 +629,7 @@ nlohmann::json Daemon::status_json() const {
   if (last_result_) j["result"] = *last_result_;
   if (writer_) j["mode"] = verify_session_ ? "verify" : "calibrate";
   if (last_verification_) j["verification"] = *last_verification_;
+  if (last_scan_) j["last_scan"] = *last_scan_;
   if (devices_) {
     j["devices"] = {{"line_camera", devices_->line_camera_name()}, {"frame_camera", devices_->frame_camera_name()}};
     j["led"] = acquire::to_string(devices_->led().pattern());
@@ -541,6 +637,7 @@ nlohmann::json Daemon::status_json() const {
   if (truth_) {
     const auto& in = truth_->line_camera.intrinsics;
     j["truth"] = {{"f_px", in.f}, {"v0_px", in.v0}, {"k", in.k}, {"distortion_model", to_string(in.distortion)}};
+    if (conveyor_truth_) j["truth"]["conveyor"] = *conveyor_truth_;
     if (operator_) {
       j["operator"] = {{"mode", config_.simulation.guided ? "guided" : "list"},
                        {"pose_index", operator_->hands()->pose_index()},

@@ -12,6 +12,7 @@ struct CommandSpec {
   std::set<std::string> string_args;  // allowed string arguments
   std::set<std::string> required;
   std::set<std::string> bool_args;  // "wait", "resume", "verify"
+  std::set<std::string> int_args = {};  // "lines" (positive)
 };
 
 const std::map<std::string, CommandSpec>& commands() {
@@ -28,6 +29,7 @@ const std::map<std::string, CommandSpec>& commands() {
       {"view", {Operation::kView, Access::kQuery, {}, {}, {}}},
       {"web-token", {Operation::kWebToken, Access::kLocal, {}, {}, {}}},
       {"verify", {Operation::kVerify, Access::kOperate, {}, {}, {"wait"}}},
+      {"scan", {Operation::kScan, Access::kOperate, {}, {}, {"wait"}, {"lines"}}},
   };
   return table;
 }
@@ -63,14 +65,14 @@ std::optional<Access> command_access(const std::string& name) {
 
 nlohmann::json describe_commands() {
   nlohmann::json list = nlohmann::json::array();
-  constexpr DaemonState kStates[] = {DaemonState::kIdle,      DaemonState::kArmed,       DaemonState::kCapturing,
-                                     DaemonState::kMeasuring, DaemonState::kCalibrating, DaemonState::kFault};
+  constexpr DaemonState kStates[] = {DaemonState::kIdle,        DaemonState::kArmed, DaemonState::kCapturing, DaemonState::kMeasuring,
+                                     DaemonState::kCalibrating, DaemonState::kFault, DaemonState::kScanning};
   for (const auto& [name, spec] : commands()) {
     nlohmann::json allowed_in = nlohmann::json::array();  // from the state table, so a client never guesses it
     for (DaemonState s : kStates)
       if (transition(s, spec.operation).allowed) allowed_in.push_back(to_string(s));
     list.push_back({{"name", name}, {"access", to_string(spec.access)}, {"string_args", spec.string_args},
-                    {"bool_args", spec.bool_args}, {"required", spec.required}, {"allowed_in", allowed_in}});
+                    {"bool_args", spec.bool_args}, {"int_args", spec.int_args}, {"required", spec.required}, {"allowed_in", allowed_in}});
   }
   return list;
 }
@@ -114,6 +116,12 @@ ParsedRequest parse_request(const std::string& line) {
     if (spec.bool_args.count(key)) {
       if (!value.is_boolean()) return fail(kCodeBadRequest, cmd + ": \"" + key + "\" must be true or false", id);
       (key == "wait" ? r.wait : key == "resume" ? r.resume : r.verify) = value.get<bool>();
+      continue;
+    }
+    if (spec.int_args.count(key)) {
+      if (!value.is_number_integer() || value.get<int64_t>() < 1 || value.get<int64_t>() > (1 << 30))
+        return fail(kCodeBadRequest, cmd + ": \"" + key + "\" must be a positive integer", id);
+      r.lines = static_cast<int>(value.get<int64_t>());
       continue;
     }
     if (!spec.string_args.count(key)) return fail(kCodeBadRequest, cmd + ": unexpected argument \"" + key + "\"", id);

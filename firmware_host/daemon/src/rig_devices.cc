@@ -47,6 +47,20 @@ SimulatedRig simulated_truth(const SimulationConfig& simulation, const Pattern& 
   return rig;
 }
 
+ScanScene conveyor_scene(const SimulatedRig& truth, const SimulationConfig& simulation, const ScanConfig& scan) {
+  const Eigen::Vector3d direction(simulation.conveyor_direction[0], simulation.conveyor_direction[1], simulation.conveyor_direction[2]);
+  const double metres_per_line = simulation.conveyor_speed_mm_per_s * 1e-3 / scan.line_rate_hz;
+  ScanScene s = paper_scan_scene(ScanTargetKind::kChessboard, scan.lines, metres_per_line * direction.normalized(), 1);
+  s.geometry.intrinsics = truth.line_camera.intrinsics;
+  s.frame_camera = truth.frame_camera;
+  s.line_from_frame = truth.line_camera.line_from_frame;
+  s.clock.kind = LineClock::Kind::kTime;
+  s.clock.line_rate_hz = scan.line_rate_hz;
+  s.trigger_every = scan.trigger_every;
+  s.first_trigger = scan.first_trigger;
+  return s;
+}
+
 RigFile simulated_rig_file(const SimulatedRig& truth, const std::string& rig_id) {
   RigFile rig;
   rig.rig_id = rig_id;
@@ -107,6 +121,7 @@ Expected<std::unique_ptr<RigDevices>> RigDevices::open(const acquire::RigConfig&
   // A software-triggered line camera runs without the trigger output (and a free-running frame).
   acquire::TriggerOutput* pulse = d->line_config_.trigger == acquire::TriggerSource::kSoftware ? nullptr : d->trigger_.get();
   d->stereo_ = std::make_unique<acquire::StereoCapture>(*d->line_, *d->frame_, pulse, stereo);
+  d->stereo_options_ = stereo;
   return d;
 }
 
@@ -121,7 +136,39 @@ RigDevices::~RigDevices() {
 }
 
 Expected<acquire::StereoPair> RigDevices::capture() {
+  if (!stereo_) return Error(ErrorCode::kUnavailable, "the cameras' capture configuration was not restored after a scan");
   return stereo_->capture();
+}
+
+Expected<acquire::ScanRecordResult> RigDevices::record_scan(ScanWriter& writer, const acquire::ScanRecordOptions& options,
+                                                            double line_rate_hz, bool& restored) {
+  restored = true;
+  if (!frame_config_.external_trigger)
+    return Error(ErrorCode::kInvalidArgument, frame_->name() + ": a scan triggers the frame camera every N lines, but it runs free "
+                                                               "(external_trigger: false); scans need a triggered frame camera");
+  if (!(line_rate_hz > 0)) return Error(ErrorCode::kInvalidArgument, "scan: line_rate_hz must be > 0");
+  acquire::LineScanConfig scan_config = line_config_;
+  scan_config.trigger = acquire::TriggerSource::kFreeRunning;
+  scan_config.frame_rate_hz = line_rate_hz / line_config_.lines_per_capture;
+  if (line_config_.line_rate_hz) scan_config.line_rate_hz = line_rate_hz;
+  stereo_.reset();  // it holds the cameras' sequence state
+  restored = false;
+  (void)line_->stop();
+  (void)frame_->stop();
+  Expected<acquire::ScanRecordResult> result = Error(ErrorCode::kInternal, "scan: not recorded");
+  if (Status s = line_->configure(scan_config); !s) result = s.error().with_context("scan: configuring the line camera to stream");
+  else result = acquire::record_scan(*line_, *frame_, *trigger_, writer, options);
+  // The capture configuration again, whatever happened (record_scan stopped both cameras).
+  (void)line_->stop();
+  (void)frame_->stop();
+  Status back = line_->configure(line_config_);
+  if (back) back = line_->start();
+  if (back) back = frame_->start();
+  if (!back) return back.error().with_context("after the scan: restoring the capture configuration");
+  acquire::TriggerOutput* pulse = line_config_.trigger == acquire::TriggerSource::kSoftware ? nullptr : trigger_.get();
+  stereo_ = std::make_unique<acquire::StereoCapture>(*line_, *frame_, pulse, stereo_options_);
+  restored = true;
+  return result;
 }
 
 }  // namespace lscal::daemon

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <ctime>
 #include <map>
@@ -378,6 +379,8 @@ nlohmann::json CalibrationOutcome::to_json() const {
   for (const auto& q : result.quality) checks.push_back({{"name", q.name}, {"passed", q.passed}, {"detail", q.detail}});
   nlohmann::json rejected = nlohmann::json::array();
   for (const auto& v : result.calibration.rejected) rejected.push_back({{"view", v.view_id}, {"reason", v.reason}});
+  nlohmann::json motions_json = nlohmann::json::array();
+  for (const ScanMotion& m : motions) motions_json.push_back(scan_motion_json(m));
   auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
   return {{"session", result.session},
           {"f_px", in.f},
@@ -395,7 +398,8 @@ nlohmann::json CalibrationOutcome::to_json() const {
           {"result_json", result_json.string()},
           {"report_html", report_html.string()},
           {"rig_updated", rig_updated},
-          {"rig_message", rig_message}};
+          {"rig_message", rig_message},
+          {"motions", motions_json}};
 }
 
 Expected<CalibrationOutcome> calibrate_session(const std::filesystem::path& session_dir, const DaemonConfig& config,
@@ -430,7 +434,20 @@ Expected<CalibrationOutcome> calibrate_session(const std::filesystem::path& sess
   if (Status w = write_result_files(session_dir, s); !w) return w.error();
   out.result_json = session_dir / "result.json";
   out.report_html = session_dir / "report.html";
-  if (Status w = write_file_atomically(out.report_html, render_report_html(s, c.report_poses)); !w) return w.error();
+  // The session's scans: the motion of each through the new calibration (as lscal calibrate).
+  std::vector<ReportMotion> motions;
+  for (const ScanDirectory& scan : session->scans) {
+    CalibrationState state = s.calibration.result.state;
+    state.camera.intrinsics.sensor_pixels = session->rig.line_sensor_pixels;
+    ScanMotionOptions mo;
+    mo.static_covariance = s.calibration.result.parameters;
+    mo.rectified_image = session_dir / ("rectified-" + Session::scan_id(scan) + ".png");
+    out.motions.push_back(scan_motion(scan, state, mo));
+    if (out.motions.back().report) motions.push_back(*out.motions.back().report);
+  }
+  if (Status w = write_file_atomically(out.report_html, render_report_html(s, c.report_poses, motions)); !w) return w.error();
+  if (!motions.empty())
+    if (Status w = write_file_atomically(session_dir / "motion.html", render_motion_report_html(s.session, motions)); !w) return w.error();
 
   if (!update_rig) {
     out.rig_message = "rig file not updated (replay)";
@@ -442,6 +459,103 @@ Expected<CalibrationOutcome> calibrate_session(const std::filesystem::path& sess
     out.rig_message = u->message;
   }
   return out;
+}
+
+std::string next_scan_id(const std::filesystem::path& session_dir) {
+  int highest = 0;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(session_dir / "scans", ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.size() == 4 && name[0] == 's' && std::all_of(name.begin() + 1, name.end(), [](char ch) { return ch >= '0' && ch <= '9'; }))
+      highest = std::max(highest, std::stoi(name.substr(1)));
+  }
+  char id[16];
+  std::snprintf(id, sizeof id, "s%03d", highest + 1);
+  return id;
+}
+
+ScanDirectory scan_description(const RigDevices& devices, double line_rate_hz, const ChessboardTarget& board) {
+  const acquire::LineScanConfig& lc = devices.line_config();
+  ScanDirectory d;
+  d.sensor_pixels = lc.width;
+  d.significant_bits = lc.pixel_format == acquire::LinePixelFormat::kMono8                                                  ? 8
+                       : lc.pixel_format == acquire::LinePixelFormat::kMono12 || lc.pixel_format == acquire::LinePixelFormat::kMono12Packed ? 12
+                                                                                                                            : 16;
+  d.clock.kind = LineClock::Kind::kTime;
+  d.clock.line_rate_hz = line_rate_hz;
+  d.target = ScanTargetKind::kChessboard;
+  d.board = board;
+  return d;
+}
+
+ScanMotion check_scan(const std::filesystem::path& session_dir, const std::string& scan_id, const DaemonConfig& config) {
+  ScanMotion none;
+  none.scan_id = scan_id;
+  auto scan = load_scan_directory((session_dir / "scans" / scan_id).string());
+  if (!scan) {
+    none.problems.push_back("the recorded scan does not load: " + scan.error().message);
+    return none;
+  }
+  none.lines = scan->lines;
+  none.lost_lines = scan->lost_lines();
+  none.triggers = static_cast<int>(scan->triggers.size());
+  auto rig = load_rig_file(config.rig_file.string());
+  auto state = rig ? static_calibration(*rig) : Expected<CalibrationState>(rig.error());
+  if (!state) {
+    none.problems.push_back("no line-scan calibration in the rig file yet (" + state.error().message + ")");
+    none.advice = "calibrate the static poses first (capture until the guidance says enough, then calibrate); lscalctl calibrate "
+                  "then computes this scan's motion";
+    return none;
+  }
+  ScanMotionOptions mo;
+  if (rig->calibration->covariance.valid) mo.static_covariance = rig->calibration->covariance;
+  mo.rectified_image = session_dir / ("rectified-" + scan_id + ".png");
+  return scan_motion(*scan, *state, mo);
+}
+
+nlohmann::json scan_motion_json(const ScanMotion& m) {
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
+  auto quantity = [&](const Quantity& q) { return nlohmann::json{{"value", num(q.value)}, {"sigma", num(q.sigma)}, {"unit", q.unit}}; };
+  nlohmann::json j = {{"scan", m.scan_id},          {"usable", m.usable},   {"problems", m.problems},
+                      {"advice", m.advice},          {"lines", m.lines},     {"lost_lines", m.lost_lines},
+                      {"triggers", m.triggers},      {"frames_used", m.frames_used}, {"notes", m.notes}};
+  if (m.report && m.outputs) {
+    const MotionOutputs& o = *m.outputs;
+    j["estimator"] = m.report->joint.estimator;
+    j["velocity_mm_per_line"] = {quantity(o.velocity_mm_per_line[0]), quantity(o.velocity_mm_per_line[1]), quantity(o.velocity_mm_per_line[2])};
+    j["speed_mm_per_line"] = quantity(o.speed_mm_per_line);
+    j["along_track_mm_per_line"] = quantity(o.along_track_mm_per_line);
+    j["across_track_mm_per_px"] = quantity(o.across_track_mm_per_px);
+    j["shear_deg"] = quantity(o.shear_deg);
+    j["square_pixel_line_rate_hz"] = quantity(o.square_pixel_line_rate_hz);
+    j["speed_m_per_s"] = num(m.report->outputs.speed_m_per_s);
+    j["rotation_deg"] = m.report->joint.scan_rotation_deg;
+    j["frame_rms_px"] = m.frame_rms_px;
+    j["static_uncertainty_included"] = m.static_uncertainty_included;
+    j["rectified_image"] = m.report->rectified_image.empty() ? nlohmann::json(nullptr) : nlohmann::json(m.report->rectified_image);
+    j["summary"] = m.summary;
+  }
+  return j;
+}
+
+nlohmann::json ScanOutcome::to_json() const {
+  nlohmann::json losses = nlohmann::json::array();
+  for (const ScanLoss& l : record.losses)
+    losses.push_back({{"first_line", l.first_line}, {"lines", l.lines}, {"cause", l.cause}});
+  return {{"scan", scan_id},
+          {"directory", directory.string()},
+          {"lines", record.lines},
+          {"recorded_lines", record.recorded_lines},
+          {"lost_lines", record.lost_lines()},
+          {"losses", losses},
+          {"frames", record.frames},
+          {"frames_missing", record.frames_missing},
+          {"peak_ring", record.peak_ring},
+          {"seconds", record.seconds},
+          {"status", record.status},
+          {"notes", record.notes},
+          {"usable", motion.usable},
+          {"motion", scan_motion_json(motion)}};
 }
 
 Expected<VerificationOutcome> verify_session(const std::filesystem::path& session_dir, const DaemonConfig& config) {

@@ -1,5 +1,6 @@
 #include "lscal/daemon/state_machine.h"
 
+#include <array>
 #include <string>
 
 namespace lscal::daemon {
@@ -12,6 +13,7 @@ const char* to_string(DaemonState state) {
     case DaemonState::kMeasuring: return "Measuring";
     case DaemonState::kCalibrating: return "Calibrating";
     case DaemonState::kFault: return "Fault";
+    case DaemonState::kScanning: return "Scanning";
   }
   return "?";
 }
@@ -30,13 +32,14 @@ const char* to_string(Operation operation) {
     case Operation::kView: return "view";
     case Operation::kWebToken: return "web-token";
     case Operation::kVerify: return "verify";
+    case Operation::kScan: return "scan";
   }
   return "?";
 }
 
 namespace {
-constexpr int kStates = 6;
-constexpr int kOperations = 12;
+constexpr int kStates = 7;
+constexpr int kOperations = 13;
 
 struct Cell {
   bool allowed;
@@ -46,35 +49,36 @@ struct Cell {
 
 using S = DaemonState;
 constexpr const char* kNeedSession = "start a session first (new-session NAME)";
-constexpr const char* kBusy = "the daemon is busy with a capture or calibration; wait for its event and retry";
+constexpr const char* kBusy = "the daemon is busy with a capture, scan or calibration; wait for its event and retry";
 constexpr const char* kFaulted = "the daemon is in Fault: see status for the error, then new-session NAME to reopen the devices";
 
-// Rows: states in enum order; columns: operations in enum order.
-constexpr Cell kTable[kStates][kOperations] = {
-    // status            new-session              capture                 discard-last            calibrate                  result              replay                      watch               shutdown            view                web-token           verify
+constexpr Cell ok(S next) { return {true, next, ""}; }
+constexpr Cell no(S stay, const char* hint) { return {false, stay, hint}; }
+
+// Rows: states in enum order; columns: operations in enum order. Queries (status, result, watch,
+// shutdown, view, web-token) are allowed everywhere and leave the state; a busy state refuses
+// every other operation.
+using Row = std::array<Cell, kOperations>;
+constexpr Row busy(S s) {
+  return {ok(s), no(s, kBusy), no(s, kBusy), no(s, kBusy), no(s, kBusy), ok(s), no(s, kBusy), ok(s), ok(s), ok(s), ok(s), no(s, kBusy), no(s, kBusy)};
+}
+constexpr std::array<Row, kStates> kTable = {{
+    // status      new-session     capture                    discard-last               calibrate                  result       replay                    watch        shutdown     view         web-token    verify                     scan
     /* Idle */
-    {{true, S::kIdle, ""}, {true, S::kArmed, ""}, {false, S::kIdle, kNeedSession}, {false, S::kIdle, kNeedSession},
-     {false, S::kIdle, kNeedSession}, {true, S::kIdle, ""}, {true, S::kCalibrating, ""}, {true, S::kIdle, ""}, {true, S::kIdle, ""}, {true, S::kIdle, ""}, {true, S::kIdle, ""}, {false, S::kIdle, kNeedSession}},
+    Row{ok(S::kIdle), ok(S::kArmed), no(S::kIdle, kNeedSession), no(S::kIdle, kNeedSession), no(S::kIdle, kNeedSession), ok(S::kIdle), ok(S::kCalibrating), ok(S::kIdle), ok(S::kIdle), ok(S::kIdle), ok(S::kIdle), no(S::kIdle, kNeedSession), no(S::kIdle, kNeedSession)},
     /* Armed */
-    {{true, S::kArmed, ""}, {true, S::kArmed, ""}, {true, S::kCapturing, ""}, {true, S::kArmed, ""},
-     {true, S::kCalibrating, ""}, {true, S::kArmed, ""}, {true, S::kCalibrating, ""}, {true, S::kArmed, ""}, {true, S::kArmed, ""}, {true, S::kArmed, ""}, {true, S::kArmed, ""}, {true, S::kCalibrating, ""}},
-    /* Capturing */
-    {{true, S::kCapturing, ""}, {false, S::kCapturing, kBusy}, {false, S::kCapturing, kBusy}, {false, S::kCapturing, kBusy},
-     {false, S::kCapturing, kBusy}, {true, S::kCapturing, ""}, {false, S::kCapturing, kBusy}, {true, S::kCapturing, ""}, {true, S::kCapturing, ""}, {true, S::kCapturing, ""}, {true, S::kCapturing, ""}, {false, S::kCapturing, kBusy}},
-    /* Measuring */
-    {{true, S::kMeasuring, ""}, {false, S::kMeasuring, kBusy}, {false, S::kMeasuring, kBusy}, {false, S::kMeasuring, kBusy},
-     {false, S::kMeasuring, kBusy}, {true, S::kMeasuring, ""}, {false, S::kMeasuring, kBusy}, {true, S::kMeasuring, ""}, {true, S::kMeasuring, ""}, {true, S::kMeasuring, ""}, {true, S::kMeasuring, ""}, {false, S::kMeasuring, kBusy}},
-    /* Calibrating */
-    {{true, S::kCalibrating, ""}, {false, S::kCalibrating, kBusy}, {false, S::kCalibrating, kBusy}, {false, S::kCalibrating, kBusy},
-     {false, S::kCalibrating, kBusy}, {true, S::kCalibrating, ""}, {false, S::kCalibrating, kBusy}, {true, S::kCalibrating, ""}, {true, S::kCalibrating, ""}, {true, S::kCalibrating, ""}, {true, S::kCalibrating, ""}, {false, S::kCalibrating, kBusy}},
+    Row{ok(S::kArmed), ok(S::kArmed), ok(S::kCapturing), ok(S::kArmed), ok(S::kCalibrating), ok(S::kArmed), ok(S::kCalibrating), ok(S::kArmed), ok(S::kArmed), ok(S::kArmed), ok(S::kArmed), ok(S::kCalibrating), ok(S::kScanning)},
+    /* Capturing */ busy(S::kCapturing),
+    /* Measuring */ busy(S::kMeasuring),
+    /* Calibrating */ busy(S::kCalibrating),
     /* Fault */
-    {{true, S::kFault, ""}, {true, S::kArmed, ""}, {false, S::kFault, kFaulted}, {false, S::kFault, kFaulted},
-     {false, S::kFault, kFaulted}, {true, S::kFault, ""}, {false, S::kFault, kFaulted}, {true, S::kFault, ""}, {true, S::kFault, ""}, {true, S::kFault, ""}, {true, S::kFault, ""}, {false, S::kFault, kFaulted}},
-};
+    Row{ok(S::kFault), ok(S::kArmed), no(S::kFault, kFaulted), no(S::kFault, kFaulted), no(S::kFault, kFaulted), ok(S::kFault), no(S::kFault, kFaulted), ok(S::kFault), ok(S::kFault), ok(S::kFault), ok(S::kFault), no(S::kFault, kFaulted), no(S::kFault, kFaulted)},
+    /* Scanning */ busy(S::kScanning),
+}};
 }  // namespace
 
 DaemonTransition transition(DaemonState state, Operation operation) {
-  const Cell& c = kTable[static_cast<int>(state)][static_cast<int>(operation)];
+  const Cell& c = kTable[static_cast<size_t>(state)][static_cast<size_t>(operation)];
   return {c.allowed, c.next, c.hint};
 }
 

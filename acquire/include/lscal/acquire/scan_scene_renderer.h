@@ -5,6 +5,8 @@
 // (the belt runs on, empty of new target).
 #pragma once
 
+#include <mutex>
+
 #include "lscal/acquire/scene_renderer.h"
 #include "lscal/calib/simulate/render_scan.h"
 
@@ -27,6 +29,40 @@ class ScanSceneRenderer final : public SceneRenderer {
   ScanSceneRenderer(ScanScene scene, RenderedScan scan) : scene_(std::move(scene)), scan_(std::move(scan)) {}
   const ScanScene scene_;
   const RenderedScan scan_;
+};
+
+// The simulated rig with a conveyor (lscald's scan mode): the still scene of `still` (the
+// calibration poses the operator holds) except while a scan runs. begin_scan() renders the
+// conveyor's scene (on first use; every scan sees the same scene) and from then on the line
+// camera's captures are the scan's consecutive lines in the order the cameras ask for them (the
+// belt moves on whether or not the host receives a buffer, so a lost buffer is a gap in the
+// recorded scan, as on a rig), and the k-th frame asked for is the scene's k-th trigger frame;
+// end_scan() returns to the still scene. Thread-safe (the cameras render on their own threads).
+class ConveyorRenderer final : public SceneRenderer {
+ public:
+  ConveyorRenderer(std::shared_ptr<SceneRenderer> still, ScanScene scene, ScanRenderOptions options)
+      : still_(std::move(still)), scene_(std::move(scene)), options_(std::move(options)) {}
+
+  Status begin_scan();  // errors: the scene's or the renderer's
+  void end_scan();
+  bool scanning() const;
+  const ScanScene& scene() const { return scene_; }
+  // The rendered scan (nullptr before the first begin_scan()).
+  std::shared_ptr<const ScanSceneRenderer> rendered() const;
+
+  Expected<cv::Mat> render_line(const Rigid3d& frame_from_pattern, int lines) override;
+  Expected<cv::Mat> render_frame(const Rigid3d& frame_from_pattern) override;
+  std::optional<Expected<cv::Mat>> moving_lines(uint64_t sequence, int lines) override;
+  std::optional<Expected<cv::Mat>> moving_frame(uint64_t trigger_sequence) override;
+
+ private:
+  const std::shared_ptr<SceneRenderer> still_;
+  const ScanScene scene_;
+  const ScanRenderOptions options_;
+  mutable std::mutex mutex_;
+  std::shared_ptr<ScanSceneRenderer> conveyor_;
+  bool scanning_ = false;
+  uint64_t next_capture_ = 1, next_frame_ = 1;
 };
 
 }  // namespace lscal::acquire

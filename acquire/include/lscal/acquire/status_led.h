@@ -20,6 +20,7 @@ enum class LedPattern {
   kBlinkSlow,   // 1 Hz: waiting for the operator
   kBlinkFast,   // 5 Hz: capturing / busy
   kError,       // two short flashes per second
+  kScanning,    // on with a short gap each second: a scan is recording (the operator moves the target)
 };
 const char* to_string(LedPattern pattern);
 Expected<LedPattern> parse_led_pattern(const std::string& text);

@@ -95,6 +95,9 @@ Expected<RenderedScan> render_scan(const ScanScene& scene, const ScanRenderOptio
 // tilted 20 degrees about the line X axis and 10 degrees about Y; `triggers` frames spread
 // evenly over `lines`. Chessboard: 9 x 6 inner corners of 20 mm; pattern: Pattern::paper_real().
 ScanScene paper_scan_scene(ScanTargetKind kind, int lines = 2400, double metres_per_line = 1e-4, int triggers = 12);
+// The same scene moving at `velocity_m_per_line` (line frame; a conveyor's speed and direction), the
+// target's centre crossing the view plane at the middle line.
+ScanScene paper_scan_scene(ScanTargetKind kind, int lines, const Eigen::Vector3d& velocity_m_per_line, int triggers);
 
 // A small scene for tests: an 800-pixel line camera (f = 2000, v0 = 400) 0.5 m from the target,
 // 0.2 mm per line over `lines`; frame camera 800 x 600, fx = fy = 1500, line_from_frame t = (0,

@@ -3,6 +3,7 @@
 // the key, e.g. "lscald.yaml: quality.max_sync_skew_us: must be > 0".
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -12,6 +13,7 @@
 #include "lscal/acquire/stereo_capture.h"
 #include "lscal/calib/core/expected.h"
 #include "lscal/calib/estimate/guidance.h"
+#include "lscal/calib/model/calibration_targets.h"
 #include "lscal/calib/simulate/render.h"
 #include "lscal/calib/session/result_io.h"
 
@@ -69,6 +71,25 @@ struct SimulationConfig {
   double line_f_px = 5000.0;  // the simulated truth (paper_rig() unless overridden)
   double line_v0_px = 1024.0;
   double line_k1 = 0.001;     // paper model k1 (kPaperK)
+  // The conveyor that carries the chessboard past the rig during `lscalctl scan`
+  // (acquire/scan_scene_renderer.h ConveyorRenderer): its speed and its direction in the line
+  // camera's frame (x: across the view plane; normalised). The target's travel per line is
+  // speed / scan.line_rate_hz.
+  double conveyor_speed_mm_per_s = 800.0;
+  std::array<double, 3> conveyor_direction = {0.995, 0.05, 0.087};
+};
+
+// `lscalctl scan` (acquire/scan_recorder.h): the line camera streams free running at line_rate_hz
+// while the frame camera is triggered every trigger_every lines; the target is a chessboard.
+struct ScanConfig {
+  int lines = 600;                // lscalctl scan's default (--lines N)
+  double line_rate_hz = 2000.0;   // lines per second (the camera's frame rate: line_rate_hz / lines_per_capture)
+  int trigger_every = 100;        // a frame every N lines
+  int first_trigger = 50;         // the first frame's line
+  int chunk_lines = 256;          // lines per chunk on disk
+  int ring_chunks = 8;            // chunks waiting for the disk (bounded memory)
+  ChessboardTarget board{9, 6, 0.02};  // the scanned target (square in metres; YAML: square_mm)
+  int max_lines = 200000;         // --lines is refused above this
 };
 
 struct DaemonConfig {
@@ -89,6 +110,7 @@ struct DaemonConfig {
   bool l1_at_high_v = false;                // which end of the sensor sees L1
   int watchdog_ms_fallback = 0;             // feed interval when WATCHDOG_USEC is absent (0: none)
   uint64_t min_free_bytes = 64ull << 20;    // refuse captures below this free space in session_root
+  ScanConfig scan;
   SimulationConfig simulation;
 };
 

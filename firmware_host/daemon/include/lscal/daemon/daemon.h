@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "lscal/acquire/factory.h"
+#include "lscal/acquire/scan_scene_renderer.h"
 #include "lscal/acquire/status_led.h"
 #include "lscal/calib/model/pattern.h"
 #include "lscal/calib/session/session.h"
@@ -88,6 +89,15 @@ class Daemon {
     std::string pose_id;
   };
   enum class CaptureStep { kPair, kStore, kMeasure };
+  // What a scan's work needs, taken on the loop thread.
+  struct ScanJob {
+    Later reply;
+    std::shared_ptr<SessionWriter> writer;
+    RigDevices* devices;
+    std::shared_ptr<acquire::ConveyorRenderer> conveyor;  // the simulated rig only
+    std::string scan_id;
+    int lines = 0;
+  };
 
   Daemon(DaemonConfig config, Notifier notifier);
   Status open_devices();
@@ -114,6 +124,7 @@ class Daemon {
   Reply on_view(const Request& request, const PendingReply& from);
   Reply on_web_token(const Request& request, const PendingReply& from);
   Reply on_verify(const Request& request, const PendingReply& from);
+  Reply on_scan(const Request& request, const PendingReply& from);
 
   // Work: started on the loop, run on the worker (the *_work functions, which read only what they
   // are given and the config), finished on the loop.
@@ -126,6 +137,10 @@ class Daemon {
   void start_calibration(Later reply, const char* origin);
   void on_calibrated(const Later& reply, const Expected<CalibrationOutcome>& outcome);
   void on_replayed(const Later& reply, DaemonState back_to, const Expected<nlohmann::json>& result);
+  EventLoop::Task scan_work(const ScanJob& job);
+  // `device`: the cameras did not come back from the scan (Fault, reopened with back-off).
+  void on_scan_failed(const Later& reply, const std::string& scan_id, const Error& error, bool device);
+  void on_scanned(const Later& reply, const ScanOutcome& outcome);
   void start_verification(Later reply, const char* origin);
   void on_verified(const Later& reply, const Expected<VerificationOutcome>& outcome);
   void reply_later(const Later& reply, const Expected<nlohmann::json>& result);
@@ -147,6 +162,8 @@ class Daemon {
   std::optional<SimulatedRig> truth_;
   acquire::BackendContext context_;
   std::shared_ptr<GuidedOperator> operator_;  // the simulated rig only; moved by the worker thread
+  std::shared_ptr<acquire::ConveyorRenderer> conveyor_;  // the simulated rig only: the moving target of scans
+  std::optional<nlohmann::json> conveyor_truth_;        // its V, pixel sizes and line rate (status "truth")
   std::unique_ptr<RigDevices> devices_;
 
   std::unique_ptr<EventLoop> loop_;
@@ -165,6 +182,7 @@ class Daemon {
   std::optional<OperatorMove> last_move_;
   std::optional<nlohmann::json> last_result_;  // summary of the current session's last calibration
   std::optional<nlohmann::json> last_view_;    // the current session's last pose as `view` shows it
+  std::optional<nlohmann::json> last_scan_;    // the current session's last scan (lines, losses, motion check)
   bool verify_session_ = false;  // new-session --verify: each accepted pose is verified
   std::optional<nlohmann::json> last_verification_;  // the current session's last verdict
   std::optional<Verdict> last_verdict_;

@@ -28,6 +28,7 @@ struct Request {
   bool wait = false;    // capture/calibrate: reply only when the work is done
   bool resume = false;  // new-session: append to the existing session NAME (after a restart)
   bool verify = false;  // new-session: a verify session (each accepted pose is verified against the rig file)
+  std::optional<int> lines;  // scan: lines to record (default: the config's scan.lines)
 };
 
 // Error codes of the protocol ("code" of an error reply).

@@ -7,10 +7,12 @@
 #include <string>
 
 #include "lscal/acquire/factory.h"
+#include "lscal/acquire/scan_recorder.h"
 #include "lscal/acquire/scene_renderer.h"
 #include "lscal/acquire/stereo_capture.h"
 #include "lscal/calib/model/pattern.h"
 #include "lscal/calib/simulate/render.h"
+#include "lscal/calib/simulate/render_scan.h"
 #include "lscal/calib/session/rig_file.h"
 #include "lscal/calib/simulate/simulation.h"
 #include "lscal/daemon/config.h"
@@ -19,6 +21,12 @@ namespace lscal::daemon {
 
 // The simulated truth: paper_rig() with the config's line-camera truth and the config's pattern.
 SimulatedRig simulated_truth(const SimulationConfig& simulation, const Pattern& pattern);
+
+// The simulated conveyor's scene (acquire's ConveyorRenderer): the paper scan scene
+// (render_scan.h: a 9 x 6 chessboard of 20 mm squares about 1 m away, crossing the view plane at
+// the middle of scan.lines) on the truth's cameras, moving at simulation.conveyor_speed_mm_per_s
+// along conveyor_direction, its lines at scan.line_rate_hz and its frames at scan's trigger lines.
+ScanScene conveyor_scene(const SimulatedRig& truth, const SimulationConfig& simulation, const ScanConfig& scan);
 
 // The rig file a simulated rig starts from: the truth's frame camera (calibrated beforehand in a
 // real rig too), the line camera's sensor size and nominal f, v0 -- no line-scan calibration yet.
@@ -38,6 +46,17 @@ class RigDevices {
   // One trigger pulse -> one stereo pair (acquire/stereo_capture.h).
   Expected<acquire::StereoPair> capture();
 
+  // One scan (acquire/scan_recorder.h) into `writer`: both cameras stopped, the line camera
+  // reconfigured to stream free running at `line_rate_hz` (its frame rate line_rate_hz /
+  // lines_per_capture; AcquisitionLineRate too when the capture configuration sets one), the
+  // frame camera triggered by the trigger output every options.trigger_every lines; then the
+  // capture configuration restored and both streaming again (a new stereo capture: frame ids
+  // restart). Errors: a frame camera that is not externally triggered, a device that refuses
+  // (kUnavailable: lost), no line buffer within the timeout. `restored` says whether the
+  // capture configuration is back (else the devices need reopening).
+  Expected<acquire::ScanRecordResult> record_scan(ScanWriter& writer, const acquire::ScanRecordOptions& options,
+                                                  double line_rate_hz, bool& restored);
+
   const acquire::StereoStats& stats() const { return stereo_->stats(); }
   acquire::StatusLed& led() { return *led_; }
   acquire::ButtonInput& button() { return *button_; }
@@ -56,6 +75,7 @@ class RigDevices {
   std::unique_ptr<acquire::StereoCapture> stereo_;
   acquire::LineScanConfig line_config_;
   acquire::FrameCameraConfig frame_config_;
+  acquire::StereoCaptureOptions stereo_options_;
 };
 
 }  // namespace lscal::daemon

@@ -16,10 +16,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "lscal/acquire/scan_recorder.h"
 #include "lscal/acquire/stereo_capture.h"
 #include "lscal/calib/estimate/guidance.h"
 #include "lscal/calib/model/pattern.h"
 #include "lscal/calib/session/result_io.h"
+#include "lscal/calib/session/scan_motion.h"
 #include "lscal/calib/session/session.h"
 #include "lscal/calib/session/verification_io.h"
 #include "lscal/calib/simulate/simulation.h"
@@ -119,6 +121,7 @@ Expected<std::string> discard_last_pose(const SessionWriter& writer);
 
 struct CalibrationOutcome {
   SessionResult result;
+  std::vector<ScanMotion> motions;  // one per scan of the session, through the new calibration
   std::filesystem::path result_json;
   std::filesystem::path report_html;
   bool rig_updated = false;
@@ -128,9 +131,39 @@ struct CalibrationOutcome {
 };
 
 // Calibrates the session in `session_dir`: result.yaml/json and report.html written atomically
-// beside it; the rig file (config.rig_file) updated only if `update_rig` and the quality checks pass.
+// beside it, and, when the session holds scans, the motion of each through the new calibration
+// (scan_motion.h, as lscal calibrate computes it: motion.html, SESSION/rectified-ID.png, the motion
+// in the report and in the summary's "motions"); the rig file (config.rig_file) updated only if `update_rig` and the quality checks pass.
 Expected<CalibrationOutcome> calibrate_session(const std::filesystem::path& session_dir, const DaemonConfig& config,
                                                bool update_rig);
+
+// --- Scans (lscalctl scan) -------------------------------------------------------------------
+
+// The next scan id of the session: s001, s002, ... (after the highest in SESSION/scans).
+std::string next_scan_id(const std::filesystem::path& session_dir);
+
+// What the scan's record says it is: the line camera's width and significant bits, the time clock
+// at line_rate_hz, the chessboard.
+ScanDirectory scan_description(const RigDevices& devices, double line_rate_hz, const ChessboardTarget& board);
+
+// The scan's motion checked right after the recording, through the rig file's calibration (with
+// its covariance, so V's sigma covers the static calibration): whether it was usable and how to move
+// the target; the rectified scan in SESSION/rectified-ID.png. A rig without a line-scan calibration
+// yet: not usable, the advice says to calibrate the static poses first.
+ScanMotion check_scan(const std::filesystem::path& session_dir, const std::string& scan_id, const DaemonConfig& config);
+
+// A scan motion as the protocol shows it: usable, problems, advice, frames used, V, the along- and
+// across-track pixel sizes, the square-pixel line rate (each with sigma), shear, the rectified image.
+nlohmann::json scan_motion_json(const ScanMotion& motion);
+
+struct ScanOutcome {
+  std::string scan_id;
+  std::filesystem::path directory;
+  acquire::ScanRecordResult record;
+  ScanMotion motion;
+
+  nlohmann::json to_json() const;  // lines, recorded, losses (range, cause), frames, status, the motion check
+};
 
 // --- Verification (lscal verify) -------------------------------------------------------------
 

@@ -4,6 +4,7 @@
 //                           |  ^                                                              |
 //                           |  +-------------------- calibrated / failed --- Calibrating <----+ (auto: enough)
 //                           +--calibrate / verify--> Calibrating
+//                           +--scan--> Scanning --scan recorded--> Measuring (its motion) --> Armed
 //   (a verify session: each accepted pose starts a verification, as `verify` does)
 //   any --device or session failure--> Fault --new_session (reopens the devices)--> Armed
 //
@@ -15,7 +16,7 @@
 
 namespace lscal::daemon {
 
-enum class DaemonState { kIdle, kArmed, kCapturing, kMeasuring, kCalibrating, kFault };
+enum class DaemonState { kIdle, kArmed, kCapturing, kMeasuring, kCalibrating, kFault, kScanning };
 
 enum class Operation {
   kStatus,
@@ -30,6 +31,7 @@ enum class Operation {
   kView,      // the last pose as the operator sees it (pose_view.h)
   kWebToken,  // the web console's operator token (control socket only)
   kVerify,    // test the session's poses against the rig file's calibration (lscal verify)
+  kScan,      // record a scan of the moving target into the session (acquire/scan_recorder.h)
 };
 
 const char* to_string(DaemonState state);

@@ -4,7 +4,10 @@
 # in-process fake GigE camera, so inside a private network namespace with loopback up), drives
 # captures through lscalctl while printing each pose's quality and the guidance for the next one
 # (which the simulated operator follows), lets the daemon calibrate headless when the guidance
-# says the poses are enough, and prints the result beside the simulated truth with the path of report.html.
+# says the poses are enough, and prints the result beside the simulated truth with the path of report.html;
+# then records one scan of a chessboard on the simulated conveyor and prints its motion (V, the
+# along-track pixel size, the line rate for square pixels) beside the conveyor's truth, with the
+# path of the rectified scan.
 #   ./demo.sh [OUT_DIR]      (default out/demo; the session, result and report land under it)
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -88,6 +91,32 @@ print("  k    estimated", ["%.2e" % k for k in r["k"]], " truth", ["%.2e" % k fo
 for w in r["warnings"]: print("  warning:", w)
 print("  " + r["rig_message"])
 print("report:", r["report_html"])'
+# One short scan of the moving target (config: simulation.conveyor, scan): the line camera streams
+# while the frame camera is triggered every scan.trigger_every lines; lscald checks the scan's motion
+# through the rig file's new calibration at once.
+echo "scan: the simulated conveyor carries a chessboard past the rig; lscald records one scan"
+ctl scan > "$out/scan.json" || true
+ctl status > "$out/status.json"
+python3 - "$out/scan.json" "$out/status.json" <<'PY'
+import json, sys
+d = json.loads(open(sys.argv[1]).readline()); s = json.loads(open(sys.argv[2]).readline())["result"]
+if not d.get("ok"): print("  scan failed:", d["error"]["message"]); sys.exit(1)
+r = d["result"]; m = r["motion"]; t = s["truth"]["conveyor"]
+print("  scan %s: %d lines at %g lines/s, %d lost, %d of %d frames, %s" % (r["scan"], r["lines"], t["line_rate_hz"], r["lost_lines"],
+      r["frames"], r["frames"] + r["frames_missing"], r["status"]))
+print("  usable: %s%s" % ("yes" if m["usable"] else "NO", "" if m["usable"] else " (" + "; ".join(m["problems"]) + ")"))
+print("  guidance:", m["advice"])
+if "velocity_mm_per_line" not in m: sys.exit(1)
+def row(name, q, truth, unit):
+    est, sig = q["value"], q["sigma"]
+    z = "%.1f sigma" % (abs(est - truth) / sig) if sig else "n/a"
+    print("  %-22s %12.6f +- %-10.2g truth %12.6f %-8s error %+.2g (%s)" % (name, est, sig or float("nan"), truth, unit, est - truth, z))
+for i, c in enumerate("xyz"): row("V_" + c, m["velocity_mm_per_line"][i], t["velocity_mm_per_line"][i], "mm/line")
+row("along-track pixel", m["along_track_mm_per_line"], t["along_track_mm_per_line"], "mm/line")
+row("square-pixel line rate", m["square_pixel_line_rate_hz"], t["square_pixel_line_rate_hz"], "Hz")
+print("  (sigmas include the static calibration's uncertainty)" if m.get("static_uncertainty_included") else "  (sigmas conditional on the static calibration)")
+print("rectified scan:", m.get("rectified_image"))
+PY
 ctl shutdown >/dev/null
 wait "$daemon" 2>/dev/null || true
 trap - EXIT

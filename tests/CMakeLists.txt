@@ -141,8 +141,8 @@ if(LSCAL_WITH_WEB)
   target_link_libraries(lscal_daemon_integration_tests PRIVATE Boost::headers)
 endif()
 target_compile_definitions(lscal_daemon_integration_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  LSCALD_PATH="$<TARGET_FILE:lscald>" LSCALCTL_PATH="$<TARGET_FILE:lscalctl>")
-add_dependencies(lscal_daemon_integration_tests lscald lscalctl)
+  LSCALD_PATH="$<TARGET_FILE:lscald>" LSCALCTL_PATH="$<TARGET_FILE:lscalctl>" LSCAL_PATH="$<TARGET_FILE:lscal>")
+add_dependencies(lscal_daemon_integration_tests lscald lscalctl lscal)
 # FaultInjection.KillNine...: 20 kill -9s in CI (~35 s), 10 under the sanitizers (which run the
 # same code paths several times slower); the 100 of docs/reliability.md are bench/kill9_bench.sh.
 # A fresh clone has no ctest timing history: COST makes this longest test start first rather than

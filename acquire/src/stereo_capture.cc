@@ -32,7 +32,7 @@ Status StereoCaptureOptions::check() const {
 
 StereoCapture::StereoCapture(LineScanCameraDevice& line, FrameCameraDevice& frame, TriggerOutput* trigger,
                              StereoCaptureOptions options)
-    : line_(line), frame_(frame), trigger_(trigger), options_(options) {}
+    : line_(line), frame_(frame), trigger_(trigger), options_(options), trigger_base_(trigger != nullptr ? trigger->pulses() : 0) {}
 
 void StereoCapture::incident(IncidentKind kind, const char* camera, uint64_t trigger, std::string detail) {
   incidents_.push_back({kind, camera, trigger, std::move(detail)});
@@ -75,13 +75,16 @@ Expected<Capture> StereoCapture::take_triggered(CameraDevice& camera, const char
                "buffer " + std::to_string(got.sequence) + (before ? " completed before the trigger" : " is numbered before the expected " + std::to_string(*expected_sequence)));
       continue;
     }
-    if (got.trigger_sequence && *got.trigger_sequence != fired.sequence) {
+    // The cameras number the triggers since they started with this capture: the output's
+    // pulses before it (a scan's) are not theirs.
+    const uint64_t camera_trigger = fired.sequence - trigger_base_;
+    if (got.trigger_sequence && *got.trigger_sequence != camera_trigger) {
       ++stats_.discarded_buffers;
       incident(IncidentKind::kWrongTrigger, which, fired.sequence,
-               "buffer answers trigger " + std::to_string(*got.trigger_sequence));
-      if (*got.trigger_sequence < fired.sequence) continue;
+               "buffer answers trigger " + std::to_string(*got.trigger_sequence + trigger_base_));
+      if (*got.trigger_sequence < camera_trigger) continue;
       return Error(ErrorCode::kInternal, std::string(which) + " capture answers trigger " +
-                                             std::to_string(*got.trigger_sequence) + ", after the current " +
+                                             std::to_string(*got.trigger_sequence + trigger_base_) + ", after the current " +
                                              std::to_string(fired.sequence) + ": trigger counters out of step");
     }
     // It belongs to this trigger: whatever happens, the next trigger's buffer comes after it.

@@ -1,6 +1,7 @@
 // lscald and lscalctl as processes, the way the unit and the demo run them: a full simulated
 // session through lscalctl (the simulated operator following the guidance), calibrated headless, checked against the simulated truth within its
-// own 3 sigma, then replayed to the same result; and the failure modes: bad config, bad requests,
+// own 3 sigma, a scan of the simulated conveyor whose motion is within 3 sigma of its truth, then
+// replayed and calibrated headless to the same result; and the failure modes: bad config, bad requests,
 // a second daemon on the same socket, a full session directory, refused operations.
 #include <signal.h>
 #include <sys/socket.h>
@@ -14,6 +15,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <sstream>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -232,6 +234,62 @@ TEST(Lscald, GuidedSessionCalibratesWithinThreeSigmaAndReplaysToTheSameResult) {
     EXPECT_NE(testing::read_text(dir.path() / "rig.yaml").find("calibration"), std::string::npos);
   }
 
+  // A scan of the simulated conveyor into the same session (issue 14): the LED shows scanning
+  // while it records; the events and the reply report its lines, losses and frames; its motion,
+  // checked at once through the rig file's new calibration, is within 3 sigma of the conveyor's
+  // truth (sigmas with the static calibration's uncertainty).
+  ASSERT_TRUE(result["rig_updated"].get<bool>()) << "no calibration in the rig file: the scan's motion cannot be checked";
+  auto watcher = ControlClient::connect(socket);
+  ASSERT_TRUE(watcher);
+  ASSERT_TRUE(watcher->call({{"cmd", "watch"}}, std::chrono::seconds(10)));
+  r = run(ctl(socket) + "scan --no-wait");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  nlohmann::json scan, led_while_scanning;
+  bool scan_started = false;
+  for (int i = 0; i < 200 && scan.is_null(); ++i) {
+    auto m = watcher->read_message(std::chrono::seconds(30));
+    ASSERT_TRUE(m) << m.error().message;
+    const std::string event = m->value("event", "");
+    if (event == "scan_started") scan_started = true;
+    if (event == "state" && (*m)["data"]["state"] == "Scanning") led_while_scanning = reply_of(run(ctl(socket) + "status"))["result"]["led"];
+    if (event == "scan") scan = (*m)["data"];
+  }
+  EXPECT_TRUE(scan_started);
+  EXPECT_EQ(led_while_scanning, "scanning");
+  ASSERT_FALSE(scan.is_null());
+  EXPECT_EQ(scan["status"], "complete") << scan.dump();
+  EXPECT_EQ(scan["lines"], 600);
+  EXPECT_EQ(scan["lost_lines"], 0) << scan["losses"].dump();
+  EXPECT_EQ(scan["frames"], 6);
+  EXPECT_EQ(scan["frames_missing"], 0);
+  const auto motion = scan["motion"];
+  ASSERT_TRUE(motion["usable"].get<bool>()) << motion.dump();
+  EXPECT_EQ(motion["frames_used"], 6);
+  EXPECT_TRUE(motion["static_uncertainty_included"].get<bool>());
+  EXPECT_TRUE(std::filesystem::exists(motion["rectified_image"].get<std::string>()));
+  const auto truth = reply_of(run(ctl(socket) + "status"))["result"];
+  EXPECT_EQ(truth["last_scan"]["scan"], "s001");
+  EXPECT_NE(truth["led"], "scanning");
+  for (int i = 0; i < 3; ++i) {
+    const double v = motion["velocity_mm_per_line"][i]["value"], sigma_v = motion["velocity_mm_per_line"][i]["sigma"];
+    const double t = truth["truth"]["conveyor"]["velocity_mm_per_line"][i];
+    EXPECT_GT(sigma_v, 0.0);
+    EXPECT_LT(std::abs(v - t), 3 * sigma_v) << "V[" << i << "] = " << v << " +- " << sigma_v << ", truth " << t;
+  }
+  const double along = motion["along_track_mm_per_line"]["value"];
+  EXPECT_LT(std::abs(along - truth["truth"]["conveyor"]["along_track_mm_per_line"].get<double>()),
+            3 * motion["along_track_mm_per_line"]["sigma"].get<double>());
+
+  // lscalctl calibrate includes the scan's motion; replay and headless lscal calibrate give the same.
+  r = run(ctl(socket) + "calibrate");
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 5) << r.output;
+  const auto live = reply_of(r)["result"];
+  EXPECT_NEAR(live["f_px"].get<double>(), f, 1e-9 * f);
+  ASSERT_EQ(live["motions"].size(), 1u) << live.dump();
+  ASSERT_TRUE(live["motions"][0]["usable"].get<bool>()) << live["motions"][0].dump();
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "sessions/sim1/motion.html"));
+  const auto live_v = live["motions"][0]["velocity_mm_per_line"];
+
   ProcessRun replay = run(ctl(socket) + "replay sim1");
   ASSERT_TRUE(replay.exit_code == 0 || replay.exit_code == 5) << replay.output;
   const auto again = reply_of(replay)["result"];
@@ -241,6 +299,26 @@ TEST(Lscald, GuidedSessionCalibratesWithinThreeSigmaAndReplaysToTheSameResult) {
   EXPECT_EQ(again["accepted_views"], result["accepted_views"]);
   EXPECT_FALSE(again["rig_updated"].get<bool>());
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "sessions/sim1-replay/report.html"));
+  ASSERT_EQ(again["motions"].size(), 1u) << again.dump();
+  for (int i = 0; i < 3; ++i) {
+    const double v = live_v[i]["value"], sigma_v = live_v[i]["sigma"];
+    EXPECT_NEAR(again["motions"][0]["velocity_mm_per_line"][i]["value"].get<double>(), v, 1e-6 * sigma_v) << "V[" << i << "]";
+    EXPECT_NEAR(again["motions"][0]["velocity_mm_per_line"][i]["sigma"].get<double>(), sigma_v, 1e-6 * sigma_v) << "V[" << i << "]";
+  }
+  // Headless: lscal calibrate on the session directory prints "V = (x +- sx, y +- sy, z +- sz)" in mm/line (6 decimals).
+  const ProcessRun headless = run(std::string(LSCAL_PATH) + " calibrate " + (dir.path() / "sessions/sim1-replay").string());
+  ASSERT_TRUE(headless.exit_code == 0 || headless.exit_code == 3) << headless.output;
+  const size_t v_at = headless.output.find("V = (");
+  ASSERT_NE(v_at, std::string::npos) << headless.output;
+  std::istringstream in(headless.output.substr(v_at + 5));
+  for (int i = 0; i < 3; ++i) {
+    double v = 0, sigma_v = 0;
+    std::string pm, unit;
+    in >> v >> pm >> sigma_v >> unit;
+    ASSERT_EQ(pm, "+-") << headless.output;
+    EXPECT_NEAR(v, live_v[i]["value"].get<double>(), 1.5e-6) << "V[" << i << "]\n" << headless.output;
+    EXPECT_NEAR(sigma_v, live_v[i]["sigma"].get<double>(), 1.5e-6) << "V[" << i << "]\n" << headless.output;
+  }
 
   // Verify mode against the calibration just stored (with its covariance): the same rig passes.
   // Two captures in a verify session, each verified as it is accepted (as a button press is).

@@ -44,6 +44,9 @@ TEST(ControlProtocol, MalformedRequestsAreAnsweredWithErrors) {
       {R"({"cmd": "replay", "session": "/var/lib/x"})", kCodeBadRequest, "path separators"},
       {R"({"cmd": "status", "verbose": true})", kCodeBadRequest, "unexpected argument \"verbose\""},
       {R"({"cmd": "status", "id": [1]})", kCodeBadRequest, "\"id\" must be"},
+      {R"({"cmd": "scan", "lines": "600"})", kCodeBadRequest, "\"lines\" must be a positive integer"},
+      {R"({"cmd": "scan", "lines": 0})", kCodeBadRequest, "\"lines\" must be a positive integer"},
+      {R"({"cmd": "capture", "lines": 600})", kCodeBadRequest, "unexpected argument \"lines\""},
   };
   for (const BadCase& c : cases) {
     SCOPED_TRACE(c.line);
@@ -77,6 +80,12 @@ TEST(ControlProtocol, ValidRequestsParse) {
   EXPECT_TRUE(p.request->resume);
   EXPECT_FALSE(p.request->wait);
 
+  p = parse_request(R"({"cmd": "scan", "lines": 1200, "wait": true})");
+  ASSERT_TRUE(p.request) << p.error->message;
+  EXPECT_EQ(p.request->operation, Operation::kScan);
+  EXPECT_EQ(p.request->lines, 1200);
+  EXPECT_TRUE(p.request->wait);
+
   p = parse_request(R"({"cmd": "capture", "wait": true})");
   ASSERT_TRUE(p.request);
   EXPECT_EQ(p.request->operation, Operation::kCapture);
@@ -98,7 +107,8 @@ TEST(ControlProtocol, TheCommandTableListsTheStatesEachCommandIsAllowedIn) {
   EXPECT_EQ(allowed["capture"], (std::vector<std::string>{"Armed"}));
   EXPECT_EQ(allowed["new-session"], (std::vector<std::string>{"Idle", "Armed", "Fault"}));
   EXPECT_EQ(allowed["replay"], (std::vector<std::string>{"Idle", "Armed"}));
-  EXPECT_EQ(allowed["status"].size(), 6u);
+  EXPECT_EQ(allowed["status"].size(), 7u);  // every state
+  EXPECT_EQ(allowed["scan"], (std::vector<std::string>{"Armed"}));
 }
 
 TEST(ControlProtocol, EventsAndRepliesAreSingleLines) {

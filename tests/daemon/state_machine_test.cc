@@ -31,6 +31,7 @@ const Row kRows[] = {
     {S::kIdle, O::kView, true, S::kIdle, ""},
     {S::kIdle, O::kWebToken, true, S::kIdle, ""},
     {S::kIdle, O::kVerify, false, S::kIdle, "new-session"},
+    {S::kIdle, O::kScan, false, S::kIdle, "new-session"},
 
     {S::kArmed, O::kStatus, true, S::kArmed, ""},
     {S::kArmed, O::kNewSession, true, S::kArmed, ""},
@@ -44,6 +45,7 @@ const Row kRows[] = {
     {S::kArmed, O::kView, true, S::kArmed, ""},
     {S::kArmed, O::kWebToken, true, S::kArmed, ""},
     {S::kArmed, O::kVerify, true, S::kCalibrating, ""},
+    {S::kArmed, O::kScan, true, S::kScanning, ""},
 
     {S::kCapturing, O::kStatus, true, S::kCapturing, ""},
     {S::kCapturing, O::kNewSession, false, S::kCapturing, "busy"},
@@ -57,6 +59,7 @@ const Row kRows[] = {
     {S::kCapturing, O::kView, true, S::kCapturing, ""},
     {S::kCapturing, O::kWebToken, true, S::kCapturing, ""},
     {S::kCapturing, O::kVerify, false, S::kCapturing, "busy"},
+    {S::kCapturing, O::kScan, false, S::kCapturing, "busy"},
 
     {S::kMeasuring, O::kStatus, true, S::kMeasuring, ""},
     {S::kMeasuring, O::kNewSession, false, S::kMeasuring, "busy"},
@@ -70,6 +73,7 @@ const Row kRows[] = {
     {S::kMeasuring, O::kView, true, S::kMeasuring, ""},
     {S::kMeasuring, O::kWebToken, true, S::kMeasuring, ""},
     {S::kMeasuring, O::kVerify, false, S::kMeasuring, "busy"},
+    {S::kMeasuring, O::kScan, false, S::kMeasuring, "busy"},
 
     {S::kCalibrating, O::kStatus, true, S::kCalibrating, ""},
     {S::kCalibrating, O::kNewSession, false, S::kCalibrating, "busy"},
@@ -83,6 +87,7 @@ const Row kRows[] = {
     {S::kCalibrating, O::kView, true, S::kCalibrating, ""},
     {S::kCalibrating, O::kWebToken, true, S::kCalibrating, ""},
     {S::kCalibrating, O::kVerify, false, S::kCalibrating, "busy"},
+    {S::kCalibrating, O::kScan, false, S::kCalibrating, "busy"},
 
     {S::kFault, O::kStatus, true, S::kFault, ""},
     {S::kFault, O::kNewSession, true, S::kArmed, ""},
@@ -96,10 +101,25 @@ const Row kRows[] = {
     {S::kFault, O::kView, true, S::kFault, ""},
     {S::kFault, O::kWebToken, true, S::kFault, ""},
     {S::kFault, O::kVerify, false, S::kFault, "Fault"},
+    {S::kFault, O::kScan, false, S::kFault, "Fault"},
+
+    {S::kScanning, O::kStatus, true, S::kScanning, ""},
+    {S::kScanning, O::kNewSession, false, S::kScanning, "busy"},
+    {S::kScanning, O::kCapture, false, S::kScanning, "busy"},
+    {S::kScanning, O::kDiscardLast, false, S::kScanning, "busy"},
+    {S::kScanning, O::kCalibrate, false, S::kScanning, "busy"},
+    {S::kScanning, O::kResult, true, S::kScanning, ""},
+    {S::kScanning, O::kReplay, false, S::kScanning, "busy"},
+    {S::kScanning, O::kWatch, true, S::kScanning, ""},
+    {S::kScanning, O::kShutdown, true, S::kScanning, ""},
+    {S::kScanning, O::kView, true, S::kScanning, ""},
+    {S::kScanning, O::kWebToken, true, S::kScanning, ""},
+    {S::kScanning, O::kVerify, false, S::kScanning, "busy"},
+    {S::kScanning, O::kScan, false, S::kScanning, "busy"},
 };
 
 TEST(DaemonStateMachine, EveryCellOfTheTable) {
-  EXPECT_EQ(std::size(kRows), 6u * 12u);  // every state x every operation
+  EXPECT_EQ(std::size(kRows), 7u * 13u);  // every state x every operation
   for (const Row& row : kRows) {
     SCOPED_TRACE(std::string(to_string(row.state)) + " x " + to_string(row.operation));
     const DaemonTransition t = transition(row.state, row.operation);

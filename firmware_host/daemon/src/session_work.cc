@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -16,6 +17,7 @@
 #include "lscal/calib/core/file_io.h"
 #include "lscal/calib/estimate/calibrate.h"
 #include "lscal/calib/estimate/view_rejection.h"
+#include "lscal/calib/measure/image_io.h"
 #include "lscal/calib/session/pose_measurement.h"
 #include "lscal/calib/session/report.h"
 #include "lscal/daemon/pose_view.h"
@@ -648,6 +650,35 @@ Expected<nlohmann::json> replay_session(const std::filesystem::path& source, con
     if (!pair) return pair.error().with_context("replaying pose " + p.id);
     // The recorded timing travels with the images.
     if (Status s = writer->add_pose(p, pair->frame.image, pair->line.image); !s) return s.error();
+  }
+  // The session's scans: each recorded chunk, frame and loss through the same ScanWriter, in line
+  // order with the recorded timestamps, so the replayed session holds the scans as recorded.
+  for (const ScanDirectory& scan : session->scans) {
+    const std::string id = Session::scan_id(scan);
+    auto w = writer->begin_scan(id, scan);
+    if (!w) return w.error().with_context("replaying scan " + id);
+    size_t frame = 0, lost = 0;
+    auto frames_up_to = [&](int line) -> Status {
+      for (; frame < scan.triggers.size() && scan.triggers[frame].line < line; ++frame) {
+        auto image = read_gray_image(scan.path(scan.triggers[frame].frame));
+        if (!image) return image.error();
+        if (Status s = w->add_frame(scan.triggers[frame].line, *image, scan.triggers[frame].timestamp_ns); !s) return s;
+      }
+      return Status::ok();
+    };
+    for (const ScanChunk& c : scan.chunks) {
+      for (; lost < scan.lost.size() && scan.lost[lost].first_line < c.first_line; ++lost)
+        if (Status s = w->add_lost(scan.lost[lost].first_line, scan.lost[lost].lines, scan.lost[lost].cause); !s) return s.error();
+      if (Status s = frames_up_to(c.end_line()); !s) return s.error().with_context("replaying scan " + id);
+      auto image = read_gray_image(scan.path(c.file));
+      if (!image) return image.error().with_context("replaying scan " + id);
+      if (Status s = w->add_chunk(c.first_line, *image, c.first_ns, c.last_ns); !s) return s.error();
+    }
+    for (; lost < scan.lost.size(); ++lost)
+      if (Status s = w->add_lost(scan.lost[lost].first_line, scan.lost[lost].lines, scan.lost[lost].cause); !s) return s.error();
+    if (Status s = frames_up_to(std::numeric_limits<int>::max()); !s) return s.error().with_context("replaying scan " + id);
+    if (scan.ended)
+      if (Status s = w->finish(scan.end_status); !s) return s.error();
   }
   if (const auto discarded = load_discarded(source); !discarded.empty())
     if (Status s = store_discarded(target, discarded); !s) return s.error();

@@ -102,6 +102,9 @@ class StereoCapture {
   FrameCameraDevice& frame_;
   TriggerOutput* trigger_;
   StereoCaptureOptions options_;
+  // The trigger output's pulses before this capture was made (e.g. a scan's, between two stereo
+  // captures): a camera started with this capture numbers its triggers from 1 after them.
+  const uint64_t trigger_base_;
   uint64_t software_triggers_ = 0;
   std::optional<uint64_t> next_line_sequence_;
   std::optional<uint64_t> next_frame_sequence_;

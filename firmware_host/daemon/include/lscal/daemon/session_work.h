@@ -192,8 +192,10 @@ Expected<std::string> replay_session_name(const DaemonConfig& config, const std:
 
 // Replays the recorded session `source` into the new session `target`: acquire's replay cameras
 // deliver the recorded pairs through the same stereo capture, and the result comes from the same
-// measurement and calibration as live captures (the rig file is not updated). The result summary
-// plus `replayed_from`.
+// measurement and calibration as live captures (the rig file is not updated). The session's scans
+// go through the same ScanWriter chunk by chunk (recorded lines, frames, losses and timestamps),
+// so the replayed calibration computes the same motion as live. The result summary plus
+// `replayed_from`.
 Expected<nlohmann::json> replay_session(const std::filesystem::path& source, const std::filesystem::path& target,
                                         const DaemonConfig& config);
 

@@ -84,6 +84,8 @@ add_executable(lscal_acquire_tests
 target_link_libraries(lscal_acquire_tests PRIVATE lscal::acquire opencv_imgcodecs GTest::gtest_main lscal::compile_options)
 target_compile_definitions(lscal_acquire_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # tests/data/sessions
 target_include_directories(lscal_acquire_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # support/limits_support.h
+# The scan recorder's full-disk test swaps the system calls behind the durable write.
+target_include_directories(lscal_acquire_tests PRIVATE ${PROJECT_SOURCE_DIR}/calib/src)
 if(LSCAL_WITH_ARAVIS)
   target_compile_definitions(lscal_acquire_tests PRIVATE LSCAL_WITH_ARAVIS)
 endif()

@@ -5,9 +5,14 @@
 // with its line range and cause, each frame at its line, and the motion estimated from the
 // recorded scan within 3 sigma of the scene's V.
 #include <cmath>
+#include <atomic>
 #include <filesystem>
+#include <functional>
+#include <optional>
 
 #include <gtest/gtest.h>
+
+#include "core/file_syscalls.h"
 
 #include "lscal/acquire/factory.h"
 #include "lscal/acquire/in_memory_gpio.h"
@@ -50,8 +55,10 @@ struct Recorded {
   ScanDirectory scan;
 };
 
-// Records the conveyor's scan into DIR; `line_faults`: the simulated line camera's fault plan.
-Recorded record(const fs::path& dir, std::map<std::string, std::string> line_faults = {}) {
+// Records the conveyor's scan into DIR; `line_faults`: the simulated line camera's fault plan;
+// `before`: run once the writer exists, before the recording (a test's file system fault).
+Recorded record(const fs::path& dir, std::map<std::string, std::string> line_faults = {},
+                const std::function<void()>& before = {}) {
   BackendContext context;
   context.renderer = conveyor();
   context.scene_operator = std::make_shared<SimulatedOperator>(std::vector<Rigid3d>{Rigid3d()});
@@ -91,6 +98,7 @@ Recorded record(const fs::path& dir, std::map<std::string, std::string> line_fau
   // tests see. (With 4 chunks of 128 lines at 4000 lines/s this machine's disk fell behind: the
   // last 24 lines were lost as "ring full", reported as such.)
   o.ring_chunks = 8;
+  if (before) before();
   auto r = record_scan(**line, **frame, **trigger, *writer, o);
   EXPECT_TRUE(r.has_value()) << r.error().message;
   auto scan = load_scan_directory(dir.string());
@@ -160,6 +168,46 @@ TEST(ScanRecorder, TheRecordedScanGivesTheConveyorsMotionWithin3Sigma) {
     EXPECT_LT(std::abs(joint.geometry.velocity[i] - scene().geometry.velocity[i]), 3 * sigma)
         << "V[" << i << "] " << joint.geometry.velocity[i] << " truth " << scene().geometry.velocity[i] << " sigma " << sigma;
   }
+  fs::remove_all(dir);
+}
+
+// The disk fills up mid-scan (every write past a byte budget fails with ENOSPC, on the recorder's
+// disk thread): the scan ends cleanly — record_scan returns, its status and notes say why and at
+// which line — and what was written loads: whole chunks, line for line the conveyor's, every
+// frame at its line.
+std::atomic<int64_t> g_disk_budget{0};
+ssize_t budget_write(int fd, const void* data, size_t size) {
+  if (g_disk_budget.fetch_sub(static_cast<int64_t>(size)) < static_cast<int64_t>(size)) {
+    errno = ENOSPC;
+    return -1;
+  }
+  return detail::real_file_syscalls().write(fd, data, size);
+}
+
+TEST(ScanRecorder, AFullDiskEndsTheScanCleanlyAndWhatWasWrittenLoads) {
+  ASSERT_TRUE(conveyor());
+  const fs::path dir = temp("lscal_scan_full");
+  std::optional<detail::ScopedFileSyscalls> faulty;
+  const Recorded r = record(dir, {}, [&] {
+    detail::FileSyscalls table = detail::real_file_syscalls();
+    table.write = budget_write;
+    g_disk_budget = 400000;  // about half of the scan's chunks and frames
+    faulty.emplace(table);
+  });
+  faulty.reset();
+  EXPECT_EQ(r.result.status.rfind("failed: ", 0), 0u) << r.result.status;
+  bool said_where = false;
+  for (const std::string& n : r.result.notes) said_where = said_where || n.find("the scan ended at line") != std::string::npos;
+  EXPECT_TRUE(said_where) << ::testing::PrintToString(r.result.notes);
+  ASSERT_LT(r.scan.lines, 600);
+  EXPECT_EQ(r.scan.lines % 128, 0);
+  if (r.scan.lines > 0) {
+    auto image = read_scan_image(r.scan);
+    ASSERT_TRUE(image.has_value()) << image.error().message;
+    EXPECT_EQ(cv::norm(*image, conveyor()->scan().image.rowRange(0, r.scan.lines), cv::NORM_INF), 0.0);
+  }
+  for (size_t k = 0; k < r.scan.triggers.size(); ++k) EXPECT_EQ(r.scan.triggers[k].line, conveyor()->scan().frames[k].line);
+  std::printf("full disk: the scan ended at line %d (%zu frames kept): %s\n", r.scan.lines, r.scan.triggers.size(), r.result.status.c_str());
   fs::remove_all(dir);
 }
 

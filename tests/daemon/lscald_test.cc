@@ -287,7 +287,7 @@ TEST(Lscald, GuidedSessionCalibratesWithinThreeSigmaAndReplaysToTheSameResult) {
   EXPECT_NEAR(live["f_px"].get<double>(), f, 1e-9 * f);
   ASSERT_EQ(live["motions"].size(), 1u) << live.dump();
   ASSERT_TRUE(live["motions"][0]["usable"].get<bool>()) << live["motions"][0].dump();
-  EXPECT_TRUE(std::filesystem::exists(dir.path() / "sessions/sim1/motion.html"));
+  EXPECT_NE(testing::read_text(dir.path() / "sessions/sim1/report.html").find("rectified-s001.png"), std::string::npos);
   const auto live_v = live["motions"][0]["velocity_mm_per_line"];
 
   ProcessRun replay = run(ctl(socket) + "replay sim1");

@@ -447,9 +447,8 @@ Expected<CalibrationOutcome> calibrate_session(const std::filesystem::path& sess
     out.motions.push_back(scan_motion(scan, state, mo));
     if (out.motions.back().report) motions.push_back(*out.motions.back().report);
   }
+  // One report: the static calibration, then a motion section per scan.
   if (Status w = write_file_atomically(out.report_html, render_report_html(s, c.report_poses, motions)); !w) return w.error();
-  if (!motions.empty())
-    if (Status w = write_file_atomically(session_dir / "motion.html", render_motion_report_html(s.session, motions)); !w) return w.error();
 
   if (!update_rig) {
     out.rig_message = "rig file not updated (replay)";

@@ -1,7 +1,8 @@
-// The rendered scan experiment (issue 13): a scan of a moving chessboard and its trigger frames
-// rendered (render_scan.h), measured as lscal calibrate-motion measures them (scan_measurement_io.h),
+// The rendered scan experiment (issue 13): a scan of a moving chessboard (or of lscal's triangle
+// pattern) and its trigger frames rendered (render_scan.h), measured as lscal calibrate-motion
+// measures them (scan_measurement_io.h: corners, or the pattern's edges in every row and its markers),
 // the frames-only and the joint motion estimates with their covariances beside the CRLB, and the
-// scan rectified at 0.1 mm per pixel with its sigma map, each against the exact truth.
+// scan rectified at 0.1 mm per pixel with its sigma map (chessboard only), each against the exact truth.
 #pragma once
 
 #include <cstdint>
@@ -45,6 +46,7 @@ struct ScanExperimentSummary {
   double v_z_rms_joint = 0, v_z_rms_frames = 0;                    // per component, against each estimator's own sigma
   double along_max_rel_joint = 0, along_z_rms_joint = 0, along_z_rms_frames = 0;
   double along_mae_rel_joint = 0;  // mean |relative error| of the joint along-track pixel size
+  double along_max_z_joint = 0;    // the largest |error| / stated sigma of it over the runs
   double rectified_rms_mm = 0, sigma_map_z_rms = 0;
   int corners = 0;
   std::vector<std::string> failures;

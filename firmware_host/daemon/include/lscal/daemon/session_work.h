@@ -132,8 +132,8 @@ struct CalibrationOutcome {
 
 // Calibrates the session in `session_dir`: result.yaml/json and report.html written atomically
 // beside it, and, when the session holds scans, the motion of each through the new calibration
-// (scan_motion.h, as lscal calibrate computes it: motion.html, SESSION/rectified-ID.png, the motion
-// in the report and in the summary's "motions"); the rig file (config.rig_file) updated only if `update_rig` and the quality checks pass.
+// (scan_motion.h, as lscal calibrate computes it: a motion section per scan in the report,
+// SESSION/rectified-ID.png, and the summary's "motions"); the rig file (config.rig_file) updated only if `update_rig` and the quality checks pass.
 Expected<CalibrationOutcome> calibrate_session(const std::filesystem::path& session_dir, const DaemonConfig& config,
                                                bool update_rig);
 

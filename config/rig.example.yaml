@@ -70,3 +70,9 @@ calibration:
   l1_at_high_v: false        # which end of the sensor sees the pattern's first line
 
 min_free_mb: 256             # captures are refused below this free space
+
+# lscalctl scan (docs/daemon.md, "Scans"): the line camera streams free running at line_rate_hz
+# while the frame camera is pulsed every trigger_every lines -- so it needs a frame camera triggered
+# by the trigger output (a V4L2 camera has no trigger input: scans are refused). The defaults:
+# scan: { lines: 600, line_rate_hz: 2000, trigger_every: 100, first_trigger: 50, chunk_lines: 256,
+#         ring_chunks: 8, board: { inner_cols: 9, inner_rows: 6, square_mm: 20 } }

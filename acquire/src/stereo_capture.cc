@@ -31,8 +31,8 @@ Status StereoCaptureOptions::check() const {
 }
 
 StereoCapture::StereoCapture(LineScanCameraDevice& line, FrameCameraDevice& frame, TriggerOutput* trigger,
-                             StereoCaptureOptions options)
-    : line_(line), frame_(frame), trigger_(trigger), options_(options), trigger_base_(trigger != nullptr ? trigger->pulses() : 0) {}
+                             StereoCaptureOptions options, uint64_t camera_trigger_base)
+    : line_(line), frame_(frame), trigger_(trigger), options_(options), trigger_base_(camera_trigger_base) {}
 
 void StereoCapture::incident(IncidentKind kind, const char* camera, uint64_t trigger, std::string detail) {
   incidents_.push_back({kind, camera, trigger, std::move(detail)});
@@ -75,8 +75,8 @@ Expected<Capture> StereoCapture::take_triggered(CameraDevice& camera, const char
                "buffer " + std::to_string(got.sequence) + (before ? " completed before the trigger" : " is numbered before the expected " + std::to_string(*expected_sequence)));
       continue;
     }
-    // The cameras number the triggers since they started with this capture: the output's
-    // pulses before it (a scan's) are not theirs.
+    // The cameras number the triggers since they (re)started: the output's pulses before
+    // (camera_trigger_base) are not theirs.
     const uint64_t camera_trigger = fired.sequence - trigger_base_;
     if (got.trigger_sequence && *got.trigger_sequence != camera_trigger) {
       ++stats_.discarded_buffers;

@@ -187,10 +187,10 @@ ssize_t budget_write(int fd, const void* data, size_t size) {
 TEST(ScanRecorder, AFullDiskEndsTheScanCleanlyAndWhatWasWrittenLoads) {
   ASSERT_TRUE(conveyor());
   const fs::path dir = temp("lscal_scan_full");
+  detail::FileSyscalls table = detail::real_file_syscalls();  // installed by address: outlives `faulty`
+  table.write = budget_write;
   std::optional<detail::ScopedFileSyscalls> faulty;
   const Recorded r = record(dir, {}, [&] {
-    detail::FileSyscalls table = detail::real_file_syscalls();
-    table.write = budget_write;
     g_disk_budget = 400000;  // about half of the scan's chunks and frames
     faulty.emplace(table);
   });

@@ -218,7 +218,9 @@ TEST(CalibrateCommand, IncludesTheMotionOfTheSessionsScans) {
   EXPECT_NE(html.find("s001", section), std::string::npos);
   for (const char* q : {"V_x", "V_y", "V_z", "along_track", "across_track", "shear", "line_rate"})
     EXPECT_NE(html.find(std::string("data-quantity='") + q + "'", section), std::string::npos) << q;
-  EXPECT_NE(html.find("No rectified scan (<code>lscal rectify", section), std::string::npos);
+  // The scan rectified onto its target plane, beside the session.
+  EXPECT_NE(html.find("Rectified scan: <code>" + (dir / "rectified-s001.png").string(), section), std::string::npos);
+  EXPECT_TRUE(fs::exists(dir / "rectified-s001.png"));
   EXPECT_NE(html.find("scan corners", section), std::string::npos);
   // "V = (x +- sx mm/line, y +- sy mm/line, z +- sz mm/line)"
   std::istringstream in(r.out.substr(r.out.find("V = (", at) + 5));

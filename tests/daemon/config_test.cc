@@ -1,5 +1,7 @@
 // Configuration validation: the shipped files load, and every kind of mistake gives an error that
 // names the file and the key.
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "daemon_fixture.h"
@@ -27,6 +29,13 @@ TEST(DaemonConfig, ShippedSimulatedConfigLoads) {
   EXPECT_EQ(c->control.mode, 0660u);
   EXPECT_EQ(c->simulation.poses.size(), 10u);
   EXPECT_TRUE(c->simulation.guided);
+  // Scans: 600 lines at 2000 lines/s of a conveyor moving 800 mm/s (0.4 mm per line).
+  EXPECT_EQ(c->scan.lines, 600);
+  EXPECT_EQ(c->scan.line_rate_hz, 2000.0);
+  EXPECT_EQ(c->scan.board.inner_cols, 9);
+  EXPECT_DOUBLE_EQ(c->scan.board.square, 0.02);
+  EXPECT_EQ(c->simulation.conveyor_speed_mm_per_s, 800.0);
+  EXPECT_NEAR(c->simulation.conveyor_direction[0], 0.995 / std::sqrt(0.995 * 0.995 + 0.05 * 0.05 + 0.087 * 0.087), 1e-12);
   // The web console: off, on this machine only, its token in the state directory, the installed page.
   EXPECT_FALSE(c->web.enabled);
   EXPECT_EQ(c->web.address, "127.0.0.1");
@@ -82,6 +91,12 @@ TEST(DaemonConfig, MistakesNameTheKey) {
       {"web host name", [](YAML::Node& n) { n["web"]["hostnames"] = std::vector<std::string>{"a b"}; }, "web.hostnames: 'a b' is not a host name"},
       {"web unknown key", [](YAML::Node& n) { n["web"]["tls"] = true; }, "web.tls: unknown key"},
       {"web rate out of range", [](YAML::Node& n) { n["web"]["max_requests_per_s"] = 0; }, "web.max_requests_per_s: must be in"},
+      {"scan too short", [](YAML::Node& n) { n["scan"]["lines"] = 1; }, "scan.lines: must be in"},
+      {"scan unknown key", [](YAML::Node& n) { n["scan"]["encoder"] = true; }, "scan.encoder: unknown key"},
+      {"scan board", [](YAML::Node& n) { n["scan"]["board"]["square_mm"] = 0; }, "scan.board.square_mm: must be in"},
+      {"conveyor along the view plane", [](YAML::Node& n) { n["simulation"]["conveyor"]["direction"] = std::vector<double>{0, 1, 0}; },
+       "simulation.conveyor.direction: must be 3 numbers"},
+      {"conveyor speed", [](YAML::Node& n) { n["simulation"]["conveyor"]["speed_mm_per_s"] = 0; }, "simulation.conveyor.speed_mm_per_s: must be in"},
   };
   for (const BadConfig& c : cases) {
     SCOPED_TRACE(c.what);

@@ -161,12 +161,14 @@ Expected<acquire::ScanRecordResult> RigDevices::record_scan(ScanWriter& writer, 
   // The capture configuration again, whatever happened (record_scan stopped both cameras).
   (void)line_->stop();
   (void)frame_->stop();
+  // The cameras restart their trigger counts; the trigger output's goes on (the scan's pulses).
+  const uint64_t pulses_so_far = trigger_->pulses();
   Status back = line_->configure(line_config_);
   if (back) back = line_->start();
   if (back) back = frame_->start();
   if (!back) return back.error().with_context("after the scan: restoring the capture configuration");
   acquire::TriggerOutput* pulse = line_config_.trigger == acquire::TriggerSource::kSoftware ? nullptr : trigger_.get();
-  stereo_ = std::make_unique<acquire::StereoCapture>(*line_, *frame_, pulse, stereo_options_);
+  stereo_ = std::make_unique<acquire::StereoCapture>(*line_, *frame_, pulse, stereo_options_, pulses_so_far);
   restored = true;
   return result;
 }

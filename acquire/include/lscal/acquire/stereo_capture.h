@@ -77,8 +77,10 @@ struct StereoStats {
 class StereoCapture {
  public:
   // The devices must be streaming; `trigger` may be null (software trigger, free-running frame).
+  // `camera_trigger_base`: the trigger output's pulses before the cameras (re)started, e.g. a
+  // scan's between two stereo captures: a camera numbers its triggers from 1 after them.
   StereoCapture(LineScanCameraDevice& line, FrameCameraDevice& frame, TriggerOutput* trigger,
-                StereoCaptureOptions options);
+                StereoCaptureOptions options, uint64_t camera_trigger_base = 0);
 
   // Triggers once and pairs. Errors: kTimeout (a capture missing or late), kDegenerate (free-running
   // skew too large), kIo (a failed buffer), kUnavailable (control lost), kInvalidArgument (setup).
@@ -102,9 +104,7 @@ class StereoCapture {
   FrameCameraDevice& frame_;
   TriggerOutput* trigger_;
   StereoCaptureOptions options_;
-  // The trigger output's pulses before this capture was made (e.g. a scan's, between two stereo
-  // captures): a camera started with this capture numbers its triggers from 1 after them.
-  const uint64_t trigger_base_;
+  const uint64_t trigger_base_;  // camera_trigger_base
   uint64_t software_triggers_ = 0;
   std::optional<uint64_t> next_line_sequence_;
   std::optional<uint64_t> next_frame_sequence_;

@@ -10,7 +10,9 @@
 // figures reported are the bound at the true state of the poses actually shown.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <random>
@@ -219,6 +221,146 @@ void BM_MillimetreTargetVersusSigmaTargets(benchmark::State& state) {
 }
 BENCHMARK(BM_MillimetreTargetVersusSigmaTargets)
     ->ArgsProduct({{1, 2, 3}, {50, 30}})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
+
+// Issue 15, "fewer poses than a sigma(f) target of the same strictness": both guidances to the
+// same mm accuracy. Per seed the session starts from one of the paper's poses (M1..M10 in turn) and
+// follows the advice of one guidance for kTrajectoryPoses poses (its own "enough" switched off by a
+// large min_poses, so the ranking of candidates is the guidance's own), recording after every pose
+// the bound at the truth: sigma(f), sigma(v0) and the worst position error at 1 m. Targets are
+// M1..M10's figures times the strictness (range(0) percent). Reported per strictness:
+//  (a) the poses each guidance needs until the mm target is met at every sensor position (at least
+//      min_poses): the sigma guidance ranks its candidates by the sigma targets;
+//  (b) the sigma targets of the same strictness: M1..M10's sigma(f) and sigma(v0) times the strictness
+//      times k*, the largest factor for which "sigma targets met" implies "mm target met" in every seed
+//      of pass 1 (a target that, met alone, guarantees the mm target); pass 2 re-runs the sigma
+//      guidance ranking by those targets, and counts the poses until it would say "enough".
+constexpr int kTrajectoryPoses = 16;
+
+struct Trajectory {
+  std::vector<Reached> at;              // at[n - 1]: after n poses (at[0]: one pose, not determined)
+  std::vector<double> sensor_position;  // of each advised pose
+  std::vector<double> tilt_deg, distance_m;
+};
+
+Trajectory trajectory(const SimulatedRig& rig, GuidanceOptions options, int start, uint64_t seed, int max_poses) {
+  options.min_poses = 1000;  // never "enough": follow the ranking
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> gauss(0.0, 1.0);
+  const LineScanCamera nominal = nominal_camera(rig);
+  std::vector<Rigid3d> shown = {paper_pose(rig.pattern, start)};
+  Trajectory t;
+  t.at.push_back(reached_at_truth(rig, shown));
+  while (static_cast<int>(shown.size()) < max_poses) {
+    auto input = simulate_observations(rig, shown, {kMarkerSigma, kEdgeSigma, 1e-4}, &rng);
+    if (!input) break;
+    const CalibrationState current = current_estimate(rig, nominal, *input);
+    auto g = advise_next_pose(*input, current, options);
+    if (!g || !g->next) break;
+    const PoseSuggestion& s = *g->next;
+    t.sensor_position.push_back(s.sensor_position);
+    t.tilt_deg.push_back(s.tilt_deg);
+    t.distance_m.push_back(s.distance_m);
+    shown.push_back(candidate_pose(rig.line_camera, rig.pattern, s.distance_m + 0.02 * gauss(rng), s.tilt_deg + 3.0 * gauss(rng),
+                                   s.turn_deg + 3.0 * gauss(rng), s.cut_position, s.sensor_position));
+    t.at.push_back(reached_at_truth(rig, shown));
+  }
+  return t;
+}
+
+// The first pose count n >= min_n at which `met` holds, or max + 1.
+template <class Met>
+int first_met(const Trajectory& t, int min_n, Met met) {
+  for (int n = min_n; n <= static_cast<int>(t.at.size()); ++n)
+    if (met(t.at[static_cast<size_t>(n - 1)])) return n;
+  return static_cast<int>(t.at.size()) + 1;
+}
+
+void BM_PosesToTheSameMillimetreAccuracy(benchmark::State& state) {
+  const SimulatedRig rig = paper_rig();
+  std::vector<int> all;
+  for (int j = 1; j <= 10; ++j) all.push_back(j);
+  Reached target = reached_at_truth(rig, paper_poses(rig.pattern, all));
+  const double strict = static_cast<double>(state.range(0)) / 100.0;
+  target.f *= strict, target.v0 *= strict, target.worst_mm *= strict;
+  const int seeds = static_cast<int>(state.range(1));
+  const uint64_t first_seed = static_cast<uint64_t>(state.range(2));
+  GuidanceOptions sigma;
+  sigma.target_f_relative = target.f / rig.line_camera.intrinsics.f;
+  sigma.target_v0_px = target.v0;
+  GuidanceOptions mm = sigma;
+  mm.accuracy = AccuracyTarget{target.worst_mm, kWorkingDistanceM};
+  const int min_n = sigma.min_poses;
+  auto mm_met = [&](const Reached& r) { return r.worst_mm <= target.worst_mm; };
+  std::vector<Trajectory> by_mm, by_sigma, by_sigma2;
+  double k_star = std::numeric_limits<double>::infinity();
+  for (auto _ : state) {
+    for (int i = 0; i < seeds; ++i) {
+      const uint64_t seed = first_seed + static_cast<uint64_t>(i);
+      const int start = static_cast<int>((seed - 1) % 10) + 1;
+      by_mm.push_back(trajectory(rig, mm, start, seed, kTrajectoryPoses));
+      by_sigma.push_back(trajectory(rig, sigma, start, seed, kTrajectoryPoses));
+      // k for this seed: sigma targets met before the mm target would stop too early.
+      const Trajectory& t = by_sigma.back();
+      const int n = first_met(t, min_n, mm_met);
+      if (n - 1 >= min_n) {
+        const Reached& r = t.at[static_cast<size_t>(n - 2)];
+        k_star = std::min(k_star, std::max(r.f / target.f, r.v0 / target.v0));
+      }
+    }
+    k_star *= 0.999;
+    GuidanceOptions sigma2 = sigma;
+    sigma2.target_f_relative *= k_star;
+    sigma2.target_v0_px *= k_star;
+    for (int i = 0; i < seeds; ++i) {
+      const uint64_t seed = first_seed + static_cast<uint64_t>(i);
+      by_sigma2.push_back(trajectory(rig, sigma2, static_cast<int>((seed - 1) % 10) + 1, seed, kTrajectoryPoses));
+    }
+  }
+  auto ends = [](const Trajectory& t) {
+    int e = 0;
+    for (double p : t.sensor_position) e += std::abs(p) > 0.2;
+    return e;
+  };
+  std::printf("strictness %lld %%: mm target %.4f mm at %.1f m (every sensor position); sigma targets sigma(f) %.4f px, sigma(v0) %.4f px; "
+              "k* = %.3f: sigma targets of the same strictness sigma(f) %.4f px, sigma(v0) %.4f px\n",
+              static_cast<long long>(state.range(0)), target.worst_mm, kWorkingDistanceM, target.f, target.v0, k_star, k_star * target.f,
+              k_star * target.v0);
+  std::printf("seed start | mm: poses (sensor ends asked) | sigma to mm: poses (ends) | sigma k*: poses, worst mm there\n");
+  double sum_mm = 0, sum_s = 0, sum_s2 = 0;
+  int fewer = 0, same = 0, more = 0, fewer2 = 0, same2 = 0, more2 = 0, guaranteed = 0;
+  for (int i = 0; i < seeds; ++i) {
+    const size_t u = static_cast<size_t>(i);
+    const int n_mm = first_met(by_mm[u], min_n, mm_met);
+    const int n_s = first_met(by_sigma[u], min_n, mm_met);
+    const int n_s2 = first_met(by_sigma2[u], min_n, [&](const Reached& r) { return r.f <= k_star * target.f && r.v0 <= k_star * target.v0; });
+    const double w2 = n_s2 <= static_cast<int>(by_sigma2[u].at.size()) ? by_sigma2[u].at[static_cast<size_t>(n_s2 - 1)].worst_mm
+                                                                          : std::numeric_limits<double>::infinity();
+    guaranteed += w2 <= target.worst_mm;
+    sum_mm += n_mm, sum_s += n_s, sum_s2 += n_s2;
+    fewer += n_mm < n_s, same += n_mm == n_s, more += n_mm > n_s;
+    fewer2 += n_mm < n_s2, same2 += n_mm == n_s2, more2 += n_mm > n_s2;
+    // Sensor ends asked for among the first n - 1 advised poses.
+    auto ends_upto = [](const Trajectory& t, int n) {
+      Trajectory c = t;
+      c.sensor_position.resize(std::min(c.sensor_position.size(), static_cast<size_t>(std::max(0, n - 1))));
+      return c;
+    };
+    std::printf("%4llu %2d | %2d (%d) | %2d (%d) | %2d, %.4f mm\n", static_cast<unsigned long long>(first_seed + u),
+                static_cast<int>((first_seed + u - 1) % 10) + 1, n_mm, ends(ends_upto(by_mm[u], n_mm)), n_s,
+                ends(ends_upto(by_sigma[u], n_s)), n_s2, w2);
+  }
+  std::printf("mean poses to the mm target: mm guidance %.2f, sigma guidance %.2f (mm fewer/same/more in %d/%d/%d seeds); "
+              "sigma targets k*: %.2f poses to 'enough' (mm fewer/same/more %d/%d/%d), mm target met there in %d of %d\n",
+              sum_mm / seeds, sum_s / seeds, fewer, same, more, sum_s2 / seeds, fewer2, same2, more2, guaranteed, seeds);
+  state.counters["mm_mean_poses"] = sum_mm / seeds;
+  state.counters["sigma_mean_poses"] = sum_s / seeds;
+  state.counters["sigma_kstar_mean_poses"] = sum_s2 / seeds;
+}
+BENCHMARK(BM_PosesToTheSameMillimetreAccuracy)
+    ->Args({50, 20, 1})
+    ->Args({30, 20, 1})
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
 

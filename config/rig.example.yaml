@@ -64,6 +64,11 @@ quality:                     # a result failing these is written, but the rig fi
 guidance:
   target_f_relative: 0.0002
   target_v0_px: 0.5
+  # The accuracy the user needs instead (0: the sigma targets above): the 1-sigma position error
+  # on the view plane at working_distance_m, at every sensor position (a session's rig file
+  # `accuracy` overrides it).
+  position_mm: 0
+  working_distance_m: 1.0
 
 calibration:
   auto: true                 # calibrate as soon as the guidance says the poses are enough

@@ -75,6 +75,11 @@ quality:
 guidance:
   target_f_relative: 0.0006  # "enough" when sigma(f)/f and sigma(v0) are predicted below these
   target_v0_px: 2.0
+  # The accuracy the user needs instead (0: the sigma targets above): the 1-sigma position error
+  # on the view plane at working_distance_m, at every sensor position (a session's rig file
+  # `accuracy` overrides it).
+  position_mm: 0
+  working_distance_m: 1.0
 
 calibration:
   auto: true

@@ -41,6 +41,13 @@ options:
   --advise               also predict sigma(f), sigma(v0) and suggest the next pose to record
   --target-f-rel X       guidance: sigma(f)/f at which the session is enough (default 2e-4)
   --target-v0 PX         guidance: sigma(v0) at which the session is enough (default 0.5 px)
+  --target-mm MM         the accuracy needed: the 1-sigma position error on the view plane at the
+                         working distance, at every sensor position (default: the rig file's
+                         accuracy.position_mm). The result says how close each part of the sensor
+                         came; with --advise the guidance advises poses until it is met (the
+                         sigma targets are then not used)
+  --working-distance M   the distance of that plane along the line camera's optical axis (default:
+                         the rig file's accuracy.working_distance_m, else 1 m)
   --alpha P              per-view rejection test level (default 1e-4)
   --min-views N          quality: fewest views a calibration may use (default 3)
   --max-sigma-f-rel X    quality: largest acceptable sigma(f)/f (default 0.01)
@@ -68,7 +75,7 @@ session, bad options); 3 the calibration failed its quality checks or could not 
 
 int run_calibrate(const Argv& argv) {
   auto args = Args::parse(argv, {"advise", "redetect", "quiet", "help", "l1-at-high-v", "update-rig", "stated-noise", "require-all-markers"},
-                          {"estimator", "target-f-rel", "target-v0", "alpha", "min-views", "max-sigma-f-rel", "max-sigma-v0",
+                          {"estimator", "target-f-rel", "target-v0", "target-mm", "working-distance", "alpha", "min-views", "max-sigma-f-rel", "max-sigma-v0",
                            "rig-out"});
   if (!args) return report_error("calibrate", args.error());
   if (args->flag("help")) {
@@ -115,6 +122,18 @@ int run_calibrate(const Argv& argv) {
   for (const auto& b : session->bad_poses)
     std::cerr << "lscal calibrate: warning: pose " << (b.id.empty() ? "at " + b.where : "'" + b.id + "'")
               << " left out: " << b.reason << "\n";
+  // The user's accuracy: the options, else the session's rig file.
+  AccuracyTarget accuracy = session->rig.accuracy ? *session->rig.accuracy : AccuracyTarget{};
+  {
+    auto mm = args->number("target-mm", accuracy.position_mm);
+    auto distance = args->number("working-distance", accuracy.working_distance_m);
+    if (!mm) return report_error("calibrate", mm.error());
+    if (!distance) return report_error("calibrate", distance.error());
+    accuracy.position_mm = *mm;
+    accuracy.working_distance_m = *distance;
+    if (Status s = accuracy.check(); !s) return report_error("calibrate", s.error().with_context("--target-mm / --working-distance"));
+    guidance.accuracy = accuracy;
+  }
   // The rig file to update, checked before the work so that a wrong one fails fast.
   std::optional<fs::path> rig_out;
   RigFile rig_base = session->rig;
@@ -197,6 +216,12 @@ int run_calibrate(const Argv& argv) {
   result.quality_passed = std::all_of(result.quality.begin(), result.quality.end(), [](const QualityCheck& q) { return q.passed; });
   result.warnings = plain_language_warnings(result.calibration, result.geometry);
 
+  if (accuracy.set() && result.calibration.result.parameters.valid) {
+    auto a = accuracy_against_target(result.calibration.result.state.camera, result.calibration.result.parameters, accuracy);
+    if (!a) return report_error("calibrate", a.error().with_context("accuracy"));
+    result.accuracy = *a;
+  }
+
   if (args->flag("advise")) {
     // The next pose's noise is the noise these images have, not the detectors' statement.
     const CalibrationInput measured = with_estimated_noise(input, result.calibration.result.noise);
@@ -269,6 +294,7 @@ int run_calibrate(const Argv& argv) {
     for (const auto& w : result.warnings) std::printf("warning: %s\n", w.c_str());
     for (const auto& q : result.quality)
       if (!q.passed) std::printf("quality check failed: %s: %s\n", q.name.c_str(), q.detail.c_str());
+    if (result.accuracy) std::printf("accuracy: %s\n", result.accuracy->summary.c_str());
     if (result.guidance) std::printf("guidance: %s\n", result.guidance->summary.c_str());
     std::printf("wrote %s/{result.yaml,result.json,report.html}\n", session->directory.string().c_str());
     for (const std::string& m : motion_lines) std::printf("%s\n", m.c_str());

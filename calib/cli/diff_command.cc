@@ -20,8 +20,9 @@ const char* kHelp = R"(usage: lscal diff RIG_A RIG_B [options]
 
 Compares the calibrations stored in two rig files of the same rig (docs/method.md, "Differences
 of calibrations"): each parameter's difference b - a with the combined sigma sqrt(sigma_a^2 +
-sigma_b^2) and its significance, a joint chi-square test of all differences against
-Sigma_a + Sigma_b, and what the difference does on the object: how far the point each sensor
+sigma_b^2) and its significance, a joint test of all differences against Sigma_a + Sigma_b
+(F-tests when the rig files store the redundancy their noise was estimated with, as verify's;
+else chi-square), and what the difference does on the object: how far the point each sensor
 pixel sees moves on a plane at the working distance, along the sensor line and across the view
 plane, in mm with its sigma. Both rig files need the covariance (lscal calibrate stores it).
 
@@ -100,9 +101,7 @@ int run_diff(const Argv& argv) {
     }
   }
   std::printf("%s\n", d->summary.c_str());
-  return d->significant || std::any_of(d->parameters.begin(), d->parameters.end(), [](const ParameterDifference& p) {
-           return p.significant;
-         }) ? kExitRecalibrate : kExitOk;
+  return any_significant(*d) ? kExitRecalibrate : kExitOk;
 }
 
 }  // namespace lscal::cli

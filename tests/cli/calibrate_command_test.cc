@@ -3,6 +3,8 @@
 // with rendered images, measured by the real detectors, are in replay_test.cc.
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -13,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "lscal/calib/estimate/view_plane_accuracy.h"
 #include "lscal/calib/session/pose_measurement.h"
 #include "lscal/calib/session/rig_file.h"
 #include "lscal/calib/session/session.h"
@@ -99,6 +102,39 @@ TEST(CalibrateCommand, AdvisePrintsTheNextPose) {
   const json g = json::parse(testing::read_file(dir / "result.json")).at("guidance");
   EXPECT_FALSE(g.at("enough").get<bool>());
   EXPECT_LT(g.at("next").at("predicted_sigma_f_px").get<double>(), g.at("sigma_f_px").get<double>());
+}
+
+// The user's accuracy in mm (--target-mm; the rig file's `accuracy` by default): the result says
+// how close each part of the sensor came, and the guidance advises towards it.
+TEST(CalibrateCommand, MillimetreTargetIsReportedAlongTheSensorAndGuides) {
+  testing::TempDir tmp;
+  const fs::path dir = write_cached_session(tmp.path() / "session", -1);
+  const LscalRun r = run_lscal("calibrate " + dir.string() + " --advise --target-mm 0.001 --working-distance 0.8", tmp.path());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("accuracy: Accuracy target NOT met"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("high-v end"), std::string::npos) << r.out;
+  const json result = json::parse(testing::read_file(dir / "result.json"));
+  const json& a = result.at("accuracy");
+  EXPECT_DOUBLE_EQ(a.at("working_distance_m").get<double>(), 0.8);
+  const json& points = a.at("position_error").at("points");
+  ASSERT_EQ(points.size(), static_cast<size_t>(kProfileSamples));
+  double worst = 0;
+  int within = 0;
+  for (const json& p : points) {
+    const double radius = p.at("radius_mm").get<double>();
+    EXPECT_NEAR(radius, std::hypot(p.at("along_mm").get<double>(), p.at("across_mm").get<double>()), 1e-12);
+    worst = std::max(worst, radius);
+    within += radius <= 0.001;
+  }
+  EXPECT_DOUBLE_EQ(a.at("position_error").at("worst_mm").get<double>(), worst);
+  EXPECT_EQ(a.at("within").get<int>(), within);
+  EXPECT_FALSE(a.at("met").get<bool>());
+  const json& g = result.at("guidance");
+  EXPECT_FALSE(g.at("enough").get<bool>());
+  ASSERT_TRUE(g.contains("position_error"));
+  EXPECT_LT(g.at("next").at("predicted_position_mm").get<double>(), g.at("position_error").at("worst_mm").get<double>());
+  EXPECT_NE(g.at("summary").get<std::string>().find("sensor positions within it"), std::string::npos);
+  EXPECT_EQ(run_lscal("calibrate " + dir.string() + " --target-mm -1", tmp.path()).exit_code, 2);
 }
 
 TEST(CalibrateCommand, ExitCodesForBadInputAndFailedQuality) {

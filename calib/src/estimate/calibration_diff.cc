@@ -1,5 +1,6 @@
 #include "lscal/calib/estimate/calibration_diff.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Cholesky>
@@ -34,7 +35,38 @@ Eigen::MatrixXd embedded(const ReferenceCalibration& c, const std::vector<std::s
   return S;
 }
 
+// The redundancy a calibration's covariance was estimated with: its smallest estimated group
+// (0: every factor exact).
+double covariance_redundancy(const ReferenceCalibration& c) {
+  double nu = 0.0;
+  for (double r : {c.edge_redundancy, c.marker_redundancy})
+    if (r > 0) nu = nu > 0 ? std::min(nu, r) : r;
+  return nu;
+}
+
+// Satterthwaite: the degrees of freedom of wa ca + wb cb with ca, cb estimated with nu_a, nu_b
+// (0: exact, no contribution); 0 when both are exact.
+double satterthwaite(double wa, double nu_a, double wb, double nu_b) {
+  const double den = (nu_a > 0 ? wa * wa / nu_a : 0.0) + (nu_b > 0 ? wb * wb / nu_b : 0.0);
+  return den > 0 ? (wa + wb) * (wa + wb) / den : 0.0;
+}
+
+// p value and threshold of `statistic` with `dof`: chi-square, or F(dof, nu) of statistic / dof.
+void test(double statistic, int dof, double nu, double alpha, double* p, double* threshold) {
+  if (nu > 0) {
+    *p = f_distribution_survival(statistic / dof, dof, nu);
+    if (threshold) *threshold = dof * f_distribution_quantile_upper(alpha, dof, nu);
+  } else {
+    *p = chi_square_survival(statistic, dof);
+    if (threshold) *threshold = chi_square_quantile_upper(alpha, dof);
+  }
+}
+
 }  // namespace
+
+bool any_significant(const CalibrationDifference& d) {
+  return d.significant || std::any_of(d.parameters.begin(), d.parameters.end(), [](const ParameterDifference& p) { return p.significant; });
+}
 
 Expected<CalibrationDifference> compare_calibrations(const ReferenceCalibration& a, const ReferenceCalibration& b,
                                                      const DiffOptions& options) {
@@ -56,6 +88,7 @@ Expected<CalibrationDifference> compare_calibrations(const ReferenceCalibration&
   out.working_distance_m = options.working_distance_m;
   Eigen::VectorXd d(n);
   const double per_parameter = options.alpha / static_cast<double>(n);
+  const double nu_a = covariance_redundancy(a), nu_b = covariance_redundancy(b);
   for (Eigen::Index i = 0; i < n; ++i) {
     const std::string& name = names[static_cast<size_t>(i)];
     auto va = rig_parameter(name, a.camera, a.frame_camera), vb = rig_parameter(name, b.camera, b.frame_camera);
@@ -71,7 +104,8 @@ Expected<CalibrationDifference> compare_calibrations(const ReferenceCalibration&
     p.difference = p.b - p.a;
     p.sigma = std::hypot(p.sigma_a, p.sigma_b);
     p.z = p.difference / p.sigma;
-    p.p_value = chi_square_survival(p.z * p.z, 1);
+    p.denominator_dof = satterthwaite(Sa(i, i), nu_a, Sb(i, i), nu_b);
+    test(p.z * p.z, 1, p.denominator_dof, per_parameter, &p.p_value, nullptr);
     p.significant = p.p_value < per_parameter;
     d[i] = p.difference;
     out.parameters.push_back(p);
@@ -80,9 +114,9 @@ Expected<CalibrationDifference> compare_calibrations(const ReferenceCalibration&
   if (llt.info() != Eigen::Success) return Error(ErrorCode::kDegenerate, "the combined covariance is not positive definite");
   out.statistic = d.dot(llt.solve(d));
   out.dof = static_cast<int>(n);
-  out.p_value = chi_square_survival(out.statistic, out.dof);
-  out.threshold = chi_square_quantile_upper(options.alpha, out.dof);
-  out.significant = out.statistic > out.threshold;
+  out.denominator_dof = satterthwaite(llt.solve(Sa).trace(), nu_a, llt.solve(Sb).trace(), nu_b);
+  test(out.statistic, out.dof, out.denominator_dof, options.alpha, &out.p_value, &out.threshold);
+  out.significant = out.p_value < options.alpha;
 
   // On the object: the working plane of a, held fixed.
   const WorkingPlane plane = working_plane(a.camera, options.working_distance_m);
@@ -111,7 +145,11 @@ Expected<CalibrationDifference> compare_calibrations(const ReferenceCalibration&
   }
 
   std::string text = out.significant ? "Significant difference" : "No significant difference";
-  text += strprintf(": joint chi2 = %.1f / %d dof (p = %.3g, level %.3g %%)", out.statistic, out.dof, out.p_value, 100 * options.alpha);
+  if (out.denominator_dof > 0)
+    text += strprintf(": joint F = %.1f / %d = %.2f against F(%d, %.0f) (the stored noise is estimated; p = %.3g, level %.3g %%)", out.statistic,
+                      out.dof, out.statistic / out.dof, out.dof, out.denominator_dof, out.p_value, 100 * options.alpha);
+  else
+    text += strprintf(": joint chi2 = %.1f / %d dof (p = %.3g, level %.3g %%)", out.statistic, out.dof, out.p_value, 100 * options.alpha);
   std::string which;
   for (const auto& p : out.parameters)
     if (p.significant)

@@ -233,9 +233,10 @@ Expected<Guidance> advise_next_pose(const CalibrationInput& poses, const Calibra
     int within = 0;
     for (const auto& p : now.profile->points) within += p.radius_mm <= target.position_mm;
     now_text += detail::strprintf("Position error on the view plane at %.2f m: at most %.3g mm (pixel %.0f), target %.3g mm; %d of %zu "
-                                  "sensor positions within it. ",
+                                  "sensor positions within it (",
                                   target.working_distance_m, now.position_mm, now.profile->worst_v_px, target.position_mm, within,
-                                  now.profile->points.size());
+                                  now.profile->points.size()) +
+                sensor_parts_text(*now.profile, target.position_mm) + "). ";
   }
   if (std::isfinite(now.f) && !g.distortion_decidable)
     now_text += detail::strprintf("The distortion is not yet decidable (a k1 term is resolved to %.2g px at the sensor ends, %.2g px "

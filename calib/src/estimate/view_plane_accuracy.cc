@@ -1,6 +1,9 @@
 #include "lscal/calib/estimate/view_plane_accuracy.h"
 
+#include <algorithm>
 #include <cmath>
+
+#include "core/strprintf.h"
 
 #include "lscal/calib/estimate/rig_parameters.h"
 
@@ -85,6 +88,38 @@ Expected<PositionErrorProfile> position_error_profile(const LineScanCamera& came
     out.points.push_back(e);
   }
   return out;
+}
+
+std::string sensor_parts_text(const PositionErrorProfile& profile, double target_mm) {
+  const size_t n = profile.points.size();
+  if (n == 0) return "";
+  const char* names[3] = {"low-v end", "middle", "high-v end"};
+  std::string text;
+  for (size_t part = 0; part < 3; ++part) {
+    const size_t begin = part * n / 3, end = std::max(begin + 1, (part + 1) * n / 3);
+    double worst = 0.0;
+    for (size_t i = begin; i < std::min(end, n); ++i) worst = std::max(worst, profile.points[i].radius_mm);
+    text += detail::strprintf("%s%s %.3g mm (%.2f x target)", part ? ", " : "", names[part], worst, worst / target_mm);
+  }
+  return text;
+}
+
+Expected<AccuracyReport> accuracy_against_target(const LineScanCamera& camera, const ParameterCovariance& covariance,
+                                                 const AccuracyTarget& target) {
+  if (Status s = target.check(); !s) return s.error();
+  if (!target.set()) return Error(ErrorCode::kInvalidArgument, "accuracy: no target (position_mm is 0)");
+  auto profile = position_error_profile(camera, covariance, target.working_distance_m);
+  if (!profile) return profile.error();
+  AccuracyReport r;
+  r.target = target;
+  r.profile = std::move(*profile);
+  for (const auto& p : r.profile.points) r.within += p.radius_mm <= target.position_mm;
+  r.met = r.profile.meets(target.position_mm);
+  r.summary = detail::strprintf("%s: position error on the view plane at %.3g m at most %.3g mm (pixel %.0f), target %.3g mm; %d of %zu sensor positions within it (",
+                r.met ? "Accuracy target met" : "Accuracy target NOT met", target.working_distance_m, r.profile.worst_mm,
+                r.profile.worst_v_px, target.position_mm, r.within, r.profile.points.size()) +
+              sensor_parts_text(r.profile, target.position_mm) + ").";
+  return r;
 }
 
 }  // namespace lscal

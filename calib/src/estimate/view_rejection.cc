@@ -144,6 +144,8 @@ const LineDistortion kNested[] = {LineDistortion::kNone, LineDistortion::kK1, Li
 
 }  // namespace
 
+double f_distribution_quantile_upper(double p, double d1, double d2) { return f_quantile_upper(p, d1, d2); }
+
 Expected<RobustCalibration> calibrate_rejecting_bad_views(const CalibrationInput& input,
                                                           const CalibrationOptions& options,
                                                           const ViewRejectionOptions& rejection) {

@@ -411,6 +411,7 @@ std::string render_report_html(const SessionResult& s, const std::vector<ReportP
   }
   o << "<h2>Residuals along the sensor</h2>\n" << residuals_along_v_svg(r, in.sensor_pixels);
   o << "<h2>Pose coverage</h2>\n" << coverage_svg(s.geometry);
+  if (s.accuracy) o << "<h2>Accuracy on the view plane</h2>\n<p>" << esc(s.accuracy->summary) << "</p>\n";
   if (s.guidance) {
     o << "<h2>Guidance</h2>\n<p>" << esc(s.guidance->summary) << "</p>\n";
   }

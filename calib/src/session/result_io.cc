@@ -48,6 +48,13 @@ bool is_rejected(const RobustCalibration& c, const std::string& id) {
   return std::any_of(c.rejected.begin(), c.rejected.end(), [&](const RejectedView& r) { return r.view_id == id; });
 }
 
+json profile_to_json(const PositionErrorProfile& p) {
+  json points = json::array();
+  for (const SensorPositionError& e : p.points)
+    points.push_back({{"v_px", e.v_px}, {"along_mm", e.along_mm}, {"across_mm", e.across_mm}, {"radius_mm", e.radius_mm}});
+  return {{"working_distance_m", p.working_distance_m}, {"worst_mm", p.worst_mm}, {"worst_v_px", p.worst_v_px}, {"points", points}};
+}
+
 }  // namespace
 
 std::vector<PoseGeometry> pose_geometry(const CalibrationInput& input, const RobustCalibration& c) {
@@ -202,7 +209,15 @@ json result_to_json(const SessionResult& s) {
                     {"frame_from_pattern", to_json(g.next->frame_from_pattern)},
                     {"predicted_sigma_f_px", g.next->predicted_sigma_f_px},
                     {"predicted_sigma_v0_px", g.next->predicted_sigma_v0_px}, {"instruction", g.next->instruction}};
+    if (g.position_error) gj["position_error"] = profile_to_json(*g.position_error);
+    if (g.next && g.next->predicted_position_mm > 0 && std::isfinite(g.next->predicted_position_mm))
+      gj["next"]["predicted_position_mm"] = g.next->predicted_position_mm;
     out["guidance"] = gj;
+  }
+  if (s.accuracy) {
+    const AccuracyReport& a = *s.accuracy;
+    out["accuracy"] = {{"target_position_mm", a.target.position_mm}, {"working_distance_m", a.target.working_distance_m},
+                       {"met", a.met}, {"within", a.within}, {"summary", a.summary}, {"position_error", profile_to_json(a.profile)}};
   }
   return out;
 }

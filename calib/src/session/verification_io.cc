@@ -78,7 +78,7 @@ json difference_to_json(const CalibrationDifference& d, const std::string& rig_a
   for (const ParameterDifference& p : d.parameters)
     params.push_back({{"name", p.name}, {"unit", p.unit}, {"a", p.a}, {"b", p.b}, {"sigma_a", p.sigma_a}, {"sigma_b", p.sigma_b},
                       {"difference", p.difference}, {"sigma", p.sigma}, {"z", p.z}, {"p_value", p.p_value},
-                      {"significant", p.significant}});
+                      {"denominator_dof", p.denominator_dof}, {"significant", p.significant}});
   auto point = [](const PlaneDisplacement& p) {
     return json{{"v_px", p.v_px}, {"along_mm", p.along_mm}, {"across_mm", p.across_mm}, {"sigma_along_mm", p.sigma_along_mm},
                 {"sigma_across_mm", p.sigma_across_mm}};
@@ -93,6 +93,7 @@ json difference_to_json(const CalibrationDifference& d, const std::string& rig_a
           {"dof", d.dof},
           {"p_value", d.p_value},
           {"threshold", d.threshold},
+          {"denominator_dof", d.denominator_dof},
           {"alpha", d.alpha},
           {"parameters", params},
           {"working_distance_m", d.working_distance_m},

@@ -160,7 +160,7 @@ Expected<std::vector<VerificationTrialRow>> run_verification_trials(const Simula
     } else if (auto c = compare_calibrations(*ref, *second, dopt); !c) {
       ++d.failures;
     } else {
-      d.positives += c->significant;
+      d.positives += any_significant(*c);  // what lscal diff's exit code says
     }
     if (progress) progress(t + 1, trials);
   }

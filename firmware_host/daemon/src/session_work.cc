@@ -308,7 +308,8 @@ Expected<SessionProgress> evaluate_progress(const Session& session, const Daemon
     return p;
   }
   GuidanceOptions g = config.guidance;
-  // The user's accuracy in the session's rig file (mm on the view plane) replaces the sigma targets.
+  // The user's accuracy (mm on the view plane; config guidance.position_mm, overridden by the
+  // session's rig file) replaces the sigma targets.
   if (session.rig.accuracy && session.rig.accuracy->set()) g.accuracy = *session.rig.accuracy;
   auto guidance = advise_next_pose(c.input, estimate->state, g);
   if (!guidance) {

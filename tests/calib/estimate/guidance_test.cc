@@ -131,6 +131,25 @@ TEST(Guidance, AccuracyTargetInMillimetresAlongTheWholeSensor) {
   ASSERT_TRUE(g->next);
   EXPECT_LT(g->next->predicted_position_mm, truth_profile->worst_mm);
   EXPECT_NE(g->summary.find("sensor positions within it"), std::string::npos) << g->summary;
+  EXPECT_NE(g->summary.find("high-v end"), std::string::npos) << g->summary;
+  // The result's own report against a target (lscal calibrate): the same profile, each sensor
+  // position counted against it, and the worst of each third of the sensor.
+  auto met = accuracy_against_target(state.camera, *crlb, AccuracyTarget{1.01 * truth_profile->worst_mm, 1.0});
+  ASSERT_TRUE(met) << met.error().message;
+  EXPECT_TRUE(met->met);
+  EXPECT_EQ(met->within, kProfileSamples);
+  EXPECT_NEAR(met->profile.worst_mm, truth_profile->worst_mm, 1e-12 * truth_profile->worst_mm);
+  const double middle = truth_profile->points[static_cast<size_t>(kProfileSamples / 2)].radius_mm;
+  auto missed = accuracy_against_target(state.camera, *crlb, AccuracyTarget{middle, 1.0});
+  ASSERT_TRUE(missed);
+  EXPECT_FALSE(missed->met);
+  int within = 0;
+  for (const auto& p : truth_profile->points) within += p.radius_mm <= middle;
+  EXPECT_EQ(missed->within, within);
+  EXPECT_LT(missed->within, kProfileSamples);
+  EXPECT_NE(missed->summary.find("NOT met"), std::string::npos) << missed->summary;
+  EXPECT_NE(missed->summary.find("low-v end"), std::string::npos) << missed->summary;
+  EXPECT_FALSE(accuracy_against_target(state.camera, *crlb, AccuracyTarget{}));
   GuidanceOptions bad = options;
   bad.accuracy.working_distance_m = -1;
   auto e = advise_next_pose(input, state, bad);

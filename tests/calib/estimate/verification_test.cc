@@ -163,7 +163,7 @@ TEST(CalibrationDiff, IndependentCalibrationsOfOneRigDoNotDiffer) {
   for (uint64_t t = 0; t < 8; ++t) {
     auto d = compare_calibrations(stored(rig, 1000 + 2 * t), stored(rig, 1001 + 2 * t));
     ASSERT_TRUE(d) << d.error().message;
-    significant += d->significant;
+    significant += any_significant(*d);
     EXPECT_EQ(d->dof, 8);  // f, v0, r1..r3, t1..t3
     EXPECT_EQ(d->displacement.size(), static_cast<size_t>(kProfileSamples));
   }
@@ -190,6 +190,40 @@ TEST(CalibrationDiff, AMovedPrincipalPointIsSignificantAndMovesTheViewPlanePoint
   EXPECT_NEAR(std::abs(centre.along_mm), expected_mm, 0.02 * expected_mm) << d->summary;
   EXPECT_NEAR(centre.across_mm, 0.0, 1e-6);
   EXPECT_NE(d->summary.find("v0"), std::string::npos) << d->summary;
+}
+
+// Each calibration's covariance carries its estimated noise (with its redundancy): the tests are
+// F-tests, as verify's. For b = a shifted, both shares are equal and Satterthwaite gives twice the
+// smaller group redundancy; the statistic is the same as the chi-square test's, the threshold higher.
+TEST(CalibrationDiff, EstimatedNoiseMakesFTests) {
+  const SimulatedRig rig = rig_without_distortion();
+  const ReferenceCalibration a = stored(rig, 1100);
+  ASSERT_GT(a.edge_redundancy, 0);
+  ASSERT_GT(a.marker_redundancy, 0);
+  ReferenceCalibration b = a;
+  b.camera.intrinsics.v0 += 0.3 * a.parameters.stddev("v0");
+  ReferenceCalibration a0 = a, b0 = b;
+  a0.edge_redundancy = a0.marker_redundancy = b0.edge_redundancy = b0.marker_redundancy = 0;
+  auto f = compare_calibrations(a, b);
+  auto c = compare_calibrations(a0, b0);
+  ASSERT_TRUE(f && c);
+  const double nu = 2.0 * std::min(a.edge_redundancy, a.marker_redundancy);
+  EXPECT_NEAR(f->denominator_dof, nu, 1e-9 * nu);
+  EXPECT_EQ(c->denominator_dof, 0.0);
+  EXPECT_DOUBLE_EQ(f->statistic, c->statistic);
+  EXPECT_NEAR(f->p_value, f_distribution_survival(f->statistic / f->dof, f->dof, nu), 1e-12);
+  EXPECT_NEAR(f_distribution_survival(f->threshold / f->dof, f->dof, nu), 0.01, 1e-6);
+  EXPECT_GT(f->threshold, c->threshold);
+  EXPECT_GT(f->p_value, c->p_value);
+  const ParameterDifference& v0 = f->parameters[static_cast<size_t>(a.parameters.index("v0"))];
+  EXPECT_NEAR(v0.denominator_dof, nu, 1e-9 * nu);
+  EXPECT_NEAR(v0.p_value, f_distribution_survival(v0.z * v0.z, 1, nu), 1e-12);
+  EXPECT_NE(f->summary.find("F("), std::string::npos) << f->summary;
+  // One side exact: only the other's redundancy counts, weighted by its share (half): 4 x nu_min.
+  b.edge_redundancy = b.marker_redundancy = 0;
+  auto h = compare_calibrations(a, b);
+  ASSERT_TRUE(h);
+  EXPECT_NEAR(h->denominator_dof, 2.0 * nu, 1e-9 * nu);
 }
 
 TEST(CalibrationDiff, NeedsBothCovariances) {

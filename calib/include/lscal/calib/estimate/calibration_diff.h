@@ -9,6 +9,15 @@
 // parameter's two-sided test at alpha / (number of parameters) (Bonferroni), so that "some
 // parameter differs significantly" also has probability at most alpha for two calibrations of an
 // unchanged rig.
+//
+// Each covariance was computed with the noise its own calibration estimated (variance factors per
+// group, with their redundancy: ReferenceCalibration.edge_redundancy / marker_redundancy), so it is
+// uncertain by a scale c with nu / c ~ chi2(nu) (verification.h). When the redundancy is stored the
+// tests are F-tests, as verify's: a calibration's covariance takes its smallest group redundancy
+// (conservative), and the two combine by Satterthwaite with the share each contributes (per
+// parameter sigma_a^2 and sigma_b^2; jointly tr(S^-1 Sigma_a) and tr(S^-1 Sigma_b), S = Sigma_a +
+// Sigma_b): z^2 against F(1, nu_i), the joint statistic / n against F(n, nu). Without a stored
+// redundancy (factors exact) the chi-square tests remain.
 #pragma once
 
 #include <string>
@@ -38,6 +47,7 @@ struct ParameterDifference {
   double z = 0.0;
   double p_value = 1.0;                 // two-sided
   bool significant = false;             // at alpha / number of parameters
+  double denominator_dof = 0.0;         // > 0: z^2 against F(1, denominator_dof); 0: chi-square
 };
 
 struct PlaneDisplacement {
@@ -51,7 +61,8 @@ struct CalibrationDifference {
   double statistic = 0.0;  // d^T (Sigma_a + Sigma_b)^-1 d
   int dof = 0;
   double p_value = 1.0;
-  double threshold = 0.0;
+  double threshold = 0.0;  // of the statistic (for an F-test: dof times the F quantile)
+  double denominator_dof = 0.0;  // > 0: statistic / dof against F(dof, denominator_dof); 0: chi-square
   bool significant = false;
   double alpha = 0.01;
   double working_distance_m = 1.0;
@@ -59,6 +70,9 @@ struct CalibrationDifference {
   PlaneDisplacement largest_across, largest_along;  // the samples of largest |displacement|
   std::string summary;
 };
+
+// What `lscal diff` answers with its exit code: the joint test or any parameter's significant.
+bool any_significant(const CalibrationDifference& d);
 
 // Both calibrations need their covariance (parameters.valid).
 Expected<CalibrationDifference> compare_calibrations(const ReferenceCalibration& a, const ReferenceCalibration& b,

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <limits>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -75,5 +76,22 @@ struct PositionErrorProfile {
 // `camera`. Fails when the covariance is not valid or a pixel's ray misses the plane.
 Expected<PositionErrorProfile> position_error_profile(const LineScanCamera& camera, const ParameterCovariance& covariance,
                                                       double working_distance_m, int samples = kProfileSamples);
+
+// How close each part of the sensor came to a target: the worst position error in the low-v
+// third, the middle third and the high-v third of `profile`, each against target_mm, in one line
+// ("low-v end 0.081 mm (1.05 x target), middle ...").
+std::string sensor_parts_text(const PositionErrorProfile& profile, double target_mm);
+
+// A calibration's own position error against the user's target (its covariance propagated along
+// the whole sensor): what `lscal calibrate` reports when the rig file or --target-mm states one.
+struct AccuracyReport {
+  AccuracyTarget target;
+  PositionErrorProfile profile;
+  int within = 0;  // sensor positions within the target
+  bool met = false;
+  std::string summary;
+};
+Expected<AccuracyReport> accuracy_against_target(const LineScanCamera& camera, const ParameterCovariance& covariance,
+                                                 const AccuracyTarget& target);
 
 }  // namespace lscal

@@ -67,6 +67,8 @@ struct RobustCalibration {
 
 // The chi-square quantile: x with chi_square_survival(x, dof) = p.
 double chi_square_quantile_upper(double p, int dof);
+// Fisher's F quantile: x with f_distribution_survival(x, d1, d2) = p.
+double f_distribution_quantile_upper(double p, double d1, double d2);
 
 Expected<RobustCalibration> calibrate_rejecting_bad_views(const CalibrationInput& input,
                                                           const CalibrationOptions& options = {},

@@ -65,6 +65,9 @@ struct SessionResult {
   bool quality_passed = false;
   std::vector<std::string> warnings;
   std::optional<Guidance> guidance;
+  // With the user's accuracy (the rig file's `accuracy` or `lscal calibrate --target-mm`): the
+  // calibration's own position error on the view plane along the sensor against it.
+  std::optional<AccuracyReport> accuracy;
 };
 
 // Geometry of every input view: accepted views from the result's poses, rejected ones from PnP

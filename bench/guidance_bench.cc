@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <cstdio>
 #include <limits>
 #include <random>
@@ -244,7 +245,9 @@ struct Trajectory {
   std::vector<double> tilt_deg, distance_m;
 };
 
-Trajectory trajectory(const SimulatedRig& rig, GuidanceOptions options, int start, uint64_t seed, int max_poses) {
+// Stops early once `stop` holds for the poses shown (their number, what they reach at the truth).
+Trajectory trajectory(const SimulatedRig& rig, GuidanceOptions options, int start, uint64_t seed, int max_poses,
+                      const std::function<bool(int, const Reached&)>& stop) {
   options.min_poses = 1000;  // never "enough": follow the ranking
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> gauss(0.0, 1.0);
@@ -252,7 +255,7 @@ Trajectory trajectory(const SimulatedRig& rig, GuidanceOptions options, int star
   std::vector<Rigid3d> shown = {paper_pose(rig.pattern, start)};
   Trajectory t;
   t.at.push_back(reached_at_truth(rig, shown));
-  while (static_cast<int>(shown.size()) < max_poses) {
+  while (static_cast<int>(shown.size()) < max_poses && !stop(static_cast<int>(shown.size()), t.at.back())) {
     auto input = simulate_observations(rig, shown, {kMarkerSigma, kEdgeSigma, 1e-4}, &rng);
     if (!input) break;
     const CalibrationState current = current_estimate(rig, nominal, *input);
@@ -293,14 +296,15 @@ void BM_PosesToTheSameMillimetreAccuracy(benchmark::State& state) {
   mm.accuracy = AccuracyTarget{target.worst_mm, kWorkingDistanceM};
   const int min_n = sigma.min_poses;
   auto mm_met = [&](const Reached& r) { return r.worst_mm <= target.worst_mm; };
+  auto mm_stop = [&](int n, const Reached& r) { return n >= min_n && mm_met(r); };
   std::vector<Trajectory> by_mm, by_sigma, by_sigma2;
   double k_star = std::numeric_limits<double>::infinity();
   for (auto _ : state) {
     for (int i = 0; i < seeds; ++i) {
       const uint64_t seed = first_seed + static_cast<uint64_t>(i);
       const int start = static_cast<int>((seed - 1) % 10) + 1;
-      by_mm.push_back(trajectory(rig, mm, start, seed, kTrajectoryPoses));
-      by_sigma.push_back(trajectory(rig, sigma, start, seed, kTrajectoryPoses));
+      by_mm.push_back(trajectory(rig, mm, start, seed, kTrajectoryPoses, mm_stop));
+      by_sigma.push_back(trajectory(rig, sigma, start, seed, kTrajectoryPoses, mm_stop));
       // k for this seed: sigma targets met before the mm target would stop too early.
       const Trajectory& t = by_sigma.back();
       const int n = first_met(t, min_n, mm_met);
@@ -308,6 +312,9 @@ void BM_PosesToTheSameMillimetreAccuracy(benchmark::State& state) {
         const Reached& r = t.at[static_cast<size_t>(n - 2)];
         k_star = std::min(k_star, std::max(r.f / target.f, r.v0 / target.v0));
       }
+      std::printf("  pass 1, seed %llu (start M%d): mm guidance %d poses, sigma guidance %d poses to the mm target\n",
+                  static_cast<unsigned long long>(seed), start, first_met(by_mm.back(), min_n, mm_met), n);
+      std::fflush(stdout);
     }
     k_star *= 0.999;
     GuidanceOptions sigma2 = sigma;
@@ -315,7 +322,9 @@ void BM_PosesToTheSameMillimetreAccuracy(benchmark::State& state) {
     sigma2.target_v0_px *= k_star;
     for (int i = 0; i < seeds; ++i) {
       const uint64_t seed = first_seed + static_cast<uint64_t>(i);
-      by_sigma2.push_back(trajectory(rig, sigma2, static_cast<int>((seed - 1) % 10) + 1, seed, kTrajectoryPoses));
+      by_sigma2.push_back(trajectory(rig, sigma2, static_cast<int>((seed - 1) % 10) + 1, seed, kTrajectoryPoses, [&](int n, const Reached& r) {
+        return n >= min_n && r.f <= k_star * target.f && r.v0 <= k_star * target.v0;
+      }));
     }
   }
   auto ends = [](const Trajectory& t) {
@@ -361,6 +370,7 @@ void BM_PosesToTheSameMillimetreAccuracy(benchmark::State& state) {
 BENCHMARK(BM_PosesToTheSameMillimetreAccuracy)
     ->Args({50, 20, 1})
     ->Args({30, 20, 1})
+    ->Args({50, 3, 1})  // a short run
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
 

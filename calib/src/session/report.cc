@@ -281,10 +281,12 @@ std::string motion_row(const char* key, const std::string& label, const Quantity
 }
 
 std::string estimator_line(const MotionCalibration& m) {
-  return strprintf("<b>%s</b>: %s, %d iterations, &chi;&sup2;/dof %.3g; residuals RMS: scan corners %.4g px, frame points %.4g px%s.",
-                   esc(m.estimator).c_str(), m.success ? "<span class='ok'>converged</span>" : "<span class='bad'>FAILED</span>",
-                   m.iterations, m.degrees_of_freedom > 0 ? m.chi2 / m.degrees_of_freedom : 0.0, m.residuals.scan_rms,
-                   m.residuals.frame_rms, m.residuals.edges.empty() ? "" : strprintf(", edges %.4g px", m.residuals.edge_rms).c_str());
+  std::string groups;
+  if (!m.residuals.scan.empty()) groups += strprintf("scan corners %.4g px, ", m.residuals.scan_rms);
+  if (!m.residuals.edges.empty()) groups += strprintf("scan edges %.4g px, ", m.residuals.edge_rms);
+  return strprintf("<b>%s</b>: %s, %d iterations, &chi;&sup2;/dof %.3g; residuals RMS: %sframe points %.4g px.", esc(m.estimator).c_str(),
+                   m.success ? "<span class='ok'>converged</span>" : "<span class='bad'>FAILED</span>", m.iterations,
+                   m.degrees_of_freedom > 0 ? m.chi2 / m.degrees_of_freedom : 0.0, groups.c_str(), m.residuals.frame_rms);
 }
 
 }  // namespace
@@ -334,10 +336,11 @@ std::string motion_section_html(const ReportMotion& r) {
   else if (std::isfinite(jo->square_pixel_line_rate_hz.value))
     o << strprintf("<p>Set the line rate to <b>%.1f Hz</b> for square pixels at %.5g m/s.</p>\n", jo->square_pixel_line_rate_hz.value,
                    r.outputs.speed_m_per_s);
-  o << strprintf("<p>Noise %s: scan corners %.4g px%s, frame points %.4g px per coordinate.</p>\n",
-                 r.noise_estimated ? "estimated from the joint fit's residuals" : "as stated", r.options.scan_sigma_px,
-                 j.residuals.edges.empty() ? "" : strprintf(", scan edges %.4g px", r.options.edge_sigma_px).c_str(),
-                 r.options.frame_sigma_px);
+  std::string groups;
+  if (!j.residuals.scan.empty()) groups += strprintf("scan corners %.4g px (%zu), ", r.options.scan_sigma_px, j.residuals.scan.size());
+  if (!j.residuals.edges.empty()) groups += strprintf("scan edges %.4g px (%zu), ", r.options.edge_sigma_px, j.residuals.edges.size());
+  o << strprintf("<p>Noise %s: %sframe points %.4g px per coordinate.</p>\n",
+                 r.noise_estimated ? "estimated from the joint fit's residuals" : "as stated", groups.c_str(), r.options.frame_sigma_px);
   o << "<p class='legend'>Pixel sizes at the sensor coordinate " << num(std::isfinite(r.outputs.v_px) ? r.outputs.v_px : j.geometry.intrinsics.v0, 6)
     << " px on the calibrated target plane. The &sigma; are conditional on the static calibration (f, v0, distortion, "
        "line_from_frame held fixed) unless the joint estimate refined the line intrinsics; the frames-only &sigma; assumes "

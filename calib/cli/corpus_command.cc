@@ -33,12 +33,16 @@ options:
   --seed S         first seed (default 1); session i has seed S + i
   --small          the size committed under tests/data/sessions/: 480 x 360 frames, 6 poses,
                    4 lines per capture (default: 1280 x 960, 8-12 poses, 16 lines)
+  --noise-seed N   the images' noise drawn from N, the scenes unchanged (default: from the
+                   session's seed); the sessions are DIR/KIND-SEED-noiseN/. Sessions of one
+                   scene with several noise seeds give the spread of an estimate over the noise
+                   alone, to compare with its stated sigma.
 )";
 
 }  // namespace
 
 int run_corpus(const Argv& argv) {
-  auto args = Args::parse(argv, {"help", "small"}, {"out", "kind", "sessions", "seed"});
+  auto args = Args::parse(argv, {"help", "small"}, {"out", "kind", "sessions", "seed", "noise-seed"});
   if (!args) return report_error("corpus", args.error());
   if (args->flag("help")) {
     std::cout << kHelp;
@@ -58,6 +62,9 @@ int run_corpus(const Argv& argv) {
   if (!seed) return report_error("corpus", seed.error());
   if (*sessions < 1 || *seed < 0)
     return report_error("corpus", Error(ErrorCode::kInvalidArgument, "--sessions must be at least 1 and --seed non-negative"));
+  auto noise_seed = args->integer("noise-seed", 0);
+  if (!noise_seed) return report_error("corpus", noise_seed.error());
+  if (*noise_seed < 0) return report_error("corpus", Error(ErrorCode::kInvalidArgument, "--noise-seed must be non-negative"));
   const CorpusSize size = args->flag("small") ? CorpusSize::small() : CorpusSize{};
   std::error_code ec;
   std::filesystem::create_directories(*out, ec);
@@ -67,7 +74,9 @@ int run_corpus(const Argv& argv) {
       const uint64_t s = static_cast<uint64_t>(*seed) + static_cast<uint64_t>(i);
       auto session = random_corpus_session(kind, s, size);
       if (!session) return report_error("corpus", session.error());
-      const std::filesystem::path dir = std::filesystem::path(*out) / (std::string(to_string(kind)) + "-" + std::to_string(s));
+      session->noise_seed = static_cast<uint64_t>(*noise_seed);
+      const std::filesystem::path dir = std::filesystem::path(*out) / (std::string(to_string(kind)) + "-" + std::to_string(s) +
+                                                                       (*noise_seed ? "-noise" + std::to_string(*noise_seed) : ""));
       if (Status st = write_corpus_session(*session, dir); !st) return report_error("corpus", st.error().with_context(dir.string()));
       std::printf("%s: %s\n", dir.string().c_str(), session->description.c_str());
     }

@@ -88,38 +88,63 @@ double f_quantile_upper(double p, double d1, double d2) {
 // Per-view tests of `result` (views in result order). Each view is tested against the noise of
 // the *other* views (externally studentised): each group's variance factor is the mean whitened
 // square of the other views' residuals of that group over their share of the degrees of freedom,
-// never below 1; the view's chi-square over its residuals is then F(n, others' dof) distributed.
-// A bad view thus cannot hide behind its own residuals, and images whose errors depart from the
-// detectors' model (heavier tails than a Gaussian, correlated within a view) do not reject
-// clean views, as a median-based scale would.
+// never below 1. A bad view thus cannot hide behind its own residuals, and a detector that
+// understates its noise rejects nothing by that alone.
+//
+// The tails, too, are the other views': a view's chi-square is a sum of n whitened squares, whose
+// variance is 2n only for Gaussian errors. Edge positions quantised by supersampling, or stated
+// sigmas that are themselves noisy estimates, give whitened squares of larger relative variance
+// (heavier tails). Each group's tail factor is the other views' relative variance of their
+// squares over the Gaussian's (a chi-square-1 square: 2; a chi-square-2 marker: 1), never below 1,
+// at most kMaxTailFactor; the view's chi-square is then taken as c chi-square(n / c) (the same mean
+// and variance, c the residual-weighted tail factor of the view's groups) and tested at the
+// 1 - alpha quantile of F(n / c, others' dof) times n. Gaussian errors give c ~ 1: the test as before.
+constexpr double kMaxTailFactor = 4.0;
+
+struct GroupMoments {
+  double sum = 0, sum_sq = 0;
+  int items = 0;
+  void add(double x) { sum += x, sum_sq += x * x, ++items; }
+  void remove(const GroupMoments& o) { sum -= o.sum, sum_sq -= o.sum_sq, items -= o.items; }
+  // Relative variance of the items over `gaussian` (its value for Gaussian errors), within [1, max].
+  double tail_factor(double gaussian) const {
+    if (items < 10 || !(sum > 0)) return 1.0;
+    const double mean = sum / items, relative_variance = (sum_sq / items) / (mean * mean) - 1.0;
+    return std::clamp(relative_variance / gaussian, 1.0, kMaxTailFactor);
+  }
+};
+
 std::vector<ViewTest> test_views(const CalibrationInput& input, const CalibrationResult& result, double alpha,
                                  std::vector<VarianceFactors>* noise) {
   std::vector<ViewSquares> squares;
-  double total_e = 0, total_m = 0;
-  int count_e = 0, count_m = 0;
+  std::vector<GroupMoments> view_e, view_m;
+  GroupMoments all_e, all_m;
   for (size_t i = 0; i < result.views.size(); ++i) {
     squares.push_back(view_squares(input.views[i], result.views[i]));
-    for (double x : squares.back().edges) total_e += x, ++count_e;
-    for (double x : squares.back().markers) total_m += x, count_m += 2;
+    view_e.emplace_back(), view_m.emplace_back();
+    for (double x : squares.back().edges) view_e.back().add(x), all_e.add(x);
+    for (double x : squares.back().markers) view_m.back().add(x), all_m.add(x);
   }
+  const int count_e = all_e.items, count_m = 2 * all_m.items;
   const double share = count_e + count_m > 0 ? std::clamp(static_cast<double>(result.degrees_of_freedom) / (count_e + count_m), 0.05, 1.0) : 1.0;
   std::vector<ViewTest> tests;
   noise->clear();
   for (size_t i = 0; i < result.views.size(); ++i) {
-    const ViewSquares& s = squares[i];
-    double ve = 0, vm = 0;
-    for (double x : s.edges) ve += x;
-    for (double x : s.markers) vm += x;
-    const int ne = static_cast<int>(s.edges.size()), nm = static_cast<int>(2 * s.markers.size());
+    GroupMoments others_e = all_e, others_m = all_m;
+    others_e.remove(view_e[i]);
+    others_m.remove(view_m[i]);
+    const double ve = view_e[i].sum, vm = view_m[i].sum;
+    const int ne = view_e[i].items, nm = 2 * view_m[i].items;
     VarianceFactors f;
-    if (count_e - ne > 0) f.edges = std::max(1.0, (total_e - ve) / (share * (count_e - ne)));
-    if (count_m - nm > 0) f.markers = std::max(1.0, (total_m - vm) / (share * (count_m - nm)));
+    if (others_e.items > 0) f.edges = std::max(1.0, others_e.sum / (share * others_e.items));
+    if (others_m.items > 0) f.markers = std::max(1.0, others_m.sum / (share * 2 * others_m.items));
     ViewTest t;
     t.view_id = result.views[i].view_id;
     t.chi2 = ve / f.edges + vm / f.markers;
     t.residuals = ne + nm;
     const double others = std::max(1.0, share * (count_e + count_m - t.residuals));
-    t.threshold = t.residuals * f_quantile_upper(alpha, std::max(1, t.residuals), others);
+    t.tail_factor = t.residuals > 0 ? (ne * others_e.tail_factor(2.0) + nm * others_m.tail_factor(1.0)) / t.residuals : 1.0;
+    t.threshold = t.residuals * f_quantile_upper(alpha, std::max(1.0, t.residuals / t.tail_factor), others);
     t.rejected = t.chi2 > t.threshold;
     tests.push_back(t);
     noise->push_back(f);
@@ -132,8 +157,10 @@ std::string residual_reason(const ViewTest& t, const ViewResiduals& r, double al
   if (noise.edges > 1.0 || noise.markers > 1.0)
     scale = detail::strprintf(", stated noise scaled by %.2f (edges) and %.2f (markers) as the other views' residuals show",
                               std::sqrt(noise.edges), std::sqrt(noise.markers));
+  const std::string tails =
+      t.tail_factor > 1.005 ? detail::strprintf(", tails %.2fx as heavy as Gaussian errors' as the other views' residuals show", t.tail_factor) : "";
   return detail::strprintf("chi-square %.1f over %d residuals exceeds the threshold %.1f", t.chi2, t.residuals, t.threshold) +
-         detail::strprintf(" (%.4g%% level", 100.0 * (1.0 - alpha)) + scale +
+         detail::strprintf(" (%.4g%% level", 100.0 * (1.0 - alpha)) + scale + tails +
          detail::strprintf("); edge RMS %.3f px, marker RMS %.3f px: the detections of this pose disagree with the others "
                 "(mis-detected edge or marker, or the pattern moved between the two exposures)",
                 r.edge_rms, r.marker_rms);

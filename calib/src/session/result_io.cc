@@ -178,7 +178,8 @@ json result_to_json(const SessionResult& s) {
     rejected.push_back({{"id", r.view_id}, {"stage", r.stage}, {"reason", r.reason}, {"chi2", r.chi2},
                         {"residuals", r.residuals}, {"threshold", r.threshold}});
   for (const auto& t : s.calibration.tests)
-    tests.push_back({{"id", t.view_id}, {"chi2", t.chi2}, {"residuals", t.residuals}, {"threshold", t.threshold}, {"rejected", t.rejected}});
+    tests.push_back({{"id", t.view_id}, {"chi2", t.chi2}, {"residuals", t.residuals}, {"threshold", t.threshold}, {"tail_factor", t.tail_factor},
+                     {"rejected", t.rejected}});
   for (const auto& q : s.quality) quality.push_back({{"name", q.name}, {"passed", q.passed}, {"detail", q.detail}});
   for (const auto& g : s.geometry)
     geometry.push_back({{"id", g.view_id}, {"accepted", g.accepted}, {"tilt_deg", g.tilt_deg}, {"depth_m", g.depth_m},

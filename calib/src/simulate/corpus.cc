@@ -355,12 +355,14 @@ Status write_corpus_session(const CorpusSession& s, const std::filesystem::path&
                           {"line_imaging", imaging_json(s.line_imaging)},
                           {"lines_per_capture", s.lines_per_capture},
                           {"poses", nlohmann::json::array()}};
+  const uint64_t noise_seed = s.noise_seed ? s.noise_seed : s.seed;
+  if (s.noise_seed) truth["noise_seed"] = s.noise_seed;
   for (size_t i = 0; i < s.poses.size(); ++i) {
     const CorpusPose& p = s.poses[i];
-    auto frame = corpus_render_frame(rig.frame_camera, rig.pattern, p.frame_from_pattern, p.occluders, s.frame_imaging, s.seed * 1000 + 2 * i);
+    auto frame = corpus_render_frame(rig.frame_camera, rig.pattern, p.frame_from_pattern, p.occluders, s.frame_imaging, noise_seed * 1000 + 2 * i);
     if (!frame) return frame.error().with_context(p.id + " frame image");
     auto line = corpus_render_line(rig.line_camera, rig.pattern, p.frame_from_pattern, p.occluders, s.lines_per_capture, s.line_imaging,
-                                   s.seed * 1000 + 2 * i + 1);
+                                   noise_seed * 1000 + 2 * i + 1);
     if (!line) return line.error().with_context(p.id + " line capture");
     PoseRecord rec;
     rec.id = p.id;

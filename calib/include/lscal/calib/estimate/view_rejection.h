@@ -10,8 +10,11 @@
 // loss works in units of each group's (edges, markers) robust noise scale, never below the stated
 // noise. (3) Each view's chi-square is tested against the noise of the other views (externally
 // studentised: each group's variance factor is the other views' mean whitened square over their
-// share of the degrees of freedom, never below 1), at the 1 - alpha quantile of F(n, others' dof)
-// times n for a view of n residuals; the worst offender is dropped and (2)-(3) repeat. A bad view
+// share of the degrees of freedom, never below 1), at the 1 - alpha quantile of F(n / c, others'
+// dof) times n for a view of n residuals, c the tail factor of the other views' residuals (their
+// whitened squares' relative variance over a Gaussian's, >= 1: errors with heavier tails than
+// Gaussian ones, as from edge positions quantised by supersampling, make a clean view's
+// chi-square vary more); the worst offender is dropped and (2)-(3) repeat. A bad view
 // cannot hide behind its own residuals, and a detector that understates its noise, or images whose
 // errors depart from its model, reject nothing by that alone. (4) The requested estimator runs on
 // the accepted views and the test is repeated on its residuals.
@@ -44,6 +47,7 @@ struct ViewTest {
   double chi2 = 0.0;  // whitened by the stated noise times the other views' group scales
   int residuals = 0;
   double threshold = 0.0;  // chi2 above this rejects the view
+  double tail_factor = 1.0;  // the other views' whitened squares' relative variance over a Gaussian's (>= 1)
   bool rejected = false;
 };
 

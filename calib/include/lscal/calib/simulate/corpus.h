@@ -100,6 +100,8 @@ struct CorpusPose {
 struct CorpusSession {
   CorpusKind kind = CorpusKind::kExact;
   uint64_t seed = 1;
+  uint64_t noise_seed = 0;           // the images' noise; 0: from `seed` (a study of the noise alone
+                                     // keeps the scene and changes this)
   std::string description;
   SimulatedRig rig;                  // the truth
   CorpusImaging frame_imaging, line_imaging;

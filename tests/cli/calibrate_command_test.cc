@@ -3,9 +3,12 @@
 // with rendered images, measured by the real detectors, are in replay_test.cc.
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <sstream>
 
@@ -13,6 +16,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "lscal/calib/estimate/view_plane_accuracy.h"
 #include "lscal/calib/session/pose_measurement.h"
 #include "lscal/calib/session/rig_file.h"
 #include "lscal/calib/session/session.h"
@@ -101,6 +105,39 @@ TEST(CalibrateCommand, AdvisePrintsTheNextPose) {
   EXPECT_LT(g.at("next").at("predicted_sigma_f_px").get<double>(), g.at("sigma_f_px").get<double>());
 }
 
+// The user's accuracy in mm (--target-mm; the rig file's `accuracy` by default): the result says
+// how close each part of the sensor came, and the guidance advises towards it.
+TEST(CalibrateCommand, MillimetreTargetIsReportedAlongTheSensorAndGuides) {
+  testing::TempDir tmp;
+  const fs::path dir = write_cached_session(tmp.path() / "session", -1);
+  const LscalRun r = run_lscal("calibrate " + dir.string() + " --advise --target-mm 0.001 --working-distance 0.8", tmp.path());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("accuracy: Accuracy target NOT met"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("high-v end"), std::string::npos) << r.out;
+  const json result = json::parse(testing::read_file(dir / "result.json"));
+  const json& a = result.at("accuracy");
+  EXPECT_DOUBLE_EQ(a.at("working_distance_m").get<double>(), 0.8);
+  const json& points = a.at("position_error").at("points");
+  ASSERT_EQ(points.size(), static_cast<size_t>(kProfileSamples));
+  double worst = 0;
+  int within = 0;
+  for (const json& p : points) {
+    const double radius = p.at("radius_mm").get<double>();
+    EXPECT_NEAR(radius, std::hypot(p.at("along_mm").get<double>(), p.at("across_mm").get<double>()), 1e-12);
+    worst = std::max(worst, radius);
+    within += radius <= 0.001;
+  }
+  EXPECT_DOUBLE_EQ(a.at("position_error").at("worst_mm").get<double>(), worst);
+  EXPECT_EQ(a.at("within").get<int>(), within);
+  EXPECT_FALSE(a.at("met").get<bool>());
+  const json& g = result.at("guidance");
+  EXPECT_FALSE(g.at("enough").get<bool>());
+  ASSERT_TRUE(g.contains("position_error"));
+  EXPECT_LT(g.at("next").at("predicted_position_mm").get<double>(), g.at("position_error").at("worst_mm").get<double>());
+  EXPECT_NE(g.at("summary").get<std::string>().find("sensor positions within it"), std::string::npos);
+  EXPECT_EQ(run_lscal("calibrate " + dir.string() + " --target-mm -1", tmp.path()).exit_code, 2);
+}
+
 TEST(CalibrateCommand, ExitCodesForBadInputAndFailedQuality) {
   testing::TempDir tmp;
   EXPECT_EQ(run_lscal("calibrate " + (tmp.path() / "nope").string(), tmp.path()).exit_code, 2);
@@ -176,7 +213,7 @@ namespace {
 // A session that also holds a recorded scan (the paper rig's scan of a moving chessboard, 600
 // lines, 3 frames, rendered): lscal calibrate calibrates the poses, then the scan's motion through
 // the new calibration, prints V +- sigma, the along-track pixel and the square-pixel line rate,
-// and writes motion.html. V against the scene's: the printed sigma is conditional on the static
+// and adds the scan's motion section to report.html. V against the scene's: the printed sigma is conditional on the static
 // calibration (motion_calibration.h), whose own error (simulated detections of 8 poses) it does not
 // include; measured here 0.6 to 5 sigma. So: within 3 sigma plus 0.1 % of |V| (the static
 // calibration's share; measured 0.009 % along V_x, 0.07 % of |V| along V_z).
@@ -205,9 +242,20 @@ TEST(CalibrateCommand, IncludesTheMotionOfTheSessionsScans) {
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const auto at = r.out.find("scan 's001' (600 lines, 3 frames):\nmotion (joint): V = (");
   ASSERT_NE(at, std::string::npos) << r.out;
-  for (const char* s : {"along-track pixel size on the target", "line rate", "motion.html"})
+  for (const char* s : {"along-track pixel size on the target", "line rate", "report.html: a motion section for each of 1 scans"})
     EXPECT_NE(r.out.find(s), std::string::npos) << s << "\n" << r.out;
-  EXPECT_TRUE(fs::exists(dir / "motion.html"));
+  // The session's report holds the scan's motion section after the static calibration: V, both pixel
+  // sizes, the shear, the square-pixel line rate and where the rectified image would come from.
+  EXPECT_FALSE(fs::exists(dir / "motion.html"));
+  std::ifstream report_file(dir / "report.html");
+  const std::string html((std::istreambuf_iterator<char>(report_file)), std::istreambuf_iterator<char>());
+  const auto section = html.find("<h2>Motion: ");
+  ASSERT_NE(section, std::string::npos) << "no motion section in report.html";
+  EXPECT_NE(html.find("s001", section), std::string::npos);
+  for (const char* q : {"V_x", "V_y", "V_z", "along_track", "across_track", "shear", "line_rate"})
+    EXPECT_NE(html.find(std::string("data-quantity='") + q + "'", section), std::string::npos) << q;
+  EXPECT_NE(html.find("No rectified scan (<code>lscal rectify", section), std::string::npos);
+  EXPECT_NE(html.find("scan corners", section), std::string::npos);
   // "V = (x +- sx mm/line, y +- sy mm/line, z +- sz mm/line)"
   std::istringstream in(r.out.substr(r.out.find("V = (", at) + 5));
   for (int i = 0; i < 3; ++i) {

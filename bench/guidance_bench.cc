@@ -272,12 +272,13 @@ Trajectory trajectory(const SimulatedRig& rig, GuidanceOptions options, int star
   return t;
 }
 
-// The first pose count n >= min_n at which `met` holds, or max + 1.
+// The first pose count n >= min_n at which `met` holds, or kTrajectoryPoses + 1 (not reached,
+// or the session ended without advice).
 template <class Met>
 int first_met(const Trajectory& t, int min_n, Met met) {
   for (int n = min_n; n <= static_cast<int>(t.at.size()); ++n)
     if (met(t.at[static_cast<size_t>(n - 1)])) return n;
-  return static_cast<int>(t.at.size()) + 1;
+  return kTrajectoryPoses + 1;
 }
 
 void BM_PosesToTheSameMillimetreAccuracy(benchmark::State& state) {
@@ -370,7 +371,8 @@ void BM_PosesToTheSameMillimetreAccuracy(benchmark::State& state) {
 BENCHMARK(BM_PosesToTheSameMillimetreAccuracy)
     ->Args({50, 20, 1})
     ->Args({30, 20, 1})
-    ->Args({50, 3, 1})  // a short run
+    ->Args({30, 10, 11})  // the second half of the 30 % seeds, in a second process
+    ->Args({50, 3, 1})    // a short run
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
 

@@ -260,7 +260,11 @@ Trajectory trajectory(const SimulatedRig& rig, GuidanceOptions options, int star
     if (!input) break;
     const CalibrationState current = current_estimate(rig, nominal, *input);
     auto g = advise_next_pose(*input, current, options);
-    if (!g || !g->next) break;
+    if (!g || !g->next) {
+      std::printf("  seed %llu (%s): no advice after %zu poses: %s\n", static_cast<unsigned long long>(seed),
+                  options.accuracy.set() ? "mm" : "sigma", shown.size(), g ? g->summary.c_str() : g.error().message.c_str());
+      break;
+    }
     const PoseSuggestion& s = *g->next;
     t.sensor_position.push_back(s.sensor_position);
     t.tilt_deg.push_back(s.tilt_deg);
@@ -373,6 +377,9 @@ BENCHMARK(BM_PosesToTheSameMillimetreAccuracy)
     ->Args({30, 20, 1})
     ->Args({30, 10, 11})  // the second half of the 30 % seeds, in a second process
     ->Args({50, 3, 1})    // a short run
+    ->Args({30, 1, 6})    // one seed
+    ->Args({50, 1, 3})
+    ->Args({50, 1, 5})
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
 

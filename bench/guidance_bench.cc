@@ -313,13 +313,21 @@ void BM_PosesToTheSameMillimetreAccuracy(benchmark::State& state) {
       // k for this seed: sigma targets met before the mm target would stop too early.
       const Trajectory& t = by_sigma.back();
       const int n = first_met(t, min_n, mm_met);
-      if (n - 1 >= min_n) {
+      // A seed whose sigma session never reached the mm target bounds nothing here.
+      if (n - 1 >= min_n && n <= static_cast<int>(t.at.size())) {
         const Reached& r = t.at[static_cast<size_t>(n - 2)];
         k_star = std::min(k_star, std::max(r.f / target.f, r.v0 / target.v0));
       }
       std::printf("  pass 1, seed %llu (start M%d): mm guidance %d poses, sigma guidance %d poses to the mm target\n",
                   static_cast<unsigned long long>(seed), start, first_met(by_mm.back(), min_n, mm_met), n);
       std::fflush(stdout);
+    }
+    if (!std::isfinite(k_star)) {
+      std::printf("no sigma-guided session reached the mm target in %d poses: no sigma targets of the same strictness from "
+                  "these sessions (pass 2 skipped; its columns show pass 1 against the sigma targets as given)\n", kTrajectoryPoses);
+      k_star = 1.0;
+      by_sigma2 = by_sigma;
+      continue;
     }
     k_star *= 0.999;
     GuidanceOptions sigma2 = sigma;
@@ -375,11 +383,10 @@ void BM_PosesToTheSameMillimetreAccuracy(benchmark::State& state) {
 BENCHMARK(BM_PosesToTheSameMillimetreAccuracy)
     ->Args({50, 20, 1})
     ->Args({30, 20, 1})
-    ->Args({30, 10, 11})  // the second half of the 30 % seeds, in a second process
+    ->Args({30, 10, 11})  // seeds 11..20 alone (another process)
+    ->Args({30, 8, 3})    // seeds 3..10 alone
+    ->Args({50, 1, 3})    // one seed
     ->Args({50, 3, 1})    // a short run
-    ->Args({30, 1, 6})    // one seed
-    ->Args({50, 1, 3})
-    ->Args({50, 1, 5})
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
 

@@ -36,6 +36,9 @@ TEST(DaemonConfig, ShippedSimulatedConfigLoads) {
   EXPECT_DOUBLE_EQ(c->scan.board.square, 0.02);
   EXPECT_EQ(c->simulation.conveyor_speed_mm_per_s, 800.0);
   EXPECT_NEAR(c->simulation.conveyor_direction[0], 0.995 / std::sqrt(0.995 * 0.995 + 0.05 * 0.05 + 0.087 * 0.087), 1e-12);
+  // No mm target in the shipped file (guidance.position_mm: 0): the sigma targets guide.
+  EXPECT_FALSE(c->guidance.accuracy.set());
+  EXPECT_DOUBLE_EQ(c->guidance.accuracy.working_distance_m, 1.0);
   // The web console: off, on this machine only, its token in the state directory, the installed page.
   EXPECT_FALSE(c->web.enabled);
   EXPECT_EQ(c->web.address, "127.0.0.1");
@@ -76,6 +79,8 @@ TEST(DaemonConfig, MistakesNameTheKey) {
       {"device block missing", [](YAML::Node& n) { n["devices"].remove("button"); }, "button"},
       {"wrong type", [](YAML::Node& n) { n["quality"]["min_accepted_views"] = "three"; }, "quality.min_accepted_views: expected an integer"},
       {"out of range", [](YAML::Node& n) { n["guidance"]["target_v0_px"] = -1; }, "guidance.target_v0_px: must be in"},
+      {"mm target out of range", [](YAML::Node& n) { n["guidance"]["position_mm"] = -0.1; }, "guidance.position_mm: must be"},
+      {"working distance out of range", [](YAML::Node& n) { n["guidance"]["working_distance_m"] = 0; }, "guidance.working_distance_m: must be"},
       {"bad mode", [](YAML::Node& n) { n["control"]["mode"] = "0666"; }, "control.mode: must not give access to others"},
       {"rate limit out of range", [](YAML::Node& n) { n["control"]["max_requests_per_s"] = 0; }, "control.max_requests_per_s: must be in"},
       {"bad mode text", [](YAML::Node& n) { n["control"]["mode"] = "rw"; }, "control.mode: expected an octal mode"},

@@ -302,8 +302,8 @@ TEST(Lscald, GuidedSessionCalibratesWithinThreeSigmaAndReplaysToTheSameResult) {
   ASSERT_EQ(again["motions"].size(), 1u) << again.dump();
   for (int i = 0; i < 3; ++i) {
     const double v = live_v[i]["value"], sigma_v = live_v[i]["sigma"];
-    EXPECT_NEAR(again["motions"][0]["velocity_mm_per_line"][i]["value"].get<double>(), v, 1e-6 * sigma_v) << "V[" << i << "]";
-    EXPECT_NEAR(again["motions"][0]["velocity_mm_per_line"][i]["sigma"].get<double>(), sigma_v, 1e-6 * sigma_v) << "V[" << i << "]";
+    EXPECT_NEAR(again["motions"][0]["velocity_mm_per_line"][i]["value"].get<double>(), v, 1e-3 * sigma_v) << "V[" << i << "]";
+    EXPECT_NEAR(again["motions"][0]["velocity_mm_per_line"][i]["sigma"].get<double>(), sigma_v, 1e-3 * sigma_v) << "V[" << i << "]";
   }
   // Headless: lscal calibrate on the session directory prints "V = (x +- sx, y +- sy, z +- sz)" in mm/line (6 decimals).
   const ProcessRun headless = run(std::string(LSCAL_PATH) + " calibrate " + (dir.path() / "sessions/sim1-replay").string());

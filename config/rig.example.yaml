@@ -64,9 +64,20 @@ quality:                     # a result failing these is written, but the rig fi
 guidance:
   target_f_relative: 0.0002
   target_v0_px: 0.5
+  # The accuracy the user needs instead (0: the sigma targets above): the 1-sigma position error
+  # on the view plane at working_distance_m, at every sensor position (a session's rig file
+  # `accuracy` overrides it).
+  position_mm: 0
+  working_distance_m: 1.0
 
 calibration:
   auto: true                 # calibrate as soon as the guidance says the poses are enough
   l1_at_high_v: false        # which end of the sensor sees the pattern's first line
 
 min_free_mb: 256             # captures are refused below this free space
+
+# lscalctl scan (docs/daemon.md, "Scans"): the line camera streams free running at line_rate_hz
+# while the frame camera is pulsed every trigger_every lines -- so it needs a frame camera triggered
+# by the trigger output (a V4L2 camera has no trigger input: scans are refused). The defaults:
+# scan: { lines: 600, line_rate_hz: 2000, trigger_every: 100, first_trigger: 50, chunk_lines: 256,
+#         ring_chunks: 8, board: { inner_cols: 9, inner_rows: 6, square_mm: 20 } }

@@ -1,5 +1,7 @@
 // Configuration validation: the shipped files load, and every kind of mistake gives an error that
 // names the file and the key.
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "daemon_fixture.h"
@@ -27,6 +29,16 @@ TEST(DaemonConfig, ShippedSimulatedConfigLoads) {
   EXPECT_EQ(c->control.mode, 0660u);
   EXPECT_EQ(c->simulation.poses.size(), 10u);
   EXPECT_TRUE(c->simulation.guided);
+  // Scans: 600 lines at 2000 lines/s of a conveyor moving 800 mm/s (0.4 mm per line).
+  EXPECT_EQ(c->scan.lines, 600);
+  EXPECT_EQ(c->scan.line_rate_hz, 2000.0);
+  EXPECT_EQ(c->scan.board.inner_cols, 9);
+  EXPECT_DOUBLE_EQ(c->scan.board.square, 0.02);
+  EXPECT_EQ(c->simulation.conveyor_speed_mm_per_s, 800.0);
+  EXPECT_NEAR(c->simulation.conveyor_direction[0], 0.995 / std::sqrt(0.995 * 0.995 + 0.05 * 0.05 + 0.087 * 0.087), 1e-12);
+  // No mm target in the shipped file (guidance.position_mm: 0): the sigma targets guide.
+  EXPECT_FALSE(c->guidance.accuracy.set());
+  EXPECT_DOUBLE_EQ(c->guidance.accuracy.working_distance_m, 1.0);
   // The web console: off, on this machine only, its token in the state directory, the installed page.
   EXPECT_FALSE(c->web.enabled);
   EXPECT_EQ(c->web.address, "127.0.0.1");
@@ -67,6 +79,8 @@ TEST(DaemonConfig, MistakesNameTheKey) {
       {"device block missing", [](YAML::Node& n) { n["devices"].remove("button"); }, "button"},
       {"wrong type", [](YAML::Node& n) { n["quality"]["min_accepted_views"] = "three"; }, "quality.min_accepted_views: expected an integer"},
       {"out of range", [](YAML::Node& n) { n["guidance"]["target_v0_px"] = -1; }, "guidance.target_v0_px: must be in"},
+      {"mm target out of range", [](YAML::Node& n) { n["guidance"]["position_mm"] = -0.1; }, "guidance.position_mm: must be"},
+      {"working distance out of range", [](YAML::Node& n) { n["guidance"]["working_distance_m"] = 0; }, "guidance.working_distance_m: must be"},
       {"bad mode", [](YAML::Node& n) { n["control"]["mode"] = "0666"; }, "control.mode: must not give access to others"},
       {"rate limit out of range", [](YAML::Node& n) { n["control"]["max_requests_per_s"] = 0; }, "control.max_requests_per_s: must be in"},
       {"bad mode text", [](YAML::Node& n) { n["control"]["mode"] = "rw"; }, "control.mode: expected an octal mode"},
@@ -82,6 +96,12 @@ TEST(DaemonConfig, MistakesNameTheKey) {
       {"web host name", [](YAML::Node& n) { n["web"]["hostnames"] = std::vector<std::string>{"a b"}; }, "web.hostnames: 'a b' is not a host name"},
       {"web unknown key", [](YAML::Node& n) { n["web"]["tls"] = true; }, "web.tls: unknown key"},
       {"web rate out of range", [](YAML::Node& n) { n["web"]["max_requests_per_s"] = 0; }, "web.max_requests_per_s: must be in"},
+      {"scan too short", [](YAML::Node& n) { n["scan"]["lines"] = 1; }, "scan.lines: must be in"},
+      {"scan unknown key", [](YAML::Node& n) { n["scan"]["encoder"] = true; }, "scan.encoder: unknown key"},
+      {"scan board", [](YAML::Node& n) { n["scan"]["board"]["square_mm"] = 0; }, "scan.board.square_mm: must be in"},
+      {"conveyor along the view plane", [](YAML::Node& n) { n["simulation"]["conveyor"]["direction"] = std::vector<double>{0, 1, 0}; },
+       "simulation.conveyor.direction: must be 3 numbers"},
+      {"conveyor speed", [](YAML::Node& n) { n["simulation"]["conveyor"]["speed_mm_per_s"] = 0; }, "simulation.conveyor.speed_mm_per_s: must be in"},
   };
   for (const BadConfig& c : cases) {
     SCOPED_TRACE(c.what);

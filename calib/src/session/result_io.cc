@@ -48,6 +48,13 @@ bool is_rejected(const RobustCalibration& c, const std::string& id) {
   return std::any_of(c.rejected.begin(), c.rejected.end(), [&](const RejectedView& r) { return r.view_id == id; });
 }
 
+json profile_to_json(const PositionErrorProfile& p) {
+  json points = json::array();
+  for (const SensorPositionError& e : p.points)
+    points.push_back({{"v_px", e.v_px}, {"along_mm", e.along_mm}, {"across_mm", e.across_mm}, {"radius_mm", e.radius_mm}});
+  return {{"working_distance_m", p.working_distance_m}, {"worst_mm", p.worst_mm}, {"worst_v_px", p.worst_v_px}, {"points", points}};
+}
+
 }  // namespace
 
 std::vector<PoseGeometry> pose_geometry(const CalibrationInput& input, const RobustCalibration& c) {
@@ -178,7 +185,8 @@ json result_to_json(const SessionResult& s) {
     rejected.push_back({{"id", r.view_id}, {"stage", r.stage}, {"reason", r.reason}, {"chi2", r.chi2},
                         {"residuals", r.residuals}, {"threshold", r.threshold}});
   for (const auto& t : s.calibration.tests)
-    tests.push_back({{"id", t.view_id}, {"chi2", t.chi2}, {"residuals", t.residuals}, {"threshold", t.threshold}, {"rejected", t.rejected}});
+    tests.push_back({{"id", t.view_id}, {"chi2", t.chi2}, {"residuals", t.residuals}, {"threshold", t.threshold}, {"tail_factor", t.tail_factor},
+                     {"rejected", t.rejected}});
   for (const auto& q : s.quality) quality.push_back({{"name", q.name}, {"passed", q.passed}, {"detail", q.detail}});
   for (const auto& g : s.geometry)
     geometry.push_back({{"id", g.view_id}, {"accepted", g.accepted}, {"tilt_deg", g.tilt_deg}, {"depth_m", g.depth_m},
@@ -202,7 +210,15 @@ json result_to_json(const SessionResult& s) {
                     {"frame_from_pattern", to_json(g.next->frame_from_pattern)},
                     {"predicted_sigma_f_px", g.next->predicted_sigma_f_px},
                     {"predicted_sigma_v0_px", g.next->predicted_sigma_v0_px}, {"instruction", g.next->instruction}};
+    if (g.position_error) gj["position_error"] = profile_to_json(*g.position_error);
+    if (g.next && g.next->predicted_position_mm > 0 && std::isfinite(g.next->predicted_position_mm))
+      gj["next"]["predicted_position_mm"] = g.next->predicted_position_mm;
     out["guidance"] = gj;
+  }
+  if (s.accuracy) {
+    const AccuracyReport& a = *s.accuracy;
+    out["accuracy"] = {{"target_position_mm", a.target.position_mm}, {"working_distance_m", a.target.working_distance_m},
+                       {"met", a.met}, {"within", a.within}, {"summary", a.summary}, {"position_error", profile_to_json(a.profile)}};
   }
   return out;
 }

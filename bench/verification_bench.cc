@@ -18,6 +18,9 @@ int main(int argc, char** argv) {
   const int n = argc > 1 ? std::atoi(argv[1]) : 5;
   const uint64_t seed = argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 1;
   const bool rendered = argc > 3 && std::atoi(argv[3]);
+  // LSCAL_BENCH_TRIALS=1: one line per trial with the residual test (F-tests variant), to compare
+  // the statistic's empirical distribution with the F distribution it is referred to.
+  const bool per_trial = std::getenv("LSCAL_BENCH_TRIALS") != nullptr;
   const SimulatedRig rig = paper_rig();
   auto obs = [&](const std::vector<int>& poses, uint64_t s, const char* prefix) {
     if (rendered) {
@@ -57,6 +60,10 @@ int main(int argc, char** argv) {
       auto v = verify_calibration(vi, variants[k]);
       if (!v) continue;
       rej[k][0] += v->residual_test.rejected, rej[k][1] += v->drift_test.rejected;
+      if (k == 0 && per_trial) std::printf("stated %d T %.3f m %d p %.6g\n", t, v->residual_test.statistic, v->residual_test.dof, v->residual_test.p_value);
+      if (k == 2 && per_trial)
+        std::printf("trial %d a %.4f T %.3f m %d nu %.2f thr %.3f p %.6g fe %.3f fm %.3f re %.1f rm %.1f\n", t, v->residual_test.scale, v->residual_test.statistic,
+                    v->residual_test.dof, v->residual_test.denominator_dof, v->residual_test.threshold, v->residual_test.p_value, fe, fm, re, rm);
       if (k == 2 && v->verdict == Verdict::kRecalibrate)
         std::printf("t%d F alarm: rt %.1f/%d (thr %.1f) dt %.1f/%d (thr %.1f) nu %.0f fe %.2f fm %.2f\n", t, v->residual_test.statistic,
                     v->residual_test.dof, v->residual_test.threshold, v->drift_test.statistic, v->drift_test.dof, v->drift_test.threshold,

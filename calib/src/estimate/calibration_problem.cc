@@ -228,6 +228,22 @@ bool CalibrationProblem::jacobian(Eigen::MatrixXd* J, Eigen::VectorXd* residuals
   return dense_jacobian(rows, J, residuals);
 }
 
+std::vector<int> CalibrationProblem::jacobian_row_groups() const {
+  std::vector<ceres::ResidualBlockId> rows;
+  problem_.GetResidualBlocks(&rows);
+  const std::array<const std::vector<ceres::ResidualBlockId>*, 3> groups = {&edge_blocks_, &marker_blocks_, &target_blocks_};
+  std::vector<int> out;
+  for (ceres::ResidualBlockId id : rows) {
+    int g = 3;
+    for (int k = 0; k < 3 && g == 3; ++k)
+      if (std::find(groups[static_cast<size_t>(k)]->begin(), groups[static_cast<size_t>(k)]->end(), id) !=
+          groups[static_cast<size_t>(k)]->end())
+        g = k;
+    out.insert(out.end(), static_cast<size_t>(problem_.GetCostFunctionForResidualBlock(id)->num_residuals()), g);
+  }
+  return out;
+}
+
 bool CalibrationProblem::dense_jacobian(const std::vector<ceres::ResidualBlockId>& rows, Eigen::MatrixXd* J,
                                         Eigen::VectorXd* residuals) {
   const std::vector<const double*> reported = covariance_blocks();

@@ -49,6 +49,8 @@ class CalibrationProblem {
   // reported blocks' tangent parameters (ParameterCovariance order) followed by every other free
   // block's (the pattern poses in view order, 3 rotation + 3 translation each, then the targets').
   bool jacobian(Eigen::MatrixXd* J, Eigen::VectorXd* residuals);
+  // The observation group of each row of jacobian(): 0 edges, 1 markers, 2 targets, 3 other.
+  std::vector<int> jacobian_row_groups() const;
 
   // Computes the covariance of the reported parameters into `out` (out->valid says if it worked).
   void compute_covariance(ParameterCovariance* out);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include <ceres/solver.h>
 #include <Eigen/Cholesky>
@@ -42,15 +43,17 @@ double normal_upper_quantile(double p) { return std::sqrt(chi_square_quantile_up
 constexpr double kZ80 = 0.8416212335729143;  // power 80 %
 
 // The test of `statistic` with `dof` at level p: chi-square, or F(dof, nu) of statistic / dof
-// when the noise is estimated with nu degrees of freedom.
-void decide(VerificationTest* t, double p, double nu) {
+// when the noise is estimated with nu degrees of freedom; the statistic is divided by `scale`
+// first (the residual test's moment match, residual_reference below).
+void decide(VerificationTest* t, double p, double nu, double scale = 1.0) {
   t->denominator_dof = nu > 0 ? nu : 0.0;
+  t->scale = scale;
   if (!(nu > 0)) {
-    t->p_value = chi_square_survival(t->statistic, t->dof);
-    t->threshold = chi_square_quantile_upper(p, t->dof);
+    t->p_value = chi_square_survival(t->statistic / scale, t->dof);
+    t->threshold = scale * chi_square_quantile_upper(p, t->dof);
   } else {
     const double d1 = t->dof;
-    t->p_value = f_distribution_survival(t->statistic / d1, d1, nu);
+    t->p_value = f_distribution_survival(t->statistic / (scale * d1), d1, nu);
     // The F quantile by bisection on the survival function (decreasing in x).
     double lo = 0.0, hi = 1.0;
     while (f_distribution_survival(hi, d1, nu) > p && hi < 1e12) hi *= 2;
@@ -58,7 +61,7 @@ void decide(VerificationTest* t, double p, double nu) {
       const double mid = 0.5 * (lo + hi);
       (f_distribution_survival(mid, d1, nu) > p ? lo : hi) = mid;
     }
-    t->threshold = d1 * hi;
+    t->threshold = scale * d1 * hi;
   }
   t->rejected = t->p_value < p;
 }
@@ -68,6 +71,9 @@ void decide(VerificationTest* t, double p, double nu) {
 struct Linearised {
   Eigen::VectorXd z;    // Q^T r
   Eigen::MatrixXd A;    // Q^T J_theta, columns in the reference's parameter order
+  // Q_g^T Q_g of the rows of Q in the edge and the marker group: z's covariance when only that
+  // group's noise is there (they sum to I without other groups).
+  Eigen::MatrixXd edge_gram, marker_gram;
   std::vector<VerifiedView> views;
 };
 
@@ -123,6 +129,15 @@ Expected<Linearised> linearise(const CalibrationInput& input, const detail::Prob
   Linearised out;
   out.z = Q.transpose() * r;
   out.A = Q.transpose() * Jt;
+  const std::vector<int> groups = problem.jacobian_row_groups();
+  if (static_cast<Eigen::Index>(groups.size()) != J.rows()) return Error(ErrorCode::kInternal, "verification: residual groups do not match the Jacobian");
+  Eigen::MatrixXd Qe = Eigen::MatrixXd::Zero(Q.rows(), Q.cols()), Qm = Qe;
+  for (Eigen::Index i = 0; i < Q.rows(); ++i) {
+    if (groups[static_cast<size_t>(i)] == 0) Qe.row(i) = Q.row(i);
+    if (groups[static_cast<size_t>(i)] == 1) Qm.row(i) = Q.row(i);
+  }
+  out.edge_gram = Qe.transpose() * Qe;
+  out.marker_gram = Qm.transpose() * Qm;
 
   CalibrationResult residuals;
   detail::compute_residuals(input, problem.state(), &residuals);
@@ -132,6 +147,61 @@ Expected<Linearised> linearise(const CalibrationInput& input, const detail::Prob
                          vr.edge_rms, vr.marker_rms});
   }
   return out;
+}
+
+// The distribution the residual test refers its statistic to. T = |z|^2 + |u|^2 is, when linear,
+// z^T C^-1 z with C = I + B B^T, B = A L: it mixes the new edges' noise, the new markers' and the
+// stored parameters' uncertainty, each whitened with the stored noise of its group. If group g's
+// noise is s_g times the stored one (s_g ~ nu_g / chi2(nu_g): the factor was estimated with
+// redundancy nu_g), T = sum_g X_g s_g with X_g ~ chi2(k_g), k_g = tr(C^-1 C_g), sum k_g = m:
+// C_edges = Q_e^T Q_e, C_markers = Q_m^T Q_m, and the stored parameters' part
+// tr(C^-1 B B^T) = sum lambda / (1 + lambda) goes with the smaller redundancy (the drift test's
+// conservative choice: the rig file does not say which group's noise it carries). So T / m is the
+// weighted sum sum_g w_g F_g of F(k_g, nu_g) ratios, w_g = k_g / m, which is matched by its exact
+// mean and variance to scale x F(m, nu) (Satterthwaite for the sum; one group gives F(m, nu_g)
+// exactly). An exact group (nu_g = 0) is a chi2(k_g) / k_g. {0, 1}: every factor exact, chi2(m).
+struct ResidualReference {
+  double nu = 0.0;     // denominator dof (0: chi-square)
+  double scale = 1.0;  // the statistic is divided by this first
+};
+
+ResidualReference residual_reference(const Linearised& at, const Eigen::MatrixXd& L, const ReferenceCalibration& ref) {
+  const double nu_e = ref.edge_redundancy, nu_m = ref.marker_redundancy;
+  if (!(nu_e > 0) && !(nu_m > 0)) return {};
+  const double m = static_cast<double>(at.z.size());
+  const Eigen::MatrixXd B = at.A * L;
+  const Eigen::MatrixXd BtB = B.transpose() * B;
+  const Eigen::LDLT<Eigen::MatrixXd> N(BtB + Eigen::MatrixXd::Identity(BtB.rows(), BtB.cols()));
+  // tr(C^-1 G) = tr G - tr((I + B^T B)^-1 B^T G B) (Woodbury).
+  auto share = [&](const Eigen::MatrixXd& G) { return G.trace() - N.solve(B.transpose() * G * B).trace(); };
+  double k_e = share(at.edge_gram), k_m = share(at.marker_gram);
+  const double k_prior = N.solve(BtB).trace();
+  (nu_e > 0 && (!(nu_m > 0) || nu_e <= nu_m) ? k_e : k_m) += k_prior;
+  // Mean and variance of F(d1, d2) (d2 = 0: chi2(d1) / d1); finite for d2 > 4.
+  auto f_mean = [](double d2) { return d2 > 0 ? d2 / (d2 - 2.0) : 1.0; };
+  auto f_var = [](double d1, double d2) {
+    return d2 > 0 ? 2.0 * d2 * d2 * (d1 + d2 - 2.0) / (d1 * (d2 - 2.0) * (d2 - 2.0) * (d2 - 4.0)) : 2.0 / d1;
+  };
+  double mean = 0.0, var = 0.0;
+  for (const auto& [k, nu] : {std::pair{k_e, nu_e}, std::pair{k_m, nu_m}}) {
+    if (!(k > 0)) continue;
+    if (nu > 0 && !(nu > 4.0)) return {std::max(nu, 1e-3), 1.0};  // too little redundancy for moments: that group's F
+    const double w = k / m;
+    mean += w * f_mean(nu);
+    var += w * w * f_var(k, nu);
+  }
+  // scale x F(m, nu) has CV^2 = 2 (m + nu - 2) / (m (nu - 4)), decreasing in nu towards 2 / m.
+  const double cv2 = var / (mean * mean);
+  auto cv2_of = [m](double nu) { return 2.0 * (m + nu - 2.0) / (m * (nu - 4.0)); };
+  if (!(cv2 > 2.0 / m * (1.0 + 1e-9))) return {0.0, mean};  // as light-tailed as chi2(m) / m: its scaled chi-square
+  double lo = 4.0, hi = 8.0;
+  while (cv2_of(hi) > cv2 && hi < 1e9) hi *= 2.0;
+  for (int i = 0; i < 200 && hi - lo > 1e-10 * hi; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (cv2_of(mid) > cv2 ? lo : hi) = mid;
+  }
+  const double nu = 0.5 * (lo + hi);
+  return {nu, mean / f_mean(nu)};
 }
 
 }  // namespace
@@ -175,22 +245,13 @@ Expected<VerificationResult> verify_calibration(const CalibrationInput& poses, c
     return Error(ErrorCode::kDegenerate, "no usable pose to verify with" +
                                              (out.skipped.empty() ? std::string() : ": " + out.skipped[0].id + ": " + out.skipped[0].reason));
 
-  // The degrees of freedom of the stored noise, as the new poses weigh it (Satterthwaite: each
-  // group's factor has variance 2 / nu_g relative; the groups enter with their residual counts).
-  // A group whose factor is exact adds nothing; 0 when every used factor is exact.
   // The drift test's information comes from the line-scan edges (the stored parameters enter
   // their residuals; the markers mostly fix the new pattern poses), while the stored covariance
-  // carries both groups' noise: it takes the smallest estimated redundancy (conservative).
-  double nu = 0.0, nu_drift = 0.0;
+  // carries both groups' noise: it takes the smallest estimated redundancy (conservative). The
+  // residual test's denominator dof follows from the groups' shares of its statistic (below).
+  double nu_drift = 0.0;
   for (double r : {ref.edge_redundancy, ref.marker_redundancy})
     if (r > 0) nu_drift = nu_drift > 0 ? std::min(nu_drift, r) : r;
-  {
-    double ne = 0, nm = 0;
-    for (const ViewObservations& v : input.views) ne += static_cast<double>(v.edges.size()), nm += 2.0 * static_cast<double>(v.markers.size());
-    const double ve = ref.edge_redundancy > 0 ? ne * ne / ref.edge_redundancy : 0.0;
-    const double vm = ref.marker_redundancy > 0 ? nm * nm / ref.marker_redundancy : 0.0;
-    if (ve + vm > 0) nu = (ne + nm) * (ne + nm) / (ve + vm);
-  }
 
   // The problem's parameters in the reference's order.
   // Without a covariance (an old rig file) the residuals are still computed, for the user.
@@ -291,7 +352,8 @@ Expected<VerificationResult> verify_calibration(const CalibrationInput& poses, c
   rt.made = true;
   rt.statistic = at.z.squaredNorm() + u.squaredNorm();
   rt.dof = static_cast<int>(m);
-  decide(&rt, half, nu);
+  const ResidualReference reference = residual_reference(at, L, ref);
+  decide(&rt, half, reference.nu, reference.scale);
 
   // 2. The drift test on the observable subspace: eigenvectors V of the new poses' information in
   // u (lambda_k: the share they add to the stored information along direction k). The combined
@@ -344,8 +406,8 @@ Expected<VerificationResult> verify_calibration(const CalibrationInput& poses, c
   std::string tests = strprintf("residual test chi2 = %.1f / %d dof (p = %.3g)", rt.statistic, rt.dof, rt.p_value);
   tests += dt.made ? strprintf(", drift test chi2 = %.1f / %d dof (p = %.3g)", dt.statistic, dt.dof, dt.p_value)
                    : std::string(", no drift test (the poses observe no direction well enough)");
-  if (nu > 0)
-    tests += strprintf(" (F-tests: the stored noise is estimated, with %.0f and %.0f degrees of freedom)", nu, nu_drift);
+  if (rt.denominator_dof > 0)
+    tests += strprintf(" (F-tests: the stored noise is estimated, with %.0f and %.0f degrees of freedom)", rt.denominator_dof, nu_drift);
   tests += strprintf("; each at %.3g %%, together %.3g %%", 100 * half, 100 * options.alpha);
   std::string scope = "tested: ";
   for (size_t i = 0; i < out.testable.size(); ++i) scope += (i ? ", " : "") + out.testable[i];

@@ -72,9 +72,11 @@ struct VerificationTest {
   std::string name;        // "residuals" or "drift"
   double statistic = 0.0;  // chi-square
   int dof = 0;
-  // > 0: F-test, statistic / dof against F(dof, denominator_dof) (the stored noise is estimated);
-  // 0: chi-square test.
+  // > 0: F-test, statistic / (scale dof) against F(dof, denominator_dof) (the stored noise is
+  // estimated); 0: chi-square test of statistic / scale.
   double denominator_dof = 0.0;
+  // 1 but for the residual test with estimated noise: its groups' mix, moment-matched.
+  double scale = 1.0;
   double p_value = 1.0;
   double threshold = 0.0;  // statistic above this rejects (level alpha / 2)
   bool rejected = false;

@@ -163,11 +163,11 @@ Expected<Linearised> linearise(const CalibrationInput& input, const detail::Prob
 struct ResidualReference {
   double nu = 0.0;     // denominator dof (0: chi-square)
   double scale = 1.0;  // the statistic is divided by this first
+  double k_e = 0.0, k_m = 0.0;  // the groups' shares of the dof
 };
 
 ResidualReference residual_reference(const Linearised& at, const Eigen::MatrixXd& L, const ReferenceCalibration& ref) {
   const double nu_e = ref.edge_redundancy, nu_m = ref.marker_redundancy;
-  if (!(nu_e > 0) && !(nu_m > 0)) return {};
   const double m = static_cast<double>(at.z.size());
   const Eigen::MatrixXd B = at.A * L;
   const Eigen::MatrixXd BtB = B.transpose() * B;
@@ -177,6 +177,7 @@ ResidualReference residual_reference(const Linearised& at, const Eigen::MatrixXd
   double k_e = share(at.edge_gram), k_m = share(at.marker_gram);
   const double k_prior = N.solve(BtB).trace();
   (nu_e > 0 && (!(nu_m > 0) || nu_e <= nu_m) ? k_e : k_m) += k_prior;
+  if (!(nu_e > 0) && !(nu_m > 0)) return {0.0, 1.0, k_e, k_m};
   // Mean and variance of F(d1, d2) (d2 = 0: chi2(d1) / d1); finite for d2 > 4.
   auto f_mean = [](double d2) { return d2 > 0 ? d2 / (d2 - 2.0) : 1.0; };
   auto f_var = [](double d1, double d2) {
@@ -185,7 +186,7 @@ ResidualReference residual_reference(const Linearised& at, const Eigen::MatrixXd
   double mean = 0.0, var = 0.0;
   for (const auto& [k, nu] : {std::pair{k_e, nu_e}, std::pair{k_m, nu_m}}) {
     if (!(k > 0)) continue;
-    if (nu > 0 && !(nu > 4.0)) return {std::max(nu, 1e-3), 1.0};  // too little redundancy for moments: that group's F
+    if (nu > 0 && !(nu > 4.0)) return {std::max(nu, 1e-3), 1.0, k_e, k_m};  // too little redundancy for moments: that group's F
     const double w = k / m;
     mean += w * f_mean(nu);
     var += w * w * f_var(k, nu);
@@ -193,7 +194,7 @@ ResidualReference residual_reference(const Linearised& at, const Eigen::MatrixXd
   // scale x F(m, nu) has CV^2 = 2 (m + nu - 2) / (m (nu - 4)), decreasing in nu towards 2 / m.
   const double cv2 = var / (mean * mean);
   auto cv2_of = [m](double nu) { return 2.0 * (m + nu - 2.0) / (m * (nu - 4.0)); };
-  if (!(cv2 > 2.0 / m * (1.0 + 1e-9))) return {0.0, mean};  // as light-tailed as chi2(m) / m: its scaled chi-square
+  if (!(cv2 > 2.0 / m * (1.0 + 1e-9))) return {0.0, mean, k_e, k_m};  // as light-tailed as chi2(m) / m: its scaled chi-square
   double lo = 4.0, hi = 8.0;
   while (cv2_of(hi) > cv2 && hi < 1e9) hi *= 2.0;
   for (int i = 0; i < 200 && hi - lo > 1e-10 * hi; ++i) {
@@ -201,7 +202,7 @@ ResidualReference residual_reference(const Linearised& at, const Eigen::MatrixXd
     (cv2_of(mid) > cv2 ? lo : hi) = mid;
   }
   const double nu = 0.5 * (lo + hi);
-  return {nu, mean / f_mean(nu)};
+  return {nu, mean / f_mean(nu), k_e, k_m};
 }
 
 }  // namespace
@@ -354,6 +355,7 @@ Expected<VerificationResult> verify_calibration(const CalibrationInput& poses, c
   rt.dof = static_cast<int>(m);
   const ResidualReference reference = residual_reference(at, L, ref);
   decide(&rt, half, reference.nu, reference.scale);
+  rt.edge_dof = reference.k_e, rt.marker_dof = reference.k_m;
 
   // 2. The drift test on the observable subspace: eigenvectors V of the new poses' information in
   // u (lambda_k: the share they add to the stored information along direction k). The combined

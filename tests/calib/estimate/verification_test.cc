@@ -3,6 +3,7 @@
 // trial tables of docs/method.md (>= 100 trials per row) are `lscal simulate --experiment
 // verification`; these are their short versions.
 #include <cmath>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -79,12 +80,34 @@ TEST(Verification, EstimatedStoredNoiseMakesFTests) {
   EXPECT_GT(fr.denominator_dof, std::min(ref.edge_redundancy, ref.marker_redundancy));
   EXPECT_LT(fr.denominator_dof, ref.edge_redundancy + ref.marker_redundancy + 1e-9);
   EXPECT_DOUBLE_EQ(fr.statistic, cr.statistic);  // same whitening, different reference distribution
-  EXPECT_NEAR(fr.p_value, f_distribution_survival(fr.statistic / fr.dof, fr.dof, fr.denominator_dof), 1e-12);
-  EXPECT_NEAR(f_distribution_survival(fr.threshold / fr.dof, fr.dof, fr.denominator_dof), 0.005, 1e-6);
+  EXPECT_NEAR(fr.p_value, f_distribution_survival(fr.statistic / (fr.scale * fr.dof), fr.dof, fr.denominator_dof), 1e-12);
+  EXPECT_NEAR(f_distribution_survival(fr.threshold / (fr.scale * fr.dof), fr.dof, fr.denominator_dof), 0.005, 1e-6);
   EXPECT_GT(fr.threshold, cr.threshold);
   EXPECT_GT(f->drift_test.threshold, c->drift_test.threshold);
   EXPECT_EQ(f->drift_test.denominator_dof, std::min(ref.edge_redundancy, ref.marker_redundancy));
   EXPECT_NE(f->summary.find("F-tests"), std::string::npos) << f->summary;
+
+  // The residual statistic mixes the groups: T = X_e s_e + X_m s_m, X_g ~ chi2(k_g) (k_e + k_m = m,
+  // the edges' share holding the stored parameters' part), s_g ~ nu_g / chi2(nu_g) each factor's
+  // estimation error. Drawn directly, that mix exceeds the threshold with the test's level, 0.5 %.
+  // (Referring T / m to F(m, nu) with nu from the raw residual counts, as before, gave 0.79 % of
+  // these draws and 1.3 % of the clean simulated trials' residual tests, docs/method.md.)
+  ASSERT_GT(fr.edge_dof, 0);
+  ASSERT_GT(fr.marker_dof, 0);
+  EXPECT_NEAR(fr.edge_dof + fr.marker_dof, fr.dof, 1e-6 * fr.dof);
+  {
+    std::mt19937_64 rng(7);
+    auto chi2 = [&](double k) { return std::gamma_distribution<double>(0.5 * k, 2.0)(rng); };
+    const int draws = 400000;
+    int above = 0;
+    for (int i = 0; i < draws; ++i) {
+      const double t = chi2(fr.edge_dof) * ref.edge_redundancy / chi2(ref.edge_redundancy) +
+                       chi2(fr.marker_dof) * ref.marker_redundancy / chi2(ref.marker_redundancy);
+      above += t > fr.threshold;
+    }
+    // Binomial sigma at 0.5 %: 1.1e-4.
+    EXPECT_NEAR(static_cast<double>(above) / draws, 0.005, 0.0006) << "nu " << fr.denominator_dof << " scale " << fr.scale;
+  }
   // A moved principal point is still found by the F-tests.
   SimulatedRig moved = rig;
   moved.line_camera.intrinsics.v0 += 1.0;

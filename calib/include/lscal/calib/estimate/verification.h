@@ -77,6 +77,9 @@ struct VerificationTest {
   double denominator_dof = 0.0;
   // 1 but for the residual test with estimated noise: its groups' mix, moment-matched.
   double scale = 1.0;
+  // Residual test: the share of dof whose noise the edges' and the markers' stored factor scale (the
+  // stored parameters' part with the smaller redundancy's group); they sum to dof. 0 otherwise.
+  double edge_dof = 0.0, marker_dof = 0.0;
   double p_value = 1.0;
   double threshold = 0.0;  // statistic above this rejects (level alpha / 2)
   bool rejected = false;

@@ -14,7 +14,7 @@ json finite_or_null(double v) { return std::isfinite(v) ? json(v) : json(nullptr
 json test_to_json(const VerificationTest& t) {
   return {{"name", t.name},   {"made", t.made},           {"statistic", t.statistic}, {"dof", t.dof},
           {"p_value", t.p_value}, {"threshold", t.threshold}, {"rejected", t.rejected},
-          {"denominator_dof", t.denominator_dof}};
+          {"denominator_dof", t.denominator_dof}, {"scale", t.scale}};
 }
 
 }  // namespace

@@ -12,6 +12,17 @@ namespace lscal {
 
 using detail::strprintf;
 
+namespace {
+// A scan made by another line camera than the rig's.
+Status check_scan_width(const std::string& scan_name, const cv::Mat& scan_image, const CalibrationState& rig) {
+  if (rig.camera.intrinsics.sensor_pixels > 0 && scan_image.cols != rig.camera.intrinsics.sensor_pixels)
+    return Error(ErrorCode::kInvalidArgument,
+                 strprintf("%s: %d pixels per line, but the rig's line camera has %d (is it the right rig file?)", scan_name.c_str(),
+                           scan_image.cols, rig.camera.intrinsics.sensor_pixels));
+  return {};
+}
+}  // namespace
+
 Expected<MeasuredScan> measure_chessboard_scan(const cv::Mat& scan_image, const std::vector<std::pair<double, cv::Mat>>& frames,
                                                const ChessboardTarget& board, const CalibrationState& rig,
                                                const MotionOptions& options, const std::vector<std::string>& names,
@@ -40,10 +51,7 @@ Expected<MeasuredScan> measure_chessboard_scan(const cv::Mat& scan_image, const 
     out.observations.frames.push_back(std::move(f));
   }
   const std::string scan_name = name(0);
-  if (rig.camera.intrinsics.sensor_pixels > 0 && scan_image.cols != rig.camera.intrinsics.sensor_pixels)
-    return Error(ErrorCode::kInvalidArgument,
-                 strprintf("%s: %d pixels per line, but the rig's line camera has %d (is it the right rig file?)", scan_name.c_str(),
-                           scan_image.cols, rig.camera.intrinsics.sensor_pixels));
+  if (Status s = check_scan_width(scan_name, scan_image, rig); !s) return s.error();
   auto grid = detect_scan_chessboard(scan_image, board);
   if (!grid)
     return Error(ErrorCode::kNotFound,
@@ -138,10 +146,7 @@ Expected<MeasuredScan> measure_pattern_scan(const cv::Mat& scan_image, const std
     out.observations.frames.push_back(std::move(f));
   }
   const std::string scan_name = name(0);
-  if (rig.camera.intrinsics.sensor_pixels > 0 && scan_image.cols != rig.camera.intrinsics.sensor_pixels)
-    return Error(ErrorCode::kInvalidArgument,
-                 strprintf("%s: %d pixels per line, but the rig's line camera has %d (is it the right rig file?)", scan_name.c_str(),
-                           scan_image.cols, rig.camera.intrinsics.sensor_pixels));
+  if (Status s = check_scan_width(scan_name, scan_image, rig); !s) return s.error();
   if (out.observations.frames.size() < 2)
     return Error(ErrorCode::kDegenerate,
                  strprintf("%s: the pattern was found in %zu of %zu trigger frames; a pattern scan needs 2 (the frames-only motion "

@@ -40,7 +40,7 @@ ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:ha
   stage "ASan+UBSan ctest" ctest --test-dir build/asan --output-on-failure -j "$jobs"
 
 # Each reader's libFuzzer target for 30 s (tests/fuzz, clang + ASan + UBSan); builds its own tree.
-stage "fuzzing (build + 6 x 30 s)" tests/fuzz/run_fuzzers.sh 30
+stage "fuzzing (build + 30 s per target)" tests/fuzz/run_fuzzers.sh 30
 
 # The calibration core alone, every hardware option OFF.
 core_build_and_tests() {

@@ -21,6 +21,20 @@ Status check_scan_width(const std::string& scan_name, const cv::Mat& scan_image,
                            scan_image.cols, rig.camera.intrinsics.sensor_pixels));
   return {};
 }
+
+// A trigger frame made by another frame camera than the rig's.
+Status check_frame_size(const std::string& frame_name, const cv::Mat& img, const CalibrationState& rig) {
+  if (img.cols != rig.frame_camera.width || img.rows != rig.frame_camera.height)
+    return Error(ErrorCode::kInvalidArgument,
+                 strprintf("%s: %d x %d pixels, but the rig's frame camera is %d x %d (is it the right rig file?)",
+                           frame_name.c_str(), img.cols, img.rows, rig.frame_camera.width, rig.frame_camera.height));
+  return {};
+}
+
+// The name of part i of a scan in messages: names[i] (0: the scan, i > 0: its i-th frame), or a generic one.
+std::string part_name(const std::vector<std::string>& names, size_t i) {
+  return i < names.size() ? names[i] : (i == 0 ? std::string("scan") : "frame " + std::to_string(i));
+}
 }  // namespace
 
 Expected<MeasuredScan> measure_chessboard_scan(const cv::Mat& scan_image, const std::vector<std::pair<double, cv::Mat>>& frames,
@@ -29,14 +43,11 @@ Expected<MeasuredScan> measure_chessboard_scan(const cv::Mat& scan_image, const 
                                                double max_label_rms_px) {
   MeasuredScan out;
   const auto object = board.object_points();
-  auto name = [&](size_t i) { return i < names.size() ? names[i] : (i == 0 ? std::string("scan") : "frame " + std::to_string(i)); };
+  auto name = [&](size_t i) { return part_name(names, i); };
   std::vector<Eigen::Vector2d> previous;
   for (size_t k = 0; k < frames.size(); ++k) {
     const cv::Mat& img = frames[k].second;
-    if (img.cols != rig.frame_camera.width || img.rows != rig.frame_camera.height)
-      return Error(ErrorCode::kInvalidArgument,
-                   strprintf("%s: %d x %d pixels, but the rig's frame camera is %d x %d (is it the right rig file?)", name(k + 1).c_str(),
-                             img.cols, img.rows, rig.frame_camera.width, rig.frame_camera.height));
+    if (Status s = check_frame_size(name(k + 1), img, rig); !s) return s.error();
     auto found = detect_frame_chessboard_edges(img, board);
     if (!found) {
       out.notes.push_back(name(k + 1) + ": skipped: " + found.error().message);
@@ -123,13 +134,10 @@ Expected<MeasuredScan> measure_pattern_scan(const cv::Mat& scan_image, const std
   if (Status s = po.check(); !s) return s.error();
   if (Status s = pattern.check(); !s) return s.error().with_context("pattern");
   MeasuredScan out;
-  auto name = [&](size_t i) { return i < names.size() ? names[i] : (i == 0 ? std::string("scan") : "frame " + std::to_string(i)); };
+  auto name = [&](size_t i) { return part_name(names, i); };
   for (size_t k = 0; k < frames.size(); ++k) {
     const cv::Mat& img = frames[k].second;
-    if (img.cols != rig.frame_camera.width || img.rows != rig.frame_camera.height)
-      return Error(ErrorCode::kInvalidArgument,
-                   strprintf("%s: %d x %d pixels, but the rig's frame camera is %d x %d (is it the right rig file?)", name(k + 1).c_str(),
-                             img.cols, img.rows, rig.frame_camera.width, rig.frame_camera.height));
+    if (Status s = check_frame_size(name(k + 1), img, rig); !s) return s.error();
     auto m = measure_frame(img, rig.frame_camera, pattern, po.markers);
     if (!m) {
       out.notes.push_back(name(k + 1) + ": skipped: " + m.error().message);

@@ -170,6 +170,15 @@ Reached reached_at_truth(const SimulatedRig& rig, const std::vector<Rigid3d>& po
   return r;
 }
 
+// The targets of a benchmark: what the paper's M1..M10 reach, times `strictness` (< 1 is stricter).
+Reached paper_targets(const SimulatedRig& rig, double strictness) {
+  std::vector<int> all;
+  for (int j = 1; j <= 10; ++j) all.push_back(j);
+  Reached r = reached_at_truth(rig, paper_poses(rig.pattern, all));
+  r.f *= strictness, r.v0 *= strictness, r.worst_mm *= strictness;
+  return r;
+}
+
 int guided_poses(const SimulatedRig& rig, const GuidanceOptions& options, const Reached& target, bool mm, uint64_t seed, Reached* at) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> gauss(0.0, 1.0);
@@ -193,12 +202,8 @@ int guided_poses(const SimulatedRig& rig, const GuidanceOptions& options, const 
 
 void BM_MillimetreTargetVersusSigmaTargets(benchmark::State& state) {
   const SimulatedRig rig = paper_rig();
-  std::vector<int> all;
-  for (int j = 1; j <= 10; ++j) all.push_back(j);
   // Targets: M1..M10's figures times the strictness (range(1) percent).
-  Reached paper = reached_at_truth(rig, paper_poses(rig.pattern, all));
-  const double strict = static_cast<double>(state.range(1)) / 100.0;
-  paper.f *= strict, paper.v0 *= strict, paper.worst_mm *= strict;
+  const Reached paper = paper_targets(rig, static_cast<double>(state.range(1)) / 100.0);
   GuidanceOptions sigma;
   sigma.target_f_relative = paper.f / rig.line_camera.intrinsics.f;
   sigma.target_v0_px = paper.v0;
@@ -287,11 +292,7 @@ int first_met(const Trajectory& t, int min_n, Met met) {
 
 void BM_PosesToTheSameMillimetreAccuracy(benchmark::State& state) {
   const SimulatedRig rig = paper_rig();
-  std::vector<int> all;
-  for (int j = 1; j <= 10; ++j) all.push_back(j);
-  Reached target = reached_at_truth(rig, paper_poses(rig.pattern, all));
-  const double strict = static_cast<double>(state.range(0)) / 100.0;
-  target.f *= strict, target.v0 *= strict, target.worst_mm *= strict;
+  const Reached target = paper_targets(rig, static_cast<double>(state.range(0)) / 100.0);
   const int seeds = static_cast<int>(state.range(1));
   const uint64_t first_seed = static_cast<uint64_t>(state.range(2));
   GuidanceOptions sigma;

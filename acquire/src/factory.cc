@@ -72,7 +72,8 @@ std::string device_name(const BackendSpec& spec, const std::string& detail) {
 
 const std::set<std::string> kLineConfigKeys = {"width", "lines_per_capture", "pixel_format", "exposure_us", "gain",
                                                "trigger", "line_rate_hz", "frame_rate_hz", "packet_size",
-                                               "socket_buffer_bytes", "stream_thread_priority", "buffer_count"};
+                                               "socket_buffer_bytes", "stream_thread_priority", "buffer_count",
+                                               "trigger_selector", "encoder_divider", "encoder_um_per_tick"};
 const std::set<std::string> kFrameConfigKeys = {"width", "height", "pixel_format", "frame_rate_hz",
                                                 "external_trigger", "buffer_count"};
 const std::set<std::string> kFaultKeys = {"latency_ms", "late_ms", "drop_triggers", "late_triggers", "fail_triggers",
@@ -210,14 +211,16 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
     if (spec.backend == "simulated") {
       Status ok = need(context.renderer && context.scene_operator, spec, "a renderer and a simulated operator");
       if (!ok) return ok.error();
-      produce = [r = context.renderer, op = context.scene_operator](uint64_t seq, int lines) {
+      produce = [r = context.renderer, op = context.scene_operator](uint64_t seq, const std::vector<int64_t>& times) {
+        const int lines = static_cast<int>(times.size());
+        if (auto at = r->lines_at(times)) return std::move(*at);
         if (auto moving = r->moving_lines(seq, lines)) return std::move(*moving);
         return r->render_line(op->pose(), lines);
       };
     } else {
       Status ok = need(context.replay != nullptr, spec, "a replay source");
       if (!ok) return ok.error();
-      produce = [replay = context.replay](uint64_t seq, int) -> Expected<cv::Mat> {
+      produce = [replay = context.replay](uint64_t seq, const std::vector<int64_t>&) -> Expected<cv::Mat> {
         auto entry = replay->entry(seq);
         if (!entry) return Error(ErrorCode::kNotFound, "replay: no entry for trigger " + std::to_string(seq));
         return read_image(entry->line_image);

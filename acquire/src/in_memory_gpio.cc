@@ -9,7 +9,9 @@ bool InMemoryGpioLine::level() const {
   return level_;
 }
 
-void InMemoryGpioLine::set_level(bool level) {
+void InMemoryGpioLine::set_level(bool level) { set_level(level, monotonic_now_ns()); }
+
+void InMemoryGpioLine::set_level(bool level, int64_t timestamp_ns) {
   std::lock_guard notify(notify_mutex_);
   GpioEdge edge;
   std::vector<Listener> listeners;
@@ -17,7 +19,7 @@ void InMemoryGpioLine::set_level(bool level) {
     std::lock_guard lock(mutex_);
     if (level == level_) return;
     level_ = level;
-    edge = {level, monotonic_now_ns()};
+    edge = {level, timestamp_ns};
     edges_.push_back(edge);
     for (const auto& [id, l] : listeners_) listeners.push_back(l);
   }

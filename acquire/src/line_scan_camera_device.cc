@@ -49,6 +49,16 @@ Expected<TriggerSource> parse_trigger_source(const std::string& text) {
                "unknown trigger source '" + text + "' (use FreeRunning, Software, Line0, Line1 or Line2)");
 }
 
+const char* to_string(TriggerSelector selector) {
+  return selector == TriggerSelector::kLineStart ? "LineStart" : "FrameStart";
+}
+
+Expected<TriggerSelector> parse_trigger_selector(const std::string& text) {
+  if (text == "FrameStart") return TriggerSelector::kFrameStart;
+  if (text == "LineStart") return TriggerSelector::kLineStart;
+  return Error(ErrorCode::kInvalidArgument, "unknown trigger selector '" + text + "' (use FrameStart or LineStart)");
+}
+
 std::span<const NumericSetting<LineScanConfig>> LineScanConfig::numeric_settings() {
   using C = LineScanConfig;
   static const NumericSetting<C> table[] = {
@@ -62,11 +72,39 @@ std::span<const NumericSetting<LineScanConfig>> LineScanConfig::numeric_settings
       {"socket_buffer_bytes", &C::socket_buffer_bytes, Limits::closed(0, 1 << 30)},
       {"stream_thread_priority", &C::stream_thread_priority, Limits::closed(0, 99)},
       {"buffer_count", &C::buffer_count, Limits::closed(2, 1024)},
+      {"encoder_divider", &C::encoder_divider, Limits::closed(1, 65535)},
+      {"encoder_um_per_tick", &C::encoder_um_per_tick, Limits::closed(0, 1e6)},
   };
   return table;
 }
 
-Status LineScanConfig::check() const { return check_numeric_settings(numeric_settings(), *this); }
+Status LineScanConfig::check() const {
+  if (Status s = check_numeric_settings(numeric_settings(), *this); !s) return s;
+  if (trigger_selector == TriggerSelector::kLineStart && trigger != TriggerSource::kLine0 && trigger != TriggerSource::kLine1 &&
+      trigger != TriggerSource::kLine2)
+    return Error(ErrorCode::kInvalidArgument, std::string("setting 'trigger_selector': LineStart (an encoder triggers each line) needs "
+                                                          "trigger Line0, Line1 or Line2, not ") + to_string(trigger));
+  return Status::ok();
+}
+
+Expected<LineClock> LineScanConfig::scan_line_clock() const {
+  LineClock clock;
+  if (encoder_triggered()) {
+    if (!(encoder_um_per_tick > 0))
+      return Error(ErrorCode::kInvalidArgument, "setting 'encoder_um_per_tick': an encoder-triggered scan needs the belt travel per "
+                                                "encoder edge (micrometres) to record its line clock");
+    clock.kind = LineClock::Kind::kEncoder;
+    clock.metres_per_tick = encoder_um_per_tick * 1e-6;
+    clock.encoder_divider = encoder_divider;
+    return clock;
+  }
+  if (trigger != TriggerSource::kFreeRunning)
+    return Error(ErrorCode::kInvalidArgument, std::string("setting 'trigger': a scan's lines need a clock: FreeRunning (a line rate) or "
+                                                          "an encoder (trigger_selector LineStart), not ") + to_string(trigger));
+  clock.kind = LineClock::Kind::kTime;
+  clock.line_rate_hz = line_rate_hz ? *line_rate_hz : frame_rate_hz * lines_per_capture;
+  return clock;
+}
 
 Expected<LineScanConfig> LineScanConfig::from_settings(const Settings& s) {
   LineScanConfig c;
@@ -80,6 +118,14 @@ Expected<LineScanConfig> LineScanConfig::from_settings(const Settings& s) {
     auto t = parse_trigger_source(s.string_or("trigger", ""));
     if (!t) return s.error(ErrorCode::kInvalidArgument, "trigger", t.error().message);
     c.trigger = *t;
+  }
+  if (s.has("trigger_selector")) {
+    auto t = parse_trigger_selector(s.string_or("trigger_selector", ""));
+    if (!t) return s.error(ErrorCode::kInvalidArgument, "trigger_selector", t.error().message);
+    c.trigger_selector = *t;
+    if (c.encoder_triggered() && c.trigger != TriggerSource::kLine0 && c.trigger != TriggerSource::kLine1 && c.trigger != TriggerSource::kLine2)
+      return s.error(ErrorCode::kInvalidArgument, "trigger_selector",
+                     std::string("LineStart (an encoder triggers each line) needs trigger Line0, Line1 or Line2, not ") + to_string(c.trigger));
   }
   return c;
 }

@@ -1,5 +1,7 @@
 #include "lscal/acquire/scan_recorder.h"
 
+#include <chrono>
+#include <cstdlib>
 #include <condition_variable>
 #include <deque>
 #include <mutex>
@@ -88,6 +90,22 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
   if (config->trigger == TriggerSource::kSoftware)
     return Error(ErrorCode::kInvalidArgument, line_camera.name() + ": a scan streams: trigger must be free running or a line input (Line0..2)");
   const int per_buffer = config->lines_per_capture;
+  const LineClock& clock = writer.description().clock;
+  if (config->encoder_triggered() && (clock.kind != LineClock::Kind::kEncoder || clock.encoder_divider != config->encoder_divider))
+    return Error(ErrorCode::kInvalidArgument,
+                 line_camera.name() + ": the camera takes a line every " + std::to_string(config->encoder_divider) +
+                     " encoder pulses (trigger_selector LineStart) but the scan's line_clock is " +
+                     (clock.kind == LineClock::Kind::kEncoder ? "an encoder with divider " + std::to_string(clock.encoder_divider)
+                                                             : std::string("a time clock")) +
+                     ": record it with the camera's clock (LineScanConfig::scan_line_clock)");
+  if (!config->encoder_triggered() && config->trigger == TriggerSource::kFreeRunning && clock.kind != LineClock::Kind::kTime)
+    return Error(ErrorCode::kInvalidArgument, line_camera.name() +
+                                                  ": the camera runs free (a line rate) but the scan's line_clock is an encoder: "
+                                                  "record it with a time clock (LineScanConfig::scan_line_clock)");
+  // A frame camera without a trigger input streams: its frames are paired with the pulses by time.
+  const bool by_time = frame_camera.negotiated() && !frame_camera.negotiated()->external_trigger;
+  int64_t max_skew_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(options.max_frame_skew).count();
+  if (by_time && max_skew_ns <= 0) max_skew_ns = static_cast<int64_t>(1e9 / frame_camera.negotiated()->frame_rate_hz);
 
   ScanRecordResult result;
   Ring ring(options.ring_chunks);
@@ -164,7 +182,45 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
     }
     chunk_rows = 0;
   };
+  // Streaming frame camera: pulses (line, rising edge) awaiting the first frame after them, and the
+  // latest frame before (the only one held).
+  struct Pulse {
+    int line;
+    int64_t ns;
+  };
+  std::deque<Pulse> pulses;
+  std::optional<Capture> held;
+  auto pair_frame = [&](Capture f) {
+    if (!f.ok()) return;  // counted by the camera's stats; a pulse pairs with the nearest good frame
+    while (!pulses.empty() && f.host_timestamp_ns >= pulses.front().ns) {
+      const Pulse p = pulses.front();
+      pulses.pop_front();
+      const bool take_held = held && p.ns - held->host_timestamp_ns < f.host_timestamp_ns - p.ns;
+      const Capture& chosen = take_held ? *held : f;
+      const int64_t skew = std::llabs(chosen.host_timestamp_ns - p.ns);
+      if (skew > max_skew_ns) {
+        ++result.frames_missing;
+        result.notes.push_back("the frame nearest the pulse at line " + std::to_string(p.line) + " is " +
+                               std::to_string(skew / 1000000.0) + " ms away (more than " + std::to_string(max_skew_ns / 1000000.0) +
+                               " ms): left out");
+        continue;
+      }
+      result.max_frame_skew_ms = std::max(result.max_frame_skew_ms, skew * 1e-6);
+      ring.push({Event::kFrame, p.line, 0, {}, chosen.image, chosen.host_timestamp_ns, 0});
+      ++result.frames;
+    }
+    held = std::move(f);
+  };
   auto take_frames = [&](std::chrono::milliseconds wait) {
+    if (by_time) {
+      // Everything queued now; at the end (wait > 0) until every pulse has a frame after it.
+      while (true) {
+        auto f = frame_camera.next_capture(wait.count() > 0 && !pulses.empty() ? wait : std::chrono::milliseconds(0));
+        if (!f) return;
+        pair_frame(std::move(*f));
+        if (wait.count() > 0 && pulses.empty()) return;
+      }
+    }
     while (!triggered.empty()) {
       auto f = frame_camera.next_capture(wait);
       if (!f) return;
@@ -222,7 +278,8 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
     // Frames: a pulse for every trigger line the stream has now passed.
     while (next_trigger >= 0 && next_trigger < next_line && next_trigger < want_lines) {
       if (auto p = trigger.pulse(); p) {
-        triggered.push_back(next_trigger);
+        if (by_time) pulses.push_back({next_trigger, p->rising_edge_ns});
+        else triggered.push_back(next_trigger);
       } else {
         ++result.frames_missing;
         result.notes.push_back("trigger at line " + std::to_string(next_trigger) + ": " + p.error().message);
@@ -234,8 +291,11 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
   (void)line_camera.stop();
   flush_chunk();
   take_frames(std::chrono::milliseconds(1000));  // the last frames are still on their way
-  result.frames_missing += static_cast<int>(triggered.size());
+  result.frames_missing += static_cast<int>(triggered.size() + pulses.size());
   for (int l : triggered) result.notes.push_back("the frame at line " + std::to_string(l) + " did not come");
+  for (const Pulse& p : pulses) result.notes.push_back("no frame came after the pulse at line " + std::to_string(p.line));
+  result.frames_by_timestamp = by_time;
+  held.reset();
   (void)frame_camera.stop();
   if (pending_lost > 0) ring.push({Event::kLost, pending_lost_first, pending_lost, pending_cause, {}, 0, 0});
   ring.close();

@@ -134,7 +134,7 @@ void TriggerScheduler::loop() {
       c.detail = "simulated packet loss (fail_triggers)";
     } else {
       // The producer's failures surface as failed buffers.
-      Expected<cv::Mat> img = produce_(job.trigger_sequence);
+      Expected<cv::Mat> img = produce_(job.trigger_sequence, job.trigger_time_ns);
       if (img) c.image = std::move(*img);
       else {
         c.status = CaptureStatus::kFailed;
@@ -245,6 +245,11 @@ void SimTriggerInput::software_trigger() {
   if (scheduler_) scheduler_->trigger(monotonic_now_ns());
 }
 
+uint64_t SimTriggerInput::trigger_at(int64_t time_ns) {
+  std::lock_guard lock(scheduler_mutex_);
+  return scheduler_ ? scheduler_->trigger(time_ns) : 0;
+}
+
 namespace {
 SimTriggerInput::Mode mode_of(TriggerSource s) {
   switch (s) {
@@ -278,9 +283,29 @@ Status SimLineScanCamera::do_configure(const LineScanConfig& config) {
 
 Status SimLineScanCamera::do_start() {
   const LineScanConfig c = config_;
-  return input_.start(
-      mode_of(c.trigger), period_of(c.frame_rate_hz),
-      [this, c](uint64_t seq) { return produce_(seq, c.lines_per_capture); },
+  const bool line_start = c.encoder_triggered();
+  {
+    std::lock_guard lock(lines_mutex_);
+    edges_ = captures_ = 0;
+    pending_lines_.clear();
+    captured_lines_.clear();
+  }
+  const int64_t line_period_ns = static_cast<int64_t>(1e9 / (c.frame_rate_hz * c.lines_per_capture));
+  Status started = input_.start(
+      line_start ? SimTriggerInput::Mode::kSoftware : mode_of(c.trigger), period_of(c.frame_rate_hz),
+      [this, c, line_start, line_period_ns](uint64_t seq, int64_t trigger_ns) -> Expected<cv::Mat> {
+        std::vector<int64_t> times;
+        if (line_start) {
+          std::lock_guard lock(lines_mutex_);
+          auto it = captured_lines_.find(seq);
+          if (it == captured_lines_.end()) return Error(ErrorCode::kInternal, "no line times for capture " + std::to_string(seq));
+          times = std::move(it->second);
+          captured_lines_.erase(it);
+        } else {
+          for (int i = 0; i < c.lines_per_capture; ++i) times.push_back(trigger_ns + i * line_period_ns);
+        }
+        return produce_(seq, times);
+      },
       [this, c](Capture raw) {
         if (restamp_) restamp_(raw);
         if (!raw.ok()) return deliver(std::move(raw));
@@ -291,9 +316,35 @@ Status SimLineScanCamera::do_start() {
         raw.image = conformed.image;
         deliver(std::move(raw));
       });
+  if (!started || !line_start) return started;
+  line_edges_ = std::make_unique<RisingEdgeSubscription>(input_.wiring().gpio->line(input_.wiring().trigger_line),
+                                                         [this](int64_t t) { line_edge(t); });
+  return Status::ok();
+}
+
+void SimLineScanCamera::line_edge(int64_t time_ns) {
+  uint64_t seq = 0;
+  int64_t last = 0;
+  {
+    std::lock_guard lock(lines_mutex_);
+    const uint64_t edge = edges_++;
+    if (edge % static_cast<uint64_t>(config_.encoder_divider) != 0) return;
+    pending_lines_.push_back(time_ns);
+    if (static_cast<int>(pending_lines_.size()) < config_.lines_per_capture) return;
+    seq = ++captures_;  // the scheduler numbers triggers in the same order: only this thread triggers it
+    last = pending_lines_.back();
+    captured_lines_[seq] = std::move(pending_lines_);
+    pending_lines_.clear();
+  }
+  // The capture completes after its last line; the scheduler's fault plan applies per capture.
+  if (input_.trigger_at(last) == 0) {
+    std::lock_guard lock(lines_mutex_);
+    captured_lines_.erase(seq);
+  }
 }
 
 Status SimLineScanCamera::do_stop() {
+  line_edges_.reset();  // no more lines before the scheduler stops
   input_.stop();
   return Status::ok();
 }
@@ -327,7 +378,7 @@ Status SimFrameCamera::do_start() {
   const FrameCameraConfig c = config_;
   return input_.start(
       c.external_trigger ? SimTriggerInput::Mode::kLine : SimTriggerInput::Mode::kFree, period_of(c.frame_rate_hz),
-      [this](uint64_t seq) { return produce_(seq); },
+      [this](uint64_t seq, int64_t) { return produce_(seq); },
       [this, c](Capture raw) {
         if (!c.external_trigger) raw.trigger_sequence.reset();  // free running: no trigger
         if (!raw.ok()) return deliver(std::move(raw));

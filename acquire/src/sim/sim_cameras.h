@@ -10,6 +10,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <set>
@@ -34,8 +35,8 @@ struct FaultPlan {
   static Expected<FaultPlan> from_settings(const Settings& settings);
 };
 
-// Produces the image for a trigger (1-based sequence since start).
-using ImageProducer = std::function<Expected<cv::Mat>(uint64_t trigger_sequence)>;
+// Produces the image for a trigger (1-based sequence since start) made at `trigger_time_ns`.
+using ImageProducer = std::function<Expected<cv::Mat>(uint64_t trigger_sequence, int64_t trigger_time_ns)>;
 using Completion = std::function<void(Capture)>;
 // Rewrites a completed capture's numbering and timestamps (replay: the recorded ones). It gets
 // the capture as the scheduler made it: trigger_sequence and device_timestamp_ns = the live
@@ -116,6 +117,10 @@ class SimTriggerInput {
   Status start(Mode mode, std::chrono::nanoseconds free_period, ImageProducer produce, Completion complete);
   void stop();
   void software_trigger();
+  // A trigger made by the camera itself at `time_ns` (LineStart: its last line's edge); returns
+  // the trigger sequence assigned (0 when not started).
+  uint64_t trigger_at(int64_t time_ns);
+  const SimWiring& wiring() const { return wiring_; }
   Status check_wiring(Mode mode, const std::string& setting) const;
   // The cameras' do_buffer_overdue(): rendering is the simulator's cost, not camera latency.
   bool overdue() const;
@@ -129,10 +134,15 @@ class SimTriggerInput {
   std::unique_ptr<PeriodicTimer> timer_;
 };
 
+// Triggers: FrameStart, one capture per trigger (software, an edge of wiring.trigger_line, the
+// free-running timer at frame_rate_hz); LineStart, one line per encoder_divider rising edges of
+// wiring.trigger_line (the first edge, then every encoder_divider-th: an encoder's pulses), a
+// capture after lines_per_capture lines. Each line's exposure time goes to the producer: free
+// running, the capture's tick + i / (frame_rate_hz x lines_per_capture); LineStart, its edge's time.
 class SimLineScanCamera final : public LineScanCameraDevice {
  public:
-  // `produce(lines)` returns the capture for the current scene with `lines` rows.
-  using LineProducer = std::function<Expected<cv::Mat>(uint64_t trigger_sequence, int lines)>;
+  // `produce(sequence, line_times_ns)` returns the capture for the current scene, one row per line time.
+  using LineProducer = std::function<Expected<cv::Mat>(uint64_t trigger_sequence, const std::vector<int64_t>& line_times_ns)>;
   SimLineScanCamera(std::string name, FaultPlan plan, LineProducer produce, SimWiring wiring, Restamp restamp = {});
   ~SimLineScanCamera() override;
 
@@ -146,10 +156,18 @@ class SimLineScanCamera final : public LineScanCameraDevice {
   Status do_software_trigger() override;
 
  private:
+  void line_edge(int64_t time_ns);  // LineStart
+
   const LineProducer produce_;
   const Restamp restamp_;
   SimTriggerInput input_;
   LineScanConfig config_;
+  std::unique_ptr<RisingEdgeSubscription> line_edges_;  // LineStart
+  std::mutex lines_mutex_;                              // guards the LineStart state below
+  uint64_t edges_ = 0;                                  // rising edges since start
+  std::vector<int64_t> pending_lines_;                  // line times of the capture being exposed
+  std::map<uint64_t, std::vector<int64_t>> captured_lines_;  // trigger sequence -> its line times
+  uint64_t captures_ = 0;
 };
 
 class SimFrameCamera final : public FrameCameraDevice {

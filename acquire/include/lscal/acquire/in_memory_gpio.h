@@ -25,6 +25,9 @@ class InMemoryGpioLine {
   bool level() const;
   // Sets the level; on a change records the edge and calls every listener (on this thread).
   void set_level(bool level);
+  // The same with the edge's time given (a simulated source that stamps its edges with the
+  // instant they were due, like the PeriodicTimer's ticks, so a late thread does not move them).
+  void set_level(bool level, int64_t timestamp_ns);
   std::vector<GpioEdge> edges() const;
   uint64_t rising_edges() const;
   // Returns an id for remove_listener(). Listeners must not call add/remove_listener.

@@ -8,6 +8,7 @@
 
 #include "lscal/acquire/camera_device.h"
 #include "lscal/acquire/settings.h"
+#include "lscal/calib/model/scan_model.h"
 
 namespace lscal::acquire {
 
@@ -24,6 +25,13 @@ enum class TriggerSource { kFreeRunning, kSoftware, kLine0, kLine1, kLine2 };
 const char* to_string(TriggerSource source);
 Expected<TriggerSource> parse_trigger_source(const std::string& text);
 
+// What one trigger starts (GenICam TriggerSelector): a whole capture of lines_per_capture lines
+// (FrameStart), or one line (LineStart: an encoder on Line0..2 triggers each line, a capture
+// completes after lines_per_capture of them).
+enum class TriggerSelector { kFrameStart, kLineStart };
+const char* to_string(TriggerSelector selector);
+Expected<TriggerSelector> parse_trigger_selector(const std::string& text);
+
 struct LineScanConfig {
   int width = 2048;              // sensor pixels read out (GenICam Width)
   int lines_per_capture = 1;     // GenICam Height: lines in one capture
@@ -31,6 +39,9 @@ struct LineScanConfig {
   std::optional<double> exposure_us;   // unset: keep the camera's value
   std::optional<double> gain;          // GainRaw / Gain units of the camera; unset: keep
   TriggerSource trigger = TriggerSource::kSoftware;  // one capture per trigger (FrameStart)
+  TriggerSelector trigger_selector = TriggerSelector::kFrameStart;  // LineStart: needs trigger Line0..2
+  int encoder_divider = 1;             // LineStart: a line every encoder_divider rising edges
+  double encoder_um_per_tick = 0;      // LineStart: belt travel per encoder edge (micrometres; 0 = unknown)
   std::optional<double> line_rate_hz;  // AcquisitionLineRate, if the camera has it
   double frame_rate_hz = 1000.0;       // AcquisitionFrameRate cap (free running, and the fake's timer)
   int packet_size = 0;                 // GVSP packet size in bytes; 0 = camera/auto
@@ -42,6 +53,13 @@ struct LineScanConfig {
   static std::span<const NumericSetting<LineScanConfig>> numeric_settings();
   Status check() const;  // errors name the setting and its range
   static Expected<LineScanConfig> from_settings(const Settings& settings);
+  // True for an encoder-triggered camera (LineStart on Line0..2).
+  bool encoder_triggered() const { return trigger_selector == TriggerSelector::kLineStart; }
+  // A scan's line clock (lscal/calib/model/scan_model.h) with this configuration: LineStart: an
+  // encoder clock (encoder_um_per_tick, encoder_divider; an error without encoder_um_per_tick);
+  // FreeRunning: a time clock at line_rate_hz, else frame_rate_hz x lines_per_capture. Errors:
+  // a software or FrameStart line trigger (no fixed line clock), naming the setting.
+  Expected<LineClock> scan_line_clock() const;
 };
 
 class LineScanCameraDevice : public CameraDevice {

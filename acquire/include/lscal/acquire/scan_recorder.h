@@ -13,7 +13,15 @@
 // Frame tags: the trigger pulse for line L is sent when the stream has delivered line L, and the
 // frame is tagged L. On the simulated rig the frame shows the target at exactly line L; on a real
 // rig the pulse lags the exposure by the line camera's delivery latency (one buffer), which is why
-// buffers of few lines (lines_per_capture) keep the tag close.
+// buffers of few lines (lines_per_capture) keep the tag close. A frame camera that cannot be
+// triggered (V4L2, external_trigger false) streams continuously instead: each pulse is paired with
+// the frame whose timestamp (the camera's, on CLOCK_MONOTONIC) is nearest the pulse's rising edge,
+// within max_frame_skew; frames no pulse needs are dropped as they come (one is held at a time).
+//
+// Line clock: the writer's scan.json says what a line is, and it must be the camera's: a free-
+// running camera records a time clock, an encoder-triggered one (TriggerSelector LineStart on
+// Line0..2: one line per encoder_divider pulses) an encoder clock with the camera's divider
+// (LineScanConfig::scan_line_clock() gives it); otherwise record_scan refuses, naming both.
 #pragma once
 
 #include <chrono>
@@ -36,6 +44,9 @@ struct ScanRecordOptions {
   int chunk_lines = 256;     // lines per chunk on disk
   size_t ring_chunks = 8;    // chunks waiting for the disk (memory: ring_chunks x chunk bytes)
   std::chrono::milliseconds buffer_timeout{3000};  // no line buffer for this long: the scan fails
+  // A continuously streaming frame camera: the largest |frame time - pulse time| paired (0: one
+  // frame period of its negotiated frame rate).
+  std::chrono::microseconds max_frame_skew{0};
 
   Status check() const;  // errors name the option
 };
@@ -47,6 +58,8 @@ struct ScanRecordResult {
   int frames = 0;                 // frames recorded
   int frames_missing = 0;         // triggers whose frame did not come (or failed)
   size_t peak_ring = 0;           // most chunks waiting for the disk at once
+  bool frames_by_timestamp = false;  // the frame camera streamed; frames paired with pulses by time
+  double max_frame_skew_ms = 0;   // frames_by_timestamp: the largest |frame time - pulse time| paired
   double seconds = 0;             // from the first to the last line buffer
   std::string status;             // the end line's: "complete", or "failed: <why>"
   std::vector<std::string> notes; // e.g. a frame that failed, the disk error that ended the scan
@@ -55,7 +68,7 @@ struct ScanRecordResult {
 
 // Records one scan into `writer`. The cameras must be configured and not streaming: the line
 // camera free running or line-triggered (not kSoftware), the frame camera externally triggered
-// by `trigger` (opened). Both are started here and stopped before return. A failed disk write
+// by `trigger` (opened) or streaming continuously (external_trigger false: paired by timestamp). Both are started here and stopped before return. A failed disk write
 // (full disk) ends the scan cleanly: what was written stays and loads; the result says why.
 // Errors (nothing usable recorded): a device that refuses to start, no line buffer within
 // buffer_timeout.

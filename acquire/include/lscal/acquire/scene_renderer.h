@@ -30,6 +30,10 @@ class SceneRenderer {
   // trigger line. A static scene has none (nullopt, the default): the cameras render the held pose.
   virtual std::optional<Expected<cv::Mat>> moving_lines(uint64_t /*sequence*/, int /*lines*/) { return std::nullopt; }
   virtual std::optional<Expected<cv::Mat>> moving_frame(uint64_t /*trigger_sequence*/) { return std::nullopt; }
+  // A target whose position is a function of time (a belt at a varying speed, BeltScanRenderer):
+  // the lines the camera exposed at these instants (monotonic ns), one row each. Asked before
+  // moving_lines(); none (nullopt) by default.
+  virtual std::optional<Expected<cv::Mat>> lines_at(const std::vector<int64_t>& /*exposure_ns*/) { return std::nullopt; }
 };
 
 // Thread-safe: cameras read the pose from their delivery threads while the test or the daemon's

@@ -43,6 +43,7 @@ class ScanWriter {
   int chunks() const { return chunks_; }
   int frames() const { return frames_; }
   const std::filesystem::path& directory() const { return directory_; }
+  const ScanDirectory& description() const { return description_; }  // what scan.json says
 
  private:
   ScanWriter() = default;

@@ -9,15 +9,21 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <thread>
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgcodecs.hpp>
+
+#include "acquire/line_index_renderer.h"
 #include "core/file_syscalls.h"
 
 #include "lscal/acquire/factory.h"
 #include "lscal/acquire/in_memory_gpio.h"
 #include "lscal/acquire/scan_recorder.h"
 #include "lscal/acquire/scan_scene_renderer.h"
+#include "lscal/acquire/simulated_conveyor.h"
+#include "lscal/calib/motion/motion_outputs.h"
 #include "lscal/calib/motion/motion_calibration.h"
 #include "lscal/calib/session/scan_measurement_io.h"
 #include "lscal/calib/session/scan_writer.h"
@@ -208,6 +214,289 @@ TEST(ScanRecorder, AFullDiskEndsTheScanCleanlyAndWhatWasWrittenLoads) {
   }
   for (size_t k = 0; k < r.scan.triggers.size(); ++k) EXPECT_EQ(r.scan.triggers[k].line, conveyor()->scan().frames[k].line);
   std::printf("full disk: the scan ended at line %d (%zu frames kept): %s\n", r.scan.lines, r.scan.triggers.size(), r.result.status.c_str());
+  fs::remove_all(dir);
+}
+
+// --- A belt whose speed varies by +-20 % during the scan: encoder-triggered vs free-running ------
+//
+// The belt (simulated_conveyor.h) carries the conveyor's scene at a mean 0.8 m/s, i.e. 4000 rows of
+// 0.2 mm a second, its speed 0.8 (1 - 0.2 sin(2 pi t / 0.15 s)) m/s: one period over the 600 rows.
+// Its encoder pulses every 0.1 mm on the in-memory line "encoder". The belt starts when the line
+// camera streams (an operator starts the conveyor once the camera is armed).
+
+constexpr int kDivider = 2;  // encoder pulses per line
+
+double metres_per_row() { return scene().geometry.velocity.norm(); }
+
+BeltMotion belt_motion() {
+  BeltMotion m;
+  m.speed_m_per_s = 4000 * metres_per_row();
+  m.variation = 0.2;
+  m.period_s = 600 / 4000.0;
+  return m;
+}
+
+struct BeltRecorded {
+  Recorded recorded;
+  std::shared_ptr<SimulatedConveyor> belt;
+  int64_t camera_start_ns = 0;  // when the line camera was seen streaming
+};
+
+BeltRecorded record_on_belt(const fs::path& dir, bool encoder) {
+  BeltRecorded out;
+  auto gpio = std::make_shared<InMemoryGpioChip>();
+  auto belt = SimulatedConveyor::create(belt_motion(), gpio->line("encoder"), metres_per_row() / kDivider);
+  EXPECT_TRUE(belt.has_value()) << belt.error().message;
+  if (!belt) return out;
+  out.belt = *belt;
+  BackendContext context;
+  context.renderer = std::make_shared<BeltScanRenderer>(conveyor(), out.belt, metres_per_row());
+  context.scene_operator = std::make_shared<SimulatedOperator>(std::vector<Rigid3d>{Rigid3d()});
+  context.gpio = gpio;
+  auto line = make_line_scan_camera(spec("line_camera", "simulated", {{"trigger_line", "encoder"}}), context);
+  auto frame = make_frame_camera(spec("frame_camera", "simulated"), context);
+  auto trigger = make_trigger_output(spec("trigger", "in_memory", {{"pulse_width_us", "50"}}), context);
+  EXPECT_TRUE(line && frame && trigger);
+  if (!line || !frame || !trigger) return out;
+  LineScanConfig lc;
+  lc.width = scene().geometry.intrinsics.sensor_pixels;
+  lc.lines_per_capture = kLinesPerBuffer;
+  if (encoder) {
+    lc.trigger = TriggerSource::kLine0;
+    lc.trigger_selector = TriggerSelector::kLineStart;
+    lc.encoder_divider = kDivider;
+    lc.encoder_um_per_tick = metres_per_row() / kDivider * 1e6;
+  } else {
+    lc.trigger = TriggerSource::kFreeRunning;
+    lc.frame_rate_hz = 500;  // 4000 lines/s: the belt's mean speed in rows
+  }
+  FrameCameraConfig fc;
+  fc.width = scene().frame_camera.width;
+  fc.height = scene().frame_camera.height;
+  fc.external_trigger = true;
+  EXPECT_TRUE((*line)->open() && (*line)->configure(lc));
+  EXPECT_TRUE((*frame)->open() && (*frame)->configure(fc));
+  EXPECT_TRUE((*trigger)->open());
+  ScanDirectory d;
+  d.sensor_pixels = lc.width;
+  d.significant_bits = 8;
+  auto clock = lc.scan_line_clock();
+  EXPECT_TRUE(clock.has_value()) << clock.error().message;
+  if (!clock) return out;
+  d.clock = *clock;
+  d.board = scene().board;
+  d.chunk_lines = 128;
+  auto writer = ScanWriter::create(dir, d);
+  EXPECT_TRUE(writer.has_value()) << writer.error().message;
+  if (!writer) return out;
+  ScanRecordOptions o;
+  o.lines = scene().lines;
+  o.first_trigger = scene().first_trigger;
+  o.trigger_every = scene().trigger_every;
+  o.chunk_lines = 128;
+  o.ring_chunks = 8;
+  LineScanCameraDevice& camera = **line;
+  std::thread motor([&] {
+    while (camera.state() != DeviceState::kStreaming) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    out.camera_start_ns = monotonic_now_ns();
+    out.belt->start();
+  });
+  auto r = record_scan(camera, **frame, **trigger, *writer, o);
+  motor.join();
+  out.belt->stop();
+  EXPECT_TRUE(r.has_value()) << r.error().message;
+  auto scan = load_scan_directory(dir.string());
+  EXPECT_TRUE(scan.has_value()) << scan.error().message;
+  out.recorded = {r ? *r : ScanRecordResult{}, scan ? *scan : ScanDirectory{}};
+  return out;
+}
+
+// The rendered row each recorded line equals (rows are unique: each has its own noise), searched
+// forward from the previous line's; -1 where none does.
+std::vector<int> matched_rows(const cv::Mat& recorded) {
+  const cv::Mat& truth = conveyor()->scan().image;
+  std::vector<int> rows;
+  int from = 0;
+  for (int i = 0; i < recorded.rows; ++i) {
+    int found = -1;
+    for (int r = from; r < std::min(truth.rows, from + 40) && found < 0; ++r)
+      if (cv::norm(recorded.row(i), truth.row(r), cv::NORM_INF) == 0) found = r;
+    rows.push_back(found);
+    if (found >= 0) from = found;
+  }
+  return rows;
+}
+
+TEST(ScanRecorder, EncoderLinesAreEquallySpacedWhileTheBeltSpeedVaries) {
+  ASSERT_TRUE(conveyor());
+  const fs::path dir = temp("lscal_scan_encoder");
+  const BeltRecorded b = record_on_belt(dir, true);
+  const Recorded& r = b.recorded;
+  ASSERT_EQ(r.result.status, "complete");
+  EXPECT_EQ(r.result.lost_lines(), 0);
+  EXPECT_EQ(r.result.recorded_lines, 600);
+  // One line per kDivider pulses: the belt drove at least that many (it ran on until the camera stopped).
+  EXPECT_GE(b.belt->ticks(), static_cast<uint64_t>(kDivider * 600 - 1));
+  // scan.json records the encoder, not a line rate.
+  EXPECT_EQ(r.scan.clock.kind, LineClock::Kind::kEncoder);
+  EXPECT_EQ(r.scan.clock.encoder_divider, kDivider);
+  EXPECT_NEAR(r.scan.clock.metres_per_tick, metres_per_row() / kDivider, 1e-12);
+  // Every line shows the target at its encoder position: line i is the render's row i, byte for byte.
+  auto image = read_scan_image(r.scan);
+  ASSERT_TRUE(image.has_value()) << image.error().message;
+  EXPECT_EQ(cv::norm(*image, conveyor()->scan().image, cv::NORM_INF), 0.0);
+  const std::vector<int> rows = matched_rows(*image);
+  int unequal = 0;
+  for (size_t i = 1; i < rows.size(); ++i) unequal += rows[i] - rows[i - 1] != 1;
+  EXPECT_EQ(unequal, 0);
+  // The frames, tagged with their lines, are the target at those lines.
+  ASSERT_EQ(r.scan.triggers.size(), 6u);
+  EXPECT_EQ(r.result.frames, 6);
+  for (size_t k = 0; k < r.scan.triggers.size(); ++k) {
+    EXPECT_EQ(r.scan.triggers[k].line, conveyor()->scan().frames[k].line);
+    const cv::Mat f = cv::imread((dir / r.scan.triggers[k].frame).string(), cv::IMREAD_UNCHANGED);
+    ASSERT_FALSE(f.empty());
+    EXPECT_EQ(cv::norm(f, conveyor()->scan().frames[k].image, cv::NORM_INF), 0.0) << "frame " << k;
+  }
+  // The motion calibration of the encoder scan (constant travel per line, as the estimators
+  // assume): V within 3 sigma, and the along-track pixel size per encoder pulse within 3 sigma.
+  CalibrationState rig;
+  rig.camera.intrinsics = scene().geometry.intrinsics;
+  rig.camera.line_from_frame = scene().line_from_frame;
+  rig.frame_camera = scene().frame_camera;
+  MotionOptions mo;
+  auto measured = measure_scan_directory(r.scan, rig, mo);
+  ASSERT_TRUE(measured.has_value()) << measured.error().message;
+  auto estimates = calibrate_motion(rig, measured->observations, mo, false);
+  ASSERT_TRUE(estimates.has_value()) << estimates.error().message;
+  const MotionCalibration& joint = estimates->joint;
+  ASSERT_TRUE(joint.success) << joint.message;
+  for (int i = 0; i < 3; ++i)
+    EXPECT_LT(std::abs(joint.geometry.velocity[i] - scene().geometry.velocity[i]), 3 * std::sqrt(joint.covariance(i, i))) << "V[" << i << "]";
+  MotionOutputsOptions oo;
+  oo.clock = r.scan.clock;
+  auto outputs = motion_outputs(joint, oo);
+  ASSERT_TRUE(outputs.has_value()) << outputs.error().message;
+  // Truth: the target travel between two lines at v0 (linear in u: scan_to_target at rows 0 and 1).
+  const double v0 = scene().geometry.intrinsics.v0;
+  auto a = scan_to_target(scene().geometry, {0.0, v0});
+  auto c = scan_to_target(scene().geometry, {1.0, v0});
+  ASSERT_TRUE(a && c);
+  const double along_per_pulse_mm = (*c - *a).norm() * 1e3 / kDivider;
+  const Quantity& along = outputs->along_track_mm_per_line;
+  EXPECT_LT(std::abs(along.value / kDivider - along_per_pulse_mm), 3 * along.sigma / kDivider)
+      << along.value / kDivider << " mm per pulse, truth " << along_per_pulse_mm << ", sigma " << along.sigma / kDivider;
+  std::printf("encoder scan: along-track %.5f +- %.5f mm per pulse (truth %.5f); square pixels at divider %d\n", along.value / kDivider,
+              along.sigma / kDivider, along_per_pulse_mm, outputs->encoder_divider);
+  fs::remove_all(dir);
+}
+
+TEST(ScanRecorder, FreeRunningLinesFollowTheBeltSpeed) {
+  ASSERT_TRUE(conveyor());
+  const fs::path dir = temp("lscal_scan_free_belt");
+  const BeltRecorded b = record_on_belt(dir, false);
+  const Recorded& r = b.recorded;
+  ASSERT_EQ(r.result.status, "complete");
+  EXPECT_EQ(r.result.lost_lines(), 0);
+  EXPECT_EQ(r.scan.clock.kind, LineClock::Kind::kTime);
+  EXPECT_DOUBLE_EQ(r.scan.clock.line_rate_hz, 4000);
+  EXPECT_EQ(r.result.frames, 6);
+  for (size_t k = 0; k < r.scan.triggers.size(); ++k) EXPECT_EQ(r.scan.triggers[k].line, conveyor()->scan().frames[k].line);
+  auto image = read_scan_image(r.scan);
+  ASSERT_TRUE(image.has_value()) << image.error().message;
+  const std::vector<int> rows = matched_rows(*image);
+  ASSERT_EQ(static_cast<int>(rows.size()), 600);
+  for (size_t i = 0; i < rows.size(); ++i) ASSERT_GE(rows[i], 0) << "line " << i << " is no row of the render";
+  // Line i is exposed at the camera's start + i / 4000 s and shows the belt's position then. The
+  // belt started a moment after the camera (delta): fit delta, then every line is the nearest row.
+  const BeltMotion m = belt_motion();
+  auto model = [&](int i, double delta) { return m.position_m(i / 4000.0 - delta) / metres_per_row(); };
+  double best_delta = 0, best_err = 1e9;
+  for (double delta = -0.005; delta < 0.05; delta += 2e-6) {
+    double err = 0;
+    for (int i = 0; i < 600 && err < best_err; i += 7) err = std::max(err, std::abs(rows[i] - model(i, delta)));
+    if (err < best_err) best_err = err, best_delta = delta;
+  }
+  double worst = 0;
+  for (int i = 0; i < 600; ++i) worst = std::max(worst, std::abs(rows[i] - model(i, best_delta)));
+  EXPECT_LE(worst, 0.55) << "delta " << best_delta * 1e3 << " ms";
+  // The spacing: rows per line over windows of 50 lines follows the speed, from 0.8 to 1.2.
+  double low = 9, high = 0;
+  for (int i = 0; i + 50 < 600; i += 10) {
+    const double spacing = (rows[i + 50] - rows[i]) / 50.0;
+    if (rows[i] > 0) low = std::min(low, spacing);
+    high = std::max(high, spacing);
+  }
+  EXPECT_LT(low, 0.86);
+  EXPECT_GT(high, 1.14);
+  std::printf("free-running scan on the belt: rows per line %.2f .. %.2f over 50-line windows (belt started %.2f ms after the "
+              "camera's first line; lines within %.2f rows of the belt's position)\n",
+              low, high, best_delta * 1e3, worst);
+  fs::remove_all(dir);
+}
+
+TEST(ScanRecorder, AStreamingFrameCameraIsPairedWithEachPulseByTimestamp) {
+  // No trigger input on the frame camera (a V4L2 camera): it streams at 200 frames/s, and each
+  // pulse gets the frame nearest its rising edge. LineIndexRenderer: every line carries its index.
+  const fs::path dir = temp("lscal_scan_stream_frames");
+  BackendContext context;
+  context.renderer = std::make_shared<lscal::testing::LineIndexRenderer>(64, 80, 60);
+  context.scene_operator = std::make_shared<SimulatedOperator>(std::vector<Rigid3d>{Rigid3d()});
+  context.gpio = std::make_shared<InMemoryGpioChip>();
+  auto line = make_line_scan_camera(spec("line_camera", "simulated"), context);
+  auto frame = make_frame_camera(spec("frame_camera", "simulated"), context);
+  auto trigger = make_trigger_output(spec("trigger", "in_memory", {{"pulse_width_us", "50"}}), context);
+  ASSERT_TRUE(line && frame && trigger);
+  LineScanConfig lc;
+  lc.width = 64;
+  lc.lines_per_capture = 10;
+  lc.trigger = TriggerSource::kFreeRunning;
+  lc.frame_rate_hz = 200;  // 2000 lines/s
+  FrameCameraConfig fc;
+  fc.width = 80;
+  fc.height = 60;
+  fc.frame_rate_hz = 200;
+  ASSERT_TRUE((*line)->open() && (*line)->configure(lc));
+  ASSERT_TRUE((*frame)->open() && (*frame)->configure(fc));
+  ASSERT_TRUE((*trigger)->open());
+  ScanDirectory d;
+  d.sensor_pixels = 64;
+  d.significant_bits = 8;
+  d.clock = *lc.scan_line_clock();
+  d.chunk_lines = 200;
+  auto writer = ScanWriter::create(dir, d);
+  ASSERT_TRUE(writer.has_value()) << writer.error().message;
+  ScanRecordOptions o;
+  o.lines = 1000;
+  o.first_trigger = 50;
+  o.trigger_every = 100;
+  o.chunk_lines = 200;
+  auto r = record_scan(**line, **frame, **trigger, *writer, o);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  EXPECT_EQ(r->status, "complete");
+  EXPECT_TRUE(r->frames_by_timestamp);
+  EXPECT_EQ(r->lost_lines(), 0);
+  EXPECT_EQ(r->frames, 10);
+  EXPECT_EQ(r->frames_missing, 0) << ::testing::PrintToString(r->notes);
+  // Nearest of frames 5 ms apart: at most 2.5 ms from the pulse.
+  EXPECT_LE(r->max_frame_skew_ms, 2.6);
+  auto scan = load_scan_directory(dir.string());
+  ASSERT_TRUE(scan.has_value()) << scan.error().message;
+  auto image = read_scan_image(*scan);
+  ASSERT_TRUE(image.has_value()) << image.error().message;
+  ASSERT_EQ(image->rows, 1000);
+  for (int i = 0; i < image->rows; ++i) ASSERT_EQ(lscal::testing::LineIndexRenderer::line_of(image->row(i)), i) << "line " << i;
+  // Each frame tagged with its pulse's line, its time the nearest to that pulse's rising edge.
+  const std::vector<GpioEdge> edges = context.gpio->line("trigger")->edges();
+  std::vector<int64_t> rising;
+  for (const GpioEdge& e : edges)
+    if (e.level) rising.push_back(e.timestamp_ns);
+  ASSERT_EQ(rising.size(), 10u);
+  ASSERT_EQ(scan->triggers.size(), 10u);
+  for (size_t k = 0; k < scan->triggers.size(); ++k) {
+    EXPECT_EQ(scan->triggers[k].line, 50 + 100 * static_cast<int>(k));
+    EXPECT_LE(std::llabs(scan->triggers[k].timestamp_ns - rising[k]), 2'600'000) << "frame " << k;
+  }
   fs::remove_all(dir);
 }
 

@@ -91,6 +91,46 @@ TEST(BadConfig, OutOfRangeAndMalformedValues) {
   expect_mentions(trig.error(), {"trigger", "Line7"});
 }
 
+TEST(LineClockConfig, AScanIsFreeRunningAtALineRateOrEncoderTriggeredOnALine) {
+  // An encoder on Line0: a line every 4 pulses of 25 um (TriggerSelector LineStart).
+  auto enc = LineScanConfig::from_settings(Settings("line_camera (x)", {{"trigger", "Line0"}, {"trigger_selector", "LineStart"},
+                                                                        {"encoder_divider", "4"}, {"encoder_um_per_tick", "25"}}));
+  ASSERT_TRUE(enc) << enc.error().message;
+  EXPECT_TRUE(enc->encoder_triggered());
+  auto clock = enc->scan_line_clock();
+  ASSERT_TRUE(clock) << clock.error().message;
+  EXPECT_EQ(clock->kind, LineClock::Kind::kEncoder);
+  EXPECT_EQ(clock->encoder_divider, 4);
+  EXPECT_DOUBLE_EQ(clock->metres_per_tick, 25e-6);
+  // Free running: the line rate is the frame rate times the lines per capture.
+  auto free = LineScanConfig::from_settings(Settings("line_camera (x)", {{"trigger", "FreeRunning"}, {"lines_per_capture", "8"},
+                                                                         {"frame_rate_hz", "250"}}));
+  ASSERT_TRUE(free) << free.error().message;
+  auto time = free->scan_line_clock();
+  ASSERT_TRUE(time) << time.error().message;
+  EXPECT_EQ(time->kind, LineClock::Kind::kTime);
+  EXPECT_DOUBLE_EQ(time->line_rate_hz, 2000);
+  // What has no line clock, and what does not make sense, is named.
+  LineScanConfig soft;
+  soft.trigger = TriggerSource::kSoftware;
+  ASSERT_FALSE(soft.scan_line_clock());
+  expect_mentions(soft.scan_line_clock().error(), {"setting 'trigger'", "Software"});
+  auto no_distance = LineScanConfig::from_settings(Settings("line_camera (x)", {{"trigger", "Line1"}, {"trigger_selector", "LineStart"}}));
+  ASSERT_TRUE(no_distance) << no_distance.error().message;
+  ASSERT_FALSE(no_distance->scan_line_clock());
+  expect_mentions(no_distance->scan_line_clock().error(), {"encoder_um_per_tick"});
+  auto free_line = LineScanConfig::from_settings(Settings("line_camera (x)", {{"trigger", "FreeRunning"}, {"trigger_selector", "LineStart"}}));
+  ASSERT_FALSE(free_line);
+  expect_mentions(free_line.error(), {"line_camera (x)", "trigger_selector", "Line0", "FreeRunning"});
+  LineScanConfig checked;
+  checked.trigger_selector = TriggerSelector::kLineStart;  // trigger Software
+  ASSERT_FALSE(checked.check());
+  expect_mentions(checked.check().error(), {"trigger_selector", "Software"});
+  auto word = LineScanConfig::from_settings(Settings("line_camera (x)", {{"trigger_selector", "EveryLine"}}));
+  ASSERT_FALSE(word);
+  expect_mentions(word.error(), {"trigger_selector", "EveryLine", "LineStart"});
+}
+
 TEST(BadConfig, GpioLineSpecErrors) {
   auto offset = GpioLineSpec::from_settings(Settings("trigger (gpiod)", {{"chip", "gpiochip0"}, {"offset", "-1"}}));
   ASSERT_FALSE(offset);

@@ -511,5 +511,44 @@ TEST(ScanRecorder, AStreamingFrameCameraIsPairedWithEachPulseByTimestamp) {
   fs::remove_all(dir);
 }
 
+TEST(ScanRecorder, RefusesAScanWhoseLineClockIsNotTheCameras) {
+  BackendContext context;
+  context.renderer = std::make_shared<lscal::testing::LineIndexRenderer>(64, 80, 60);
+  context.scene_operator = std::make_shared<SimulatedOperator>(std::vector<Rigid3d>{Rigid3d()});
+  context.gpio = std::make_shared<InMemoryGpioChip>();
+  auto line = make_line_scan_camera(spec("line_camera", "simulated", {{"trigger_line", "encoder"}}), context);
+  auto frame = make_frame_camera(spec("frame_camera", "simulated"), context);
+  auto trigger = make_trigger_output(spec("trigger", "in_memory"), context);
+  ASSERT_TRUE(line && frame && trigger);
+  LineScanConfig lc;
+  lc.width = 64;
+  lc.trigger = TriggerSource::kLine0;
+  lc.trigger_selector = TriggerSelector::kLineStart;
+  lc.encoder_divider = 4;
+  FrameCameraConfig fc;
+  fc.external_trigger = true;
+  ASSERT_TRUE((*line)->open() && (*line)->configure(lc));
+  ASSERT_TRUE((*frame)->open() && (*frame)->configure(fc));
+  ASSERT_TRUE((*trigger)->open());
+  for (int divider : {0, 3}) {  // 0: a time clock
+    const fs::path dir = temp("lscal_scan_clock_" + std::to_string(divider));
+    ScanDirectory d;
+    d.sensor_pixels = 64;
+    d.significant_bits = 8;
+    d.clock.kind = divider == 0 ? LineClock::Kind::kTime : LineClock::Kind::kEncoder;
+    d.clock.line_rate_hz = 1000;
+    d.clock.metres_per_tick = 1e-5;
+    d.clock.encoder_divider = std::max(divider, 1);
+    auto writer = ScanWriter::create(dir, d);
+    ASSERT_TRUE(writer.has_value()) << writer.error().message;
+    auto r = record_scan(**line, **frame, **trigger, *writer, ScanRecordOptions{});
+    ASSERT_FALSE(r.has_value());
+    for (const char* word : {"line_camera (simulated)", "every 4 encoder pulses", "line_clock", divider == 0 ? "a time clock" : "divider 3"})
+      EXPECT_NE(r.error().message.find(word), std::string::npos) << "'" << word << "' not in: " << r.error().message;
+    EXPECT_EQ((*line)->state(), DeviceState::kConfigured);  // refused before anything started
+    fs::remove_all(dir);
+  }
+}
+
 }  // namespace
 }  // namespace lscal::acquire

@@ -104,6 +104,7 @@ endif()
 if(LSCAL_WITH_V4L2 AND LSCAL_WITH_GPIOD)
   add_executable(lscal_vm_tests vm/vm_devices_test.cc vm/lscald_button_test.cc)
   target_link_libraries(lscal_vm_tests PRIVATE lscal::acquire lscal::daemon GTest::gtest_main lscal::compile_options)
+  target_include_directories(lscal_vm_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # acquire/line_index_renderer.h
   # lscald in the guest, on gpio-sim lines (tests/vm/lscald-gpio.yaml).
   target_compile_definitions(lscal_vm_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" LSCALD_PATH="$<TARGET_FILE:lscald>")
   add_dependencies(lscal_vm_tests lscald)

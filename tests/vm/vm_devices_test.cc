@@ -14,7 +14,13 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
+#include "acquire/line_index_renderer.h"
 #include "lscal/acquire/factory.h"
+#include "lscal/acquire/in_memory_gpio.h"
+#include "lscal/acquire/scan_recorder.h"
+#include "lscal/calib/session/scan_writer.h"
 #include "line_sampler.h"
 
 namespace lscal::acquire {
@@ -201,6 +207,109 @@ TEST(GpioSim, BadLinesNameTheSetting) {
   Status n = (*name)->open();
   ASSERT_FALSE(n);
   EXPECT_NE(n.error().message.find("NO_SUCH_LINE"), std::string::npos) << n.error().message;
+}
+
+// --- A scan against the real stand-ins: vivid streaming, triggers on gpio-sim ------------------
+//
+// The simulated line camera runs free at 1000 lines/s (every line carries its index:
+// LineIndexRenderer); record_scan pulses gpio-sim line 0 every 200 lines, and vivid, which has no
+// trigger input, streams at 30 frames/s: each pulse is paired with the frame nearest its rising
+// edge (both on CLOCK_MONOTONIC). The pulses are counted on sim_gpio0/value.
+
+TEST(VividGpioSim, ScanPairsVividsStreamWithEveryPulseOnGpioSim) {
+  REQUIRE_GUEST();
+  const auto started = std::chrono::steady_clock::now();
+  BackendContext context;
+  context.renderer = std::make_shared<lscal::testing::LineIndexRenderer>(64, 8, 8);
+  context.scene_operator = std::make_shared<SimulatedOperator>(std::vector<Rigid3d>{Rigid3d()});
+  context.gpio = std::make_shared<InMemoryGpioChip>();
+  auto line = make_line_scan_camera(spec("line_camera", "simulated", {}), context);
+  auto frame = make_frame_camera(spec("frame_camera", "v4l2", {{"device", "/dev/video0"}}));
+  constexpr auto kWidth = milliseconds(20);
+  auto trigger = make_trigger_output(spec("trigger", "gpiod", {{"chip", "gpiochip0"}, {"offset", "0"},
+                                                               {"pulse_width_us", std::to_string(kWidth.count() * 1000)}}));
+  ASSERT_TRUE(line && frame && trigger);
+  LineScanConfig lc;
+  lc.width = 64;
+  lc.lines_per_capture = 10;
+  lc.trigger = TriggerSource::kFreeRunning;
+  lc.frame_rate_hz = 100;
+  FrameCameraConfig fc;
+  fc.width = 640;
+  fc.height = 480;
+  fc.pixel_format = FramePixelFormat::kGrey;
+  fc.frame_rate_hz = 30;
+  ASSERT_TRUE((*line)->open() && (*line)->configure(lc));
+  ASSERT_TRUE((*frame)->open());
+  Status configured = (*frame)->configure(fc);
+  ASSERT_TRUE(configured) << configured.error().message;
+  ASSERT_TRUE((*trigger)->open());
+  const std::filesystem::path dir = "/run/lscal_vm_scan";  // tmpfs (the host root is read-only)
+  std::filesystem::remove_all(dir);
+  ScanDirectory d;
+  d.sensor_pixels = 64;
+  d.significant_bits = 8;
+  d.clock = *lc.scan_line_clock();
+  d.chunk_lines = 500;
+  auto writer = ScanWriter::create(dir, d);
+  ASSERT_TRUE(writer.has_value()) << writer.error().message;
+  ScanRecordOptions o;
+  o.lines = 2000;
+  o.first_trigger = 100;
+  o.trigger_every = 200;
+  o.chunk_lines = 500;
+  o.ring_chunks = 4;
+  constexpr int kPulses = 10;
+  const std::string value = sim_sysfs() + "/sim_gpio0/value";
+  ASSERT_EQ(read_file(value), "0");
+  Expected<ScanRecordResult> r = Error(ErrorCode::kInternal, "not run");
+  bool kept_up = false;
+  int seen = 0;
+  {
+    lscal::testing::LineSampler sampler(value);
+    sampler.mark();
+    r = record_scan(**line, **frame, **trigger, *writer, o);
+    std::this_thread::sleep_for(2 * kWidth);
+    kept_up = sampler.saw_every_pulse_of(kWidth);
+    seen = sampler.rising();
+  }
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  EXPECT_EQ(r->status, "complete");
+  EXPECT_TRUE(r->frames_by_timestamp);
+  EXPECT_EQ(r->lost_lines(), 0);
+  EXPECT_EQ(r->frames, kPulses);
+  EXPECT_EQ(r->frames_missing, 0) << ::testing::PrintToString(r->notes);
+  EXPECT_LE(r->max_frame_skew_ms, 1000.0 / 30);
+  EXPECT_LE(r->peak_ring, o.ring_chunks);  // bounded: chunks waiting for the disk never exceed the ring
+  // Every pulse on the line: exactly kPulses when the sampler kept up, never more.
+  EXPECT_EQ((*trigger)->pulses(), static_cast<uint64_t>(kPulses));
+  EXPECT_LE(seen, kPulses);
+  if (kept_up) {
+    EXPECT_EQ(seen, kPulses);
+  }
+  // The scan: every line where it belongs, each frame tagged with its pulse's line.
+  auto scan = load_scan_directory(dir.string());
+  ASSERT_TRUE(scan.has_value()) << scan.error().message;
+  auto image = read_scan_image(*scan);
+  ASSERT_TRUE(image.has_value()) << image.error().message;
+  ASSERT_EQ(image->rows, 2000);
+  int misplaced = 0;
+  for (int i = 0; i < image->rows; ++i) misplaced += lscal::testing::LineIndexRenderer::line_of(image->row(i)) != i;
+  EXPECT_EQ(misplaced, 0);
+  ASSERT_EQ(scan->triggers.size(), static_cast<size_t>(kPulses));
+  for (size_t k = 0; k < scan->triggers.size(); ++k) {
+    EXPECT_EQ(scan->triggers[k].line, 100 + 200 * static_cast<int>(k));
+    if (k > 0) {
+      EXPECT_GT(scan->triggers[k].timestamp_ns, scan->triggers[k - 1].timestamp_ns);
+    }
+  }
+  const CaptureStats stats = (*frame)->stats();
+  std::printf("scan in the guest: %d lines in %.2f s, 0 lost; %d/%d pulses seen on gpio-sim (sampler %s); %d frames paired, "
+              "largest skew %.1f ms; vivid delivered %llu frames, %llu overflowed; ring peak %zu of %zu; %.1f s in all\n",
+              r->lines, r->seconds, seen, kPulses, kept_up ? "kept up" : "stalled", r->frames, r->max_frame_skew_ms,
+              static_cast<unsigned long long>(stats.delivered), static_cast<unsigned long long>(stats.overflowed), r->peak_ring,
+              o.ring_chunks, std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count());
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

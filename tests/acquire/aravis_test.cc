@@ -293,6 +293,18 @@ TEST_F(AravisFake, HardwareTriggerConfiguresLine0AndRefusesAbsentLines) {
   Status packed = cam->configure(config(2048, 8, LinePixelFormat::kMono12Packed));
   ASSERT_FALSE(packed);
   EXPECT_NE(packed.error().message.find("PixelFormat=Mono12Packed"), std::string::npos) << packed.error().message;
+  // An encoder on Line0 triggering each line: the built-in fake's TriggerSelector has only
+  // FrameStart and AcquisitionStart.
+  LineScanConfig encoder = config(2048, 8, LinePixelFormat::kMono8, TriggerSource::kLine0);
+  encoder.trigger_selector = TriggerSelector::kLineStart;
+  Status line_start = cam->configure(encoder);
+  ASSERT_FALSE(line_start);
+  EXPECT_NE(line_start.error().message.find("'trigger_selector'"), std::string::npos) << line_start.error().message;
+  EXPECT_NE(line_start.error().message.find("TriggerSelector=LineStart"), std::string::npos) << line_start.error().message;
+  encoder.encoder_divider = 4;
+  Status divided = cam->configure(encoder);
+  ASSERT_FALSE(divided);
+  EXPECT_NE(divided.error().message.find("'encoder_divider'"), std::string::npos) << divided.error().message;
 }
 
 TEST_F(AravisFake, MissingDeviceNamesTheAddress) {

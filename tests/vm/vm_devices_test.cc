@@ -259,6 +259,9 @@ TEST(VividGpioSim, ScanPairsVividsStreamWithEveryPulseOnGpioSim) {
   o.trigger_every = 200;
   o.chunk_lines = 500;
   o.ring_chunks = 4;
+  // vivid drops frames when the guest is starved (48 of 75 came in one run): accept a pulse up to
+  // three frame periods from its frame (pulses are 200 ms apart, so the pairing stays unique).
+  o.max_frame_skew = std::chrono::milliseconds(100);
   constexpr int kPulses = 10;
   const std::string value = sim_sysfs() + "/sim_gpio0/value";
   ASSERT_EQ(read_file(value), "0");
@@ -279,7 +282,7 @@ TEST(VividGpioSim, ScanPairsVividsStreamWithEveryPulseOnGpioSim) {
   EXPECT_EQ(r->lost_lines(), 0);
   EXPECT_EQ(r->frames, kPulses);
   EXPECT_EQ(r->frames_missing, 0) << ::testing::PrintToString(r->notes);
-  EXPECT_LE(r->max_frame_skew_ms, 1000.0 / 30);
+  EXPECT_LE(r->max_frame_skew_ms, 100.0);
   EXPECT_LE(r->peak_ring, o.ring_chunks);  // bounded: chunks waiting for the disk never exceed the ring
   // Every pulse on the line: exactly kPulses when the sampler kept up, never more.
   EXPECT_EQ((*trigger)->pulses(), static_cast<uint64_t>(kPulses));

@@ -187,7 +187,13 @@ Status AravisLineScanCamera::do_configure(const LineScanConfig& c) {
     arv_camera_set_float(camera_, "AcquisitionLineRate", *c.line_rate_hz, &e);
     if (e) return take(e, ErrorCode::kUnavailable, "setting 'line_rate_hz': the camera refused AcquisitionLineRate");
   }
-  s = set_feature(camera_, "TriggerSelector", "FrameStart", "trigger");
+  // An encoder triggers each line (LineStart); its divider is a vendor feature (a frequency
+  // converter, an encoder module) that this backend does not set: divide there and say so here.
+  if (c.encoder_triggered() && c.encoder_divider != 1)
+    return Error(ErrorCode::kInvalidArgument, "setting 'encoder_divider': the Aravis backend sets no divider (it is a vendor feature): "
+                                              "set the camera's own divider, give encoder_um_per_tick per divided pulse and encoder_divider 1");
+  s = c.encoder_triggered() ? set_feature(camera_, "TriggerSelector", "LineStart", "trigger_selector")
+                            : set_feature(camera_, "TriggerSelector", "FrameStart", "trigger");
   if (!s) return s;
   if (c.trigger == TriggerSource::kFreeRunning) {
     s = set_feature(camera_, "TriggerMode", "Off", "trigger");

@@ -76,6 +76,13 @@ calibration:
 
 min_free_mb: 256             # captures are refused below this free space
 
+# A scan's line clock is the line camera's trigger (docs/acquire.md, "Configuration"): free running
+# (trigger: FreeRunning; lines at frame_rate_hz x lines_per_capture, or line_rate_hz), or an encoder
+# on an input line triggering each line, which keeps lines equally spaced in distance whatever the
+# belt speed, recorded as {kind: encoder, metres_per_tick, encoder_divider} instead of a line rate:
+#   line_camera: { ..., trigger: Line0, trigger_selector: LineStart, encoder_divider: 1, encoder_um_per_tick: 50 }
+# (the Aravis backend sets no divider: divide in the camera and give the travel per divided pulse).
+# lscald's scan still runs free at scan.line_rate_hz (issue 14: passing the encoder through is open).
 # lscalctl scan (docs/daemon.md, "Scans"): the line camera streams free running at line_rate_hz
 # while the frame camera is pulsed every trigger_every lines -- so it needs a frame camera triggered
 # by the trigger output (a V4L2 camera has no trigger input: scans are refused). The defaults:

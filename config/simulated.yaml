@@ -91,6 +91,9 @@ min_free_mb: 64
 # lscalctl scan [--lines N]: the line camera streams free running at line_rate_hz (here 250 frames
 # of 8 lines a second from the fake GigE camera) while the frame camera is triggered every
 # trigger_every lines; the scan goes to SESSION/scans/sNNN in chunks (docs/session-format.md).
+# (An encoder instead of the line rate -- trigger: Line0, trigger_selector: LineStart, encoder_divider,
+# encoder_um_per_tick in the line camera's block -- needs the simulated line camera, backend:
+# simulated: the fake GigE camera has no LineStart; see config/rig.example.yaml.)
 scan:
   lines: 600
   line_rate_hz: 2000

@@ -114,20 +114,7 @@ Status Daemon::open_devices() {
       conveyor_ = std::make_shared<acquire::ConveyorRenderer>(
           std::make_shared<acquire::CalibSceneRenderer>(*truth_, config_.simulation.render), scene, scan_render);
       context_.renderer = conveyor_;
-      MotionCalibration truth_motion;
-      truth_motion.geometry = scene.geometry;
-      MotionOutputsOptions oo;
-      oo.clock = scene.clock;
-      oo.speed_m_per_s = scene.geometry.velocity.norm() * scene.clock.line_rate_hz;
-      if (auto out = motion_outputs(truth_motion, oo)) {
-        const Eigen::Vector3d v = scene.geometry.velocity * 1e3;
-        conveyor_truth_ = nlohmann::json{{"velocity_mm_per_line", {v.x(), v.y(), v.z()}},
-                                         {"speed_m_per_s", oo.speed_m_per_s},
-                                         {"along_track_mm_per_line", out->along_track_mm_per_line.value},
-                                         {"across_track_mm_per_px", out->across_track_mm_per_px.value},
-                                         {"square_pixel_line_rate_hz", out->square_pixel_line_rate_hz.value},
-                                         {"line_rate_hz", scene.clock.line_rate_hz}};
-      }
+      conveyor_truth_ = conveyor_truth_json(scene);
       operator_ = std::make_shared<GuidedOperator>(config_.simulation, pattern_);
       context_.scene_operator = operator_->hands();
     }
@@ -451,35 +438,12 @@ void Daemon::on_discarded(const Later& reply, const std::string& pose_id, const 
 }
 
 EventLoop::Task Daemon::scan_work(const ScanJob& job) {
-  const auto failed = [&](const Error& e, bool device) -> EventLoop::Task {
-    return std::bind_front(&Daemon::on_scan_failed, this, job.reply, job.scan_id, e, device);
-  };
-  // The simulated conveyor renders its scene at the first scan (seconds), then serves it.
-  if (job.conveyor)
-    if (Status s = job.conveyor->begin_scan(); !s) return failed(s.error().with_context("the simulated conveyor"), false);
-  const ChessboardTarget board = job.conveyor ? job.conveyor->scene().board : config_.scan.board;
-  auto writer = job.writer->begin_scan(job.scan_id, scan_description(*job.devices, config_.scan.line_rate_hz, board));
-  if (!writer) {
-    if (job.conveyor) job.conveyor->end_scan();
-    return failed(writer.error().with_context("scan " + job.scan_id), false);
-  }
-  acquire::ScanRecordOptions o;
-  o.lines = job.lines;
-  o.trigger_every = config_.scan.trigger_every;
-  o.first_trigger = config_.scan.first_trigger;
-  o.chunk_lines = config_.scan.chunk_lines;
-  o.ring_chunks = static_cast<size_t>(config_.scan.ring_chunks);
-  bool restored = true;
-  auto recorded = job.devices->record_scan(*writer, o, config_.scan.line_rate_hz, restored);
-  if (job.conveyor) job.conveyor->end_scan();
-  if (!recorded) return failed(recorded.error(), !restored || recorded.error().code == ErrorCode::kUnavailable);
-  if (!restored) return failed(Error(ErrorCode::kUnavailable, "the cameras did not come back from the scan"), true);
+  auto recorded = record_session_scan(*job.writer, *job.devices, job.conveyor.get(), job.scan_id, job.lines, config_.scan);
+  if (const auto* failed = std::get_if<ScanFailure>(&recorded))
+    return std::bind_front(&Daemon::on_scan_failed, this, job.reply, job.scan_id, failed->error, failed->devices_lost);
   loop_->post(std::bind_front(&Daemon::set_state, this, DaemonState::kMeasuring, std::string("checking scan ") + job.scan_id));
-  ScanOutcome out;
-  out.scan_id = job.scan_id;
-  out.directory = writer->directory();
-  out.record = std::move(*recorded);
-  out.motion = check_scan(job.writer->directory(), job.scan_id, config_);
+  auto& scan = std::get<RecordedScan>(recorded);
+  ScanOutcome out{job.scan_id, scan.directory, std::move(scan.record), check_scan(job.writer->directory(), job.scan_id, config_)};
   return std::bind_front(&Daemon::on_scanned, this, job.reply, std::move(out));
 }
 

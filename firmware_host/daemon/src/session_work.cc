@@ -490,6 +490,49 @@ ScanDirectory scan_description(const RigDevices& devices, double line_rate_hz, c
   return d;
 }
 
+std::variant<RecordedScan, ScanFailure> record_session_scan(SessionWriter& writer, RigDevices& devices,
+                                                           acquire::ConveyorRenderer* conveyor, const std::string& scan_id,
+                                                           int lines, const ScanConfig& config) {
+  // The simulated conveyor renders its scene at the first scan (seconds), then serves it.
+  if (conveyor)
+    if (Status s = conveyor->begin_scan(); !s) return ScanFailure{s.error().with_context("the simulated conveyor")};
+  const ChessboardTarget board = conveyor ? conveyor->scene().board : config.board;
+  auto scan = writer.begin_scan(scan_id, scan_description(devices, config.line_rate_hz, board));
+  if (!scan) {
+    if (conveyor) conveyor->end_scan();
+    return ScanFailure{scan.error().with_context("scan " + scan_id)};
+  }
+  acquire::ScanRecordOptions o;
+  o.lines = lines;
+  o.trigger_every = config.trigger_every;
+  o.first_trigger = config.first_trigger;
+  o.chunk_lines = config.chunk_lines;
+  o.ring_chunks = static_cast<size_t>(config.ring_chunks);
+  bool restored = true;
+  auto recorded = devices.record_scan(*scan, o, config.line_rate_hz, restored);
+  if (conveyor) conveyor->end_scan();
+  if (!recorded) return ScanFailure{recorded.error(), !restored || recorded.error().code == ErrorCode::kUnavailable};
+  if (!restored) return ScanFailure{Error(ErrorCode::kUnavailable, "the cameras did not come back from the scan"), true};
+  return RecordedScan{scan->directory(), std::move(*recorded)};
+}
+
+std::optional<nlohmann::json> conveyor_truth_json(const ScanScene& scene) {
+  MotionCalibration truth;
+  truth.geometry = scene.geometry;
+  MotionOutputsOptions oo;
+  oo.clock = scene.clock;
+  oo.speed_m_per_s = scene.geometry.velocity.norm() * scene.clock.line_rate_hz;
+  auto out = motion_outputs(truth, oo);
+  if (!out) return std::nullopt;
+  const Eigen::Vector3d v = scene.geometry.velocity * 1e3;
+  return nlohmann::json{{"velocity_mm_per_line", {v.x(), v.y(), v.z()}},
+                        {"speed_m_per_s", oo.speed_m_per_s},
+                        {"along_track_mm_per_line", out->along_track_mm_per_line.value},
+                        {"across_track_mm_per_px", out->across_track_mm_per_px.value},
+                        {"square_pixel_line_rate_hz", out->square_pixel_line_rate_hz.value},
+                        {"line_rate_hz", scene.clock.line_rate_hz}};
+}
+
 ScanMotion check_scan(const std::filesystem::path& session_dir, const std::string& scan_id, const DaemonConfig& config) {
   ScanMotion none;
   none.scan_id = scan_id;

@@ -1,6 +1,7 @@
 // The work the daemon does with sessions, mostly on its worker thread: sessions in the session
 // root, one capture (the rig's stereo pair into the session, measured and judged), discarding a
-// pose, the session's progress, calibration and replay. Built on the session format (session.h),
+// pose, the session's progress, one scan (recorded into the session, then checked), calibration
+// and replay. Built on the session format (session.h),
 // the pose measurement shared with `lscal calibrate` (pose_measurement.h), guidance (guidance.h)
 // and the calibration with bad-view rejection, results and report (view_rejection.h,
 // result_io.h, report.h). Every function returns its result; nothing here touches the event loop
@@ -12,11 +13,13 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "lscal/acquire/scan_recorder.h"
+#include "lscal/acquire/scan_scene_renderer.h"
 #include "lscal/acquire/stereo_capture.h"
 #include "lscal/calib/estimate/guidance.h"
 #include "lscal/calib/model/pattern.h"
@@ -145,6 +148,29 @@ std::string next_scan_id(const std::filesystem::path& session_dir);
 // What the scan's record says it is: the line camera's width and significant bits, the time clock
 // at line_rate_hz, the chessboard.
 ScanDirectory scan_description(const RigDevices& devices, double line_rate_hz, const ChessboardTarget& board);
+
+// One scan's recording (Scanning): the simulated conveyor (`conveyor`, the simulated rig only;
+// nullptr on a real rig) carries its chessboard past the rig meanwhile; the scan's record says what
+// it is (scan_description(): the conveyor's board, else config.board); the line camera streams at
+// config.line_rate_hz with a frame every config.trigger_every lines from config.first_trigger, in
+// chunks of config.chunk_lines through a ring of config.ring_chunks. A failure says whether the
+// devices were lost (the cameras refused or did not come back from the scan: reopen them).
+struct RecordedScan {
+  std::filesystem::path directory;  // SESSION/scans/ID
+  acquire::ScanRecordResult record;
+};
+struct ScanFailure {
+  Error error;
+  bool devices_lost = false;
+};
+std::variant<RecordedScan, ScanFailure> record_session_scan(SessionWriter& writer, RigDevices& devices,
+                                                           acquire::ConveyorRenderer* conveyor, const std::string& scan_id,
+                                                           int lines, const ScanConfig& config);
+
+// The simulated conveyor's truth as status shows it (status "truth"."conveyor"): V (mm per line),
+// the speed, the along- and across-track pixel sizes, the line rate for square pixels and the line
+// rate. Unset when the scene gives no motion outputs.
+std::optional<nlohmann::json> conveyor_truth_json(const ScanScene& scene);
 
 // The scan's motion checked right after the recording, through the rig file's calibration (with
 // its covariance, so V's sigma covers the static calibration): whether it was usable and how to move

@@ -8,6 +8,7 @@
 #include <thread>
 #include <utility>
 
+#include "errno_text.h"
 #include "lscal/acquire/capture.h"
 #include "lscal/acquire/gpio_line.h"
 
@@ -16,8 +17,6 @@ namespace lscal::acquire {
 namespace {
 
 constexpr const char* kConsumer = "lscal";
-
-std::string errno_text() { return std::strerror(errno); }
 
 // An opened (not yet requested) line and the chip that owns it; closes the chip on destruction.
 class GpiodLine {

@@ -13,6 +13,8 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "errno_text.h"
+
 namespace lscal::acquire {
 
 namespace {
@@ -24,8 +26,6 @@ int xioctl(int fd, unsigned long request, void* arg) {
   } while (r == -1 && errno == EINTR);
   return r;
 }
-
-std::string errno_text() { return std::strerror(errno); }
 
 uint32_t fourcc(FramePixelFormat f) {
   switch (f) {

@@ -7,6 +7,7 @@
 #include <Eigen/Dense>
 #include <opencv2/core.hpp>
 
+#include "lscal/calib/core/fixed_decimals.h"
 #include "lscal/calib/measure/image_io.h"
 
 namespace lscal {
@@ -134,14 +135,6 @@ EdgeFit fit_edge(const std::vector<double>& p, int lo, int hi, double x0) {
   return out;
 }
 
-std::string fmt(double x, int prec = 1) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(prec);
-  s << x;
-  return s.str();
-}
-
 }  // namespace
 
 Expected<LineMeasurement> measure_line(const cv::Mat& capture, const Pattern& pattern, const EdgeDetectionOptions& o) {
@@ -159,7 +152,7 @@ Expected<LineMeasurement> measure_line(const cv::Mat& capture, const Pattern& pa
   const int saturated = cv::countNonZero(capture >= fs);
   const double sat_fraction = static_cast<double>(saturated) / (static_cast<double>(L) * N);
   if (sat_fraction > o.max_saturated_fraction)
-    return Error(ErrorCode::kInvalidArgument, "capture saturated (" + fmt(100 * sat_fraction) +
+    return Error(ErrorCode::kInvalidArgument, "capture saturated (" + fixed_decimals(100 * sat_fraction, 1) +
                                                   "% of pixels at full scale): reduce exposure, gain or light");
 
   LineMeasurement out;
@@ -194,14 +187,14 @@ Expected<LineMeasurement> measure_line(const cv::Mat& capture, const Pattern& pa
     // Well exposed against the bits the values fit in: more light would be wrong advice.
     const int likely = likely_significant_bits(capture, o.bit_depth);
     const bool fewer_bits = likely > 0 && out.white_dn >= 0.5 * ((1 << likely) - 1);
-    return Error(ErrorCode::kInvalidArgument, "too dark: the paper is at " + fmt(100 * out.white_dn / fs) + "% of full scale" +
+    return Error(ErrorCode::kInvalidArgument, "too dark: the paper is at " + fixed_decimals(100 * out.white_dn / fs, 1) + "% of full scale" +
                                                   (fewer_bits       ? ", " + hint
                                                    : hint.empty() ? "; increase exposure, gain or light"
                                                                   : "; increase exposure, gain or light -- " + hint));
   }
   const double contrast = out.white_dn - out.black_dn;
   if (contrast < o.min_contrast * fs)
-    return Error(ErrorCode::kNotFound, "no pattern in the capture: black-white contrast is " + fmt(100 * contrast / fs) +
+    return Error(ErrorCode::kNotFound, "no pattern in the capture: black-white contrast is " + fixed_decimals(100 * contrast / fs, 1) +
                                            "% of full scale (out of focus, or the view plane misses the pattern)");
 
   // Dark / bright runs with hysteresis around the mid level; the edges are then located by fits.
@@ -290,12 +283,12 @@ Expected<LineMeasurement> measure_line(const cv::Mat& capture, const Pattern& pa
     const EdgeFit fit = fit_edge(p, lo, hi, x0[j]);
     const int line = o.order == EdgeOrder::kL1AtLowV ? j + 1 : num_edges - j;
     if (!fit.ok)
-      return Error(ErrorCode::kDegenerate, "edge P" + std::to_string(line) + " at v " + fmt(x0[j]) + ": " + fit.why +
+      return Error(ErrorCode::kDegenerate, "edge P" + std::to_string(line) + " at v " + fixed_decimals(x0[j], 1) + ": " + fit.why +
                                                "; keep the view plane away from the triangle tips");
     const bool falling = j % 2 == 0;
     if ((falling ? -fit.step : fit.step) < o.min_edge_step * contrast)
-      return Error(ErrorCode::kDegenerate, "edge P" + std::to_string(line) + " at v " + fmt(x0[j]) + ": step " +
-                                               fmt(fit.step) + " DN is too small against the contrast " + fmt(contrast) + " DN");
+      return Error(ErrorCode::kDegenerate, "edge P" + std::to_string(line) + " at v " + fixed_decimals(x0[j], 1) + ": step " +
+                                               fixed_decimals(fit.step, 1) + " DN is too small against the contrast " + fixed_decimals(contrast, 1) + " DN");
     found[j] = {line, fit.e, fit.sigma};
   }
   if (o.order == EdgeOrder::kL1AtHighV) std::reverse(found.begin(), found.end());

@@ -7,6 +7,8 @@
 #include <sstream>
 #include <vector>
 
+#include "lscal/calib/core/fixed_decimals.h"
+
 namespace lscal {
 
 Status PrintOptions::check() const {
@@ -26,11 +28,6 @@ struct Sheet {
   std::vector<std::array<double, 4>> lines;  // x0 y0 x1 y1, 0.3 mm black
 };
 
-std::string fmt(double x, int prec = 3) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", prec, x);
-  return b;
-}
 
 Expected<Sheet> layout(const Pattern& p, const PrintOptions& o) {
   if (Status s = p.check(); !s) return s.error().with_context("pattern");
@@ -50,9 +47,9 @@ Expected<Sheet> layout(const Pattern& p, const PrintOptions& o) {
   for (const auto& poly : sh.polygons)
     for (const auto& [x, y] : poly) top = std::min(top, y), bottom = std::max(bottom, y), left = std::min(left, x), right = std::max(right, x);
   if (left < 0 || top < 0 || right > sh.width || bottom > sh.height)
-    return Error(ErrorCode::kInvalidArgument, "pattern '" + p.name + "' does not fit on its " + fmt(sh.width, 0) + " x " +
-                                                  fmt(sh.height, 0) + " mm sheet (it spans x " + fmt(left, 1) + ".." + fmt(right, 1) +
-                                                  " mm, y " + fmt(top, 1) + ".." + fmt(bottom, 1) +
+    return Error(ErrorCode::kInvalidArgument, "pattern '" + p.name + "' does not fit on its " + fixed_decimals(sh.width, 0) + " x " +
+                                                  fixed_decimals(sh.height, 0) + " mm sheet (it spans x " + fixed_decimals(left, 1) + ".." + fixed_decimals(right, 1) +
+                                                  " mm, y " + fixed_decimals(top, 1) + ".." + fixed_decimals(bottom, 1) +
                                                   " mm): change sheet.origin or the sheet size");
   if (!o.annotate) return sh;
   // Annotations in the widest free band above or below the pattern, away from the view plane's
@@ -69,13 +66,13 @@ Expected<Sheet> layout(const Pattern& p, const PrintOptions& o) {
   for (int i = 0; i <= static_cast<int>(o.scale_bar_mm / 10); ++i)
     sh.lines.push_back({x0 + 10 * i, y0 - (i % 5 == 0 ? 3.0 : 1.5), x0 + 10 * i, y0});
   sh.texts.push_back({x0, y0 + 5.5, 3.2, "0"});
-  sh.texts.push_back({x0 + o.scale_bar_mm - 6, y0 + 5.5, 3.2, fmt(o.scale_bar_mm, 0) + " mm"});
+  sh.texts.push_back({x0 + o.scale_bar_mm - 6, y0 + 5.5, 3.2, fixed_decimals(o.scale_bar_mm, 0) + " mm"});
   const double tx = x0 + o.scale_bar_mm + 8;
   sh.texts.push_back({tx, y0 - 1, 3.2, "lscal pattern '" + p.name + "': " + std::to_string(p.num_triangles) + " triangles w = " +
-                                          fmt(1000 * w, 1) + " mm, h = " + fmt(1000 * h, 1) + " mm; X-corner squares " +
-                                          fmt(1000 * s, 1) + " mm"});
-  sh.texts.push_back({tx, y0 + 4, 3.2, "Print at 100% (no fit-to-page). The bar must measure " + fmt(o.scale_bar_mm, 0) +
-                                         " mm, the triangles' bases " + fmt(1000 * w, 1) + " mm."});
+                                          fixed_decimals(1000 * w, 1) + " mm, h = " + fixed_decimals(1000 * h, 1) + " mm; X-corner squares " +
+                                          fixed_decimals(1000 * s, 1) + " mm"});
+  sh.texts.push_back({tx, y0 + 4, 3.2, "Print at 100% (no fit-to-page). The bar must measure " + fixed_decimals(o.scale_bar_mm, 0) +
+                                         " mm, the triangles' bases " + fixed_decimals(1000 * w, 1) + " mm."});
   return sh;
 }
 
@@ -107,21 +104,21 @@ Expected<std::string> pattern_svg(const Pattern& p, const PrintOptions& o) {
   if (!sh) return sh.error();
   std::ostringstream s;
   s << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
-    << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << fmt(sh->width) << "mm\" height=\"" << fmt(sh->height)
-    << "mm\" viewBox=\"0 0 " << fmt(sh->width) << " " << fmt(sh->height) << "\">\n"
+    << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << fixed_decimals(sh->width, 3) << "mm\" height=\"" << fixed_decimals(sh->height, 3)
+    << "mm\" viewBox=\"0 0 " << fixed_decimals(sh->width, 3) << " " << fixed_decimals(sh->height, 3) << "\">\n"
     << "<title>" << escape_xml(p.name) << "</title>\n"
-    << "<rect x=\"0\" y=\"0\" width=\"" << fmt(sh->width) << "\" height=\"" << fmt(sh->height) << "\" fill=\"white\"/>\n";
+    << "<rect x=\"0\" y=\"0\" width=\"" << fixed_decimals(sh->width, 3) << "\" height=\"" << fixed_decimals(sh->height, 3) << "\" fill=\"white\"/>\n";
   for (const auto& poly : sh->polygons) {
     s << "<polygon fill=\"black\" points=\"";
-    for (size_t i = 0; i < poly.size(); ++i) s << (i ? " " : "") << fmt(poly[i].first) << "," << fmt(poly[i].second);
+    for (size_t i = 0; i < poly.size(); ++i) s << (i ? " " : "") << fixed_decimals(poly[i].first, 3) << "," << fixed_decimals(poly[i].second, 3);
     s << "\"/>\n";
   }
   for (const auto& l : sh->lines)
-    s << "<line x1=\"" << fmt(l[0]) << "\" y1=\"" << fmt(l[1]) << "\" x2=\"" << fmt(l[2]) << "\" y2=\"" << fmt(l[3])
+    s << "<line x1=\"" << fixed_decimals(l[0], 3) << "\" y1=\"" << fixed_decimals(l[1], 3) << "\" x2=\"" << fixed_decimals(l[2], 3) << "\" y2=\"" << fixed_decimals(l[3], 3)
       << "\" stroke=\"black\" stroke-width=\"0.3\"/>\n";
   for (const auto& t : sh->texts)
-    s << "<text x=\"" << fmt(t.x) << "\" y=\"" << fmt(t.y) << "\" font-family=\"Helvetica, Arial, sans-serif\" font-size=\""
-      << fmt(t.size) << "\">" << escape_xml(t.text) << "</text>\n";
+    s << "<text x=\"" << fixed_decimals(t.x, 3) << "\" y=\"" << fixed_decimals(t.y, 3) << "\" font-family=\"Helvetica, Arial, sans-serif\" font-size=\""
+      << fixed_decimals(t.size, 3) << "\">" << escape_xml(t.text) << "</text>\n";
   s << "</svg>\n";
   return s.str();
 }
@@ -130,24 +127,24 @@ Expected<std::string> pattern_pdf(const Pattern& p, const PrintOptions& o) {
   auto sh = layout(p, o);
   if (!sh) return sh.error();
   const double k = 72.0 / 25.4;  // points per millimetre
-  auto X = [&](double x) { return fmt(k * x); };
-  auto Y = [&](double y) { return fmt(k * (sh->height - y)); };  // PDF's y points up
+  auto X = [&](double x) { return fixed_decimals(k * x, 3); };
+  auto Y = [&](double y) { return fixed_decimals(k * (sh->height - y), 3); };  // PDF's y points up
   std::ostringstream c;
   c << "0 g\n";
   for (const auto& poly : sh->polygons) {
     for (size_t i = 0; i < poly.size(); ++i) c << X(poly[i].first) << " " << Y(poly[i].second) << (i ? " l\n" : " m\n");
     c << "h f\n";
   }
-  c << "0 G " << fmt(0.3 * k) << " w\n";
+  c << "0 G " << fixed_decimals(0.3 * k, 3) << " w\n";
   for (const auto& l : sh->lines) c << X(l[0]) << " " << Y(l[1]) << " m " << X(l[2]) << " " << Y(l[3]) << " l S\n";
   for (const auto& t : sh->texts)
-    c << "BT /F1 " << fmt(t.size * k * 1.4, 2) << " Tf " << X(t.x) << " " << Y(t.y) << " Td (" << escape_pdf(t.text) << ") Tj ET\n";
+    c << "BT /F1 " << fixed_decimals(t.size * k * 1.4, 2) << " Tf " << X(t.x) << " " << Y(t.y) << " Td (" << escape_pdf(t.text) << ") Tj ET\n";
   const std::string content = c.str();
 
   std::vector<std::string> objects = {
       "<< /Type /Catalog /Pages 2 0 R >>",
       "<< /Type /Pages /Kids [3 0 R] /Count 1 >>",
-      "<< /Type /Page /Parent 2 0 R /MediaBox [0 0 " + fmt(k * sh->width) + " " + fmt(k * sh->height) +
+      "<< /Type /Page /Parent 2 0 R /MediaBox [0 0 " + fixed_decimals(k * sh->width, 3) + " " + fixed_decimals(k * sh->height, 3) +
           "] /Contents 4 0 R /Resources << /Font << /F1 5 0 R >> >> >>",
       "<< /Length " + std::to_string(content.size()) + " >>\nstream\n" + content + "endstream",
       "<< /Type /Font /Subtype /Type1 /BaseFont /Helvetica >>",

@@ -3,20 +3,13 @@
 #include <cmath>
 #include <cstdio>
 
+#include "lscal/calib/core/fixed_decimals.h"
 #include "lscal/calib/measure/image_io.h"
 #include "lscal/calib/motion/rectification.h"
 #include "lscal/calib/session/scan_measurement_io.h"
 #include "lscal/calib/session/session_format.h"
 
 namespace lscal {
-
-namespace {
-std::string fixed(double v, int decimals) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
-}  // namespace
 
 Status ScanMotionOptions::check() const {
   if (Status s = motion.check(); !s) return s;
@@ -96,8 +89,8 @@ ScanMotion scan_motion(const ScanDirectory& scan, const CalibrationState& rig, c
   if (rm.frames_only) m.frame_rms_px = rm.frames_only->residuals.frame_rms;
   // A rotation above MotionOptions::max_rotation_deg was refused by the estimators already.
   if (m.frame_rms_px > options.max_frame_rms_px)
-    m.problems.push_back("the speed was not constant: the trigger frames are " + fixed(m.frame_rms_px, 2) +
-                         " px RMS off one constant-velocity motion (at most " + fixed(options.max_frame_rms_px, 2) + ")");
+    m.problems.push_back("the speed was not constant: the trigger frames are " + fixed_decimals(m.frame_rms_px, 2) +
+                         " px RMS off one constant-velocity motion (at most " + fixed_decimals(options.max_frame_rms_px, 2) + ")");
 
   if (!options.rectified_image.empty()) {
     ScanGeometry g = rm.joint.geometry;
@@ -115,10 +108,10 @@ ScanMotion scan_motion(const ScanDirectory& scan, const CalibrationState& rig, c
   const double along = out->along_track_mm_per_line.value, across = out->across_track_mm_per_px.value;
   if (m.problems.empty()) {
     m.usable = true;
-    m.advice = "usable: " + fixed(along, 4) + " mm per line along the track, " + fixed(across, 4) + " mm per pixel across";
+    m.advice = "usable: " + fixed_decimals(along, 4) + " mm per line along the track, " + fixed_decimals(across, 4) + " mm per pixel across";
     if (scan.clock.kind == LineClock::Kind::kTime && along > 0 && std::isfinite(out->square_pixel_line_rate_hz.value))
-      m.advice += "; square pixels at " + fixed(out->square_pixel_line_rate_hz.value, 0) + " lines/s at this speed (" +
-                  fixed(rm.outputs.speed_m_per_s, 3) + " m/s), or at " + fixed(rm.outputs.speed_m_per_s * across / along, 3) +
+      m.advice += "; square pixels at " + fixed_decimals(out->square_pixel_line_rate_hz.value, 0) + " lines/s at this speed (" +
+                  fixed_decimals(rm.outputs.speed_m_per_s, 3) + " m/s), or at " + fixed_decimals(rm.outputs.speed_m_per_s * across / along, 3) +
                   " m/s at this line rate";
   } else if (m.advice.empty()) {
     m.advice = kHowToMove;

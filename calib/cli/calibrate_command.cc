@@ -29,7 +29,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const char* kHelp = R"(usage: lscal calibrate SESSION [options]
+const char* kCalibrateHelp = R"(usage: lscal calibrate SESSION [options]
 
 Measures every pose of a recorded session (docs/session-format.md), caches the detections in
 SESSION/cache/ (a re-run with other calibration options does not detect again), drops bad views
@@ -79,11 +79,11 @@ int run_calibrate(const Argv& argv) {
                            "rig-out"});
   if (!args) return report_error("calibrate", args.error());
   if (args->flag("help")) {
-    std::cout << kHelp;
+    std::cout << kCalibrateHelp;
     return kExitOk;
   }
   if (args->positional().size() != 1) {
-    std::cerr << kHelp;
+    std::cerr << kCalibrateHelp;
     return kExitBadInput;
   }
   const bool quiet = args->flag("quiet");

@@ -15,7 +15,7 @@
 namespace lscal::cli {
 
 namespace {
-const char* kHelp = R"(usage: lscal calibrate-frame --board COLSxROWS --square M --out RIG.yaml IMAGE...
+const char* kCalibrateFrameHelp = R"(usage: lscal calibrate-frame --board COLSxROWS --square M --out RIG.yaml IMAGE...
        lscal calibrate-frame --charuco SQUARESXxSQUARESY --square M --marker M [--dictionary NAME]
                              --out RIG.yaml IMAGE...
 
@@ -46,7 +46,7 @@ int run_calibrate_frame(const Argv& argv) {
                            "line-sensor-pixels"});
   if (!args) return report_error("calibrate-frame", args.error());
   if (args->flag("help")) {
-    std::cout << kHelp;
+    std::cout << kCalibrateFrameHelp;
     return kExitOk;
   }
   FrameCalibrationOptions o;

@@ -23,7 +23,7 @@
 namespace lscal::cli {
 
 namespace {
-const char* kHelp = R"(usage: lscal calibrate-motion DIR --rig RIG [--out PLANE] [options]
+const char* kCalibrateMotionHelp = R"(usage: lscal calibrate-motion DIR --rig RIG [--out PLANE] [options]
        lscal calibrate-motion SESSION [--scan ID] [--rig RIG] [options]
 
 The motion of the target in a scan directory DIR (docs/scan-format.md; lscal render --scan writes
@@ -98,7 +98,7 @@ int run_calibrate_motion(const Argv& argv) {
                           {"rig", "out", "report", "speed", "working-distance", "scan-sigma", "frame-sigma", "scan"});
   if (!args) return report_error("calibrate-motion", args.error());
   if (args->flag("help")) {
-    std::cout << kHelp;
+    std::cout << kCalibrateMotionHelp;
     return kExitOk;
   }
   if (args->positional().size() != 1)

@@ -12,7 +12,7 @@ namespace lscal::cli {
 
 namespace {
 
-const char* kHelp = R"(usage: lscal corpus --out DIR [options]
+const char* kCorpusHelp = R"(usage: lscal corpus --out DIR [options]
 
 Writes random sessions (docs/session-format.md) whose images come from an image-formation path
 independent of lscal's renderer, each with truth.json (rig, poses, exact marker pixels and edges):
@@ -45,7 +45,7 @@ int run_corpus(const Argv& argv) {
   auto args = Args::parse(argv, {"help", "small"}, {"out", "kind", "sessions", "seed", "noise-seed"});
   if (!args) return report_error("corpus", args.error());
   if (args->flag("help")) {
-    std::cout << kHelp;
+    std::cout << kCorpusHelp;
     return kExitOk;
   }
   const auto out = args->get("out");

@@ -16,7 +16,7 @@ namespace lscal::cli {
 
 namespace {
 
-const char* kHelp = R"(usage: lscal diff RIG_A RIG_B [options]
+const char* kDiffHelp = R"(usage: lscal diff RIG_A RIG_B [options]
 
 Compares the calibrations stored in two rig files of the same rig (docs/method.md, "Differences
 of calibrations"): each parameter's difference b - a with the combined sigma sqrt(sigma_a^2 +
@@ -44,11 +44,11 @@ int run_diff(const Argv& argv) {
   auto args = Args::parse(argv, {"help", "quiet"}, {"distance", "alpha", "json"});
   if (!args) return report_error("diff", args.error());
   if (args->flag("help")) {
-    std::cout << kHelp;
+    std::cout << kDiffHelp;
     return kExitOk;
   }
   if (args->positional().size() != 2) {
-    std::cerr << kHelp;
+    std::cerr << kDiffHelp;
     return kExitBadInput;
   }
   const std::string path_a = args->positional()[0], path_b = args->positional()[1];

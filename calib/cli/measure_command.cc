@@ -16,7 +16,7 @@
 namespace lscal::cli {
 
 namespace {
-const char* kHelp = R"(usage: lscal measure --rig RIG [--frame IMG] [--line IMG] [options]
+const char* kMeasureHelp = R"(usage: lscal measure --rig RIG [--frame IMG] [--line IMG] [options]
 
 Finds the pattern's markers in a frame image (ids, subpixel pixels and covariances, the pattern
 pose and its covariance) and its 2n edges in a line-scan capture (v and sigma, per-line noise),
@@ -60,7 +60,7 @@ int run_measure(const Argv& argv) {
   auto args = Args::parse(argv, {"help"}, {"rig", "frame", "line", "pattern", "order", "bit-depth", "line-bits", "frame-bits"});
   if (!args) return report_error("measure", args.error());
   if (args->flag("help")) {
-    std::cout << kHelp;
+    std::cout << kMeasureHelp;
     return kExitOk;
   }
   auto loaded = pattern_option(*args);

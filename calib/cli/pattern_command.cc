@@ -10,7 +10,7 @@
 namespace lscal::cli {
 
 namespace {
-const char* kHelp = R"(usage: lscal pattern [options]
+const char* kPatternHelp = R"(usage: lscal pattern [options]
 
 Writes the calibration pattern as <out>.svg and <out>.pdf at exact 1:1 scale (print at 100%, no
 fit-to-page), with a scale bar and the pattern's name and dimensions, so that the print can be
@@ -28,7 +28,7 @@ int run_pattern(const Argv& argv) {
   auto args = Args::parse(argv, {"help", "no-annotate"}, {"pattern", "out", "scale-bar"});
   if (!args) return report_error("pattern", args.error());
   if (args->flag("help")) {
-    std::cout << kHelp;
+    std::cout << kPatternHelp;
     return kExitOk;
   }
   auto loaded = pattern_option(*args);

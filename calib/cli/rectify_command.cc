@@ -20,7 +20,7 @@
 namespace lscal::cli {
 
 namespace {
-const char* kHelp = R"(usage: lscal rectify SCAN --rig RIG --plane PLANE --pixel MM --out METRIC.png [options]
+const char* kRectifyHelp = R"(usage: lscal rectify SCAN --rig RIG --plane PLANE --pixel MM --out METRIC.png [options]
 
 Resamples the scan image SCAN (rows = lines; or a scan directory, e.g. a session's scans/ID, whose
 chunks are put together) onto a grid of the target plane: output pixel (col,
@@ -48,7 +48,7 @@ int run_rectify(const Argv& argv) {
   auto args = Args::parse(argv, {"help"}, {"rig", "plane", "pixel", "out", "region", "sigma-map", "sigma-step"});
   if (!args) return report_error("rectify", args.error());
   if (args->flag("help")) {
-    std::cout << kHelp;
+    std::cout << kRectifyHelp;
     return kExitOk;
   }
   if (args->positional().size() != 1)

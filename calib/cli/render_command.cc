@@ -20,7 +20,7 @@
 namespace lscal::cli {
 
 namespace {
-const char* kHelp = R"(usage: lscal render --out DIR [options]
+const char* kRenderHelp = R"(usage: lscal render --out DIR [options]
 
 Renders the paper's simulated rig (frame 1600x1200, fx = fy = 3000; line-scan f = 5000,
 2048 px) looking at the pattern in poses M1..Mn (docs/method.md): DIR/frame_NN.png,
@@ -172,7 +172,7 @@ int run_render(const Argv& argv) {
                                                      "gradient", "vignetting", "seed", "target", "scene", "mm-per-line", "triggers"});
   if (!args) return report_error("render", args.error());
   if (args->flag("help")) {
-    std::cout << (args->flag("scan") ? kScanHelp : kHelp);
+    std::cout << (args->flag("scan") ? kScanHelp : kRenderHelp);
     return kExitOk;
   }
   if (args->flag("scan")) return run_render_scan(*args);

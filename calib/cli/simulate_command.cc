@@ -20,7 +20,7 @@ namespace lscal::cli {
 
 namespace {
 
-const char* kHelp = R"(usage: lscal simulate [options]
+const char* kSimulateHelp = R"(usage: lscal simulate [options]
 
 Runs the simulation experiments of Li, Wen & Qiu (2016), Sec. 4.1, on the paper's rig (Table 4)
 and poses M1..M10 (docs/method.md), for the estimators closed, paper-nm, paper-lm, mle, mle-auto
@@ -183,7 +183,7 @@ int run_simulate(const Argv& argv) {
   auto args = Args::parse(argv, {"help", "quiet", "rendered", "issue-set"}, {"out", "experiment", "runs", "seed", "alpha", "perturbed-runs"});
   if (!args) return report_error("simulate", args.error());
   if (args->flag("help")) {
-    std::cout << kHelp;
+    std::cout << kSimulateHelp;
     return kExitOk;
   }
   if (!args->positional().empty())

@@ -15,7 +15,7 @@ namespace lscal::cli {
 
 namespace {
 
-const char* kHelp = R"(usage: lscal verify SESSION --rig RIG [options]
+const char* kVerifyHelp = R"(usage: lscal verify SESSION --rig RIG [options]
 
 Tests the poses of SESSION (1 to 3 are enough; docs/session-format.md) against the calibration
 stored in the rig file RIG and its covariance (docs/method.md, "Verification"): a chi-square test
@@ -52,11 +52,11 @@ int run_verify(const Argv& argv) {
   auto args = Args::parse(argv, {"help", "quiet", "redetect", "l1-at-high-v"}, {"rig", "alpha"});
   if (!args) return report_error("verify", args.error());
   if (args->flag("help")) {
-    std::cout << kHelp;
+    std::cout << kVerifyHelp;
     return kExitOk;
   }
   if (args->positional().size() != 1 || !args->get("rig")) {
-    std::cerr << kHelp;
+    std::cerr << kVerifyHelp;
     return kExitBadInput;
   }
   VerificationOptions options;

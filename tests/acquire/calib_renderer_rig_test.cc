@@ -11,9 +11,7 @@
 namespace lscal::acquire {
 namespace {
 
-bool identical(const cv::Mat& a, const cv::Mat& b) {
-  return a.size() == b.size() && a.type() == b.type() && cv::countNonZero(a != b) == 0;
-}
+using testing::identical;
 
 TEST(CalibRendererRig, StereoPairsAreTheRenderedViewsOfEachPose) {
   const SimulatedRig rig = paper_rig();

@@ -15,9 +15,7 @@ namespace {
 
 const std::filesystem::path kSessions = std::filesystem::path(LSCAL_SOURCE_DIR) / "tests/data/sessions";
 
-bool identical(const cv::Mat& a, const cv::Mat& b) {
-  return a.size() == b.size() && a.type() == b.type() && cv::countNonZero(a != b) == 0;
-}
+using testing::identical;
 
 void replay_session(const std::string& name, const char* line_format, const char* frame_format) {
   SCOPED_TRACE(name);

@@ -4,6 +4,7 @@
 #include <memory>
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
 
 #include "lscal/acquire/factory.h"
 #include "lscal/acquire/in_memory_gpio.h"
@@ -11,6 +12,11 @@
 #include "test_renderer.h"
 
 namespace lscal::acquire::testing {
+
+// Same size, type and every pixel.
+inline bool identical(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() && cv::countNonZero(a != b) == 0;
+}
 
 inline BackendSpec spec(const std::string& role, const std::string& backend,
                         std::map<std::string, std::string> settings = {}) {

@@ -21,6 +21,7 @@
 #include "lscal/calib/motion/motion_calibration.h"
 #include "lscal/calib/session/scan_measurement_io.h"
 #include "lscal/calib/session/scan_writer.h"
+#include "rig_fixture.h"
 
 namespace lscal::acquire {
 namespace {
@@ -46,9 +47,7 @@ std::shared_ptr<ScanSceneRenderer> conveyor() {
   return r;
 }
 
-BackendSpec spec(const std::string& role, const std::string& backend, std::map<std::string, std::string> settings = {}) {
-  return {role, backend, Settings(role + " (" + backend + ")", std::move(settings))};
-}
+using testing::spec;
 
 struct Recorded {
   ScanRecordResult result;

@@ -22,9 +22,7 @@ namespace {
 
 using std::chrono::milliseconds;
 
-bool identical(const cv::Mat& a, const cv::Mat& b) {
-  return a.size() == b.size() && a.type() == b.type() && cv::countNonZero(a != b) == 0;
-}
+using testing::identical;
 
 // As config/simulated.yaml would say it: both cameras on the in-memory trigger line.
 constexpr const char* kRigYaml = R"(

@@ -16,16 +16,13 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include "cli/cli_support.h"
 #include "lscal/calib/estimate/view_plane_accuracy.h"
 #include "lscal/calib/session/pose_measurement.h"
 #include "lscal/calib/session/rig_file.h"
 #include "lscal/calib/session/session.h"
 #include "lscal/calib/simulate/render_scan.h"
 #include "support/session_support.h"
-
-#ifndef LSCAL_CLI_PATH
-#error "LSCAL_CLI_PATH must name the lscal executable"
-#endif
 
 namespace lscal {
 namespace {
@@ -38,14 +35,10 @@ struct LscalRun {
   std::string out;
 };
 
-LscalRun run_lscal(const std::string& arguments, const fs::path& scratch) {
-  const fs::path out = scratch / "lscal.out";
-  const std::string cmd = std::string(LSCAL_CLI_PATH) + " " + arguments + " > " + out.string() + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  LscalRun r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = testing::read_file(out);
-  return r;
+// cli_support.h's run_lscal, by field name.
+LscalRun lscal_run(const std::string& arguments) {
+  auto [exit_code, out] = testing::run_lscal(arguments);
+  return {exit_code, std::move(out)};
 }
 
 // A session of the paper's rig with poses M1..M8 whose detections are cached; `bad_pose` >= 0
@@ -58,7 +51,7 @@ fs::path write_cached_session(const fs::path& dir, int bad_pose) {
 TEST(CalibrateCommand, CalibratesRejectsTheBadPoseAndWritesAllOutputs) {
   testing::TempDir tmp;
   const fs::path dir = write_cached_session(tmp.path() / "session", 3);
-  const LscalRun r = run_lscal("calibrate " + dir.string(), tmp.path());
+  const LscalRun r = lscal_run("calibrate " + dir.string());
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("8 detections from the cache, 0 measured"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("rejected M4 (residual)"), std::string::npos) << r.out;
@@ -82,12 +75,12 @@ TEST(CalibrateCommand, ReRunWithOtherOptionsUsesTheCache) {
   const auto stamp = fs::last_write_time(dir / "cache" / "M1.detections.json");
   // The paper's estimator always estimates k, which this geometry does not determine (method.md):
   // sigma(v0) exceeds the quality limit, so the run is a quality failure (3), results written.
-  const LscalRun a = run_lscal("calibrate " + dir.string() + " --estimator paper", tmp.path());
+  const LscalRun a = lscal_run("calibrate " + dir.string() + " --estimator paper");
   ASSERT_EQ(a.exit_code, 3) << a.out;
   EXPECT_NE(a.out.find("Distortion not observable: k ="), std::string::npos) << a.out;
   EXPECT_NE(a.out.find("0 measured"), std::string::npos) << a.out;
   EXPECT_NE(json::parse(testing::read_file(dir / "result.json")).at("estimator").get<std::string>().find("paper"), std::string::npos);
-  const LscalRun b = run_lscal("calibrate " + dir.string() + " --estimator mle --alpha 1e-3", tmp.path());
+  const LscalRun b = lscal_run("calibrate " + dir.string() + " --estimator mle --alpha 1e-3");
   ASSERT_EQ(b.exit_code, 0) << b.out;
   EXPECT_NE(b.out.find("0 measured"), std::string::npos) << b.out;
   EXPECT_EQ(fs::last_write_time(dir / "cache" / "M1.detections.json"), stamp);
@@ -96,7 +89,7 @@ TEST(CalibrateCommand, ReRunWithOtherOptionsUsesTheCache) {
 TEST(CalibrateCommand, AdvisePrintsTheNextPose) {
   testing::TempDir tmp;
   const fs::path dir = write_cached_session(tmp.path() / "session", -1);
-  const LscalRun r = run_lscal("calibrate " + dir.string() + " --advise --target-f-rel 1e-6 --target-v0 0.001", tmp.path());
+  const LscalRun r = lscal_run("calibrate " + dir.string() + " --advise --target-f-rel 1e-6 --target-v0 0.001");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("guidance: Predicted now"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("Next pose: Hold the pattern"), std::string::npos) << r.out;
@@ -110,7 +103,7 @@ TEST(CalibrateCommand, AdvisePrintsTheNextPose) {
 TEST(CalibrateCommand, MillimetreTargetIsReportedAlongTheSensorAndGuides) {
   testing::TempDir tmp;
   const fs::path dir = write_cached_session(tmp.path() / "session", -1);
-  const LscalRun r = run_lscal("calibrate " + dir.string() + " --advise --target-mm 0.001 --working-distance 0.8", tmp.path());
+  const LscalRun r = lscal_run("calibrate " + dir.string() + " --advise --target-mm 0.001 --working-distance 0.8");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_NE(r.out.find("accuracy: Accuracy target NOT met"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("high-v end"), std::string::npos) << r.out;
@@ -135,22 +128,22 @@ TEST(CalibrateCommand, MillimetreTargetIsReportedAlongTheSensorAndGuides) {
   ASSERT_TRUE(g.contains("position_error"));
   EXPECT_LT(g.at("next").at("predicted_position_mm").get<double>(), g.at("position_error").at("worst_mm").get<double>());
   EXPECT_NE(g.at("summary").get<std::string>().find("sensor positions within it"), std::string::npos);
-  EXPECT_EQ(run_lscal("calibrate " + dir.string() + " --target-mm -1", tmp.path()).exit_code, 2);
+  EXPECT_EQ(lscal_run("calibrate " + dir.string() + " --target-mm -1").exit_code, 2);
 }
 
 TEST(CalibrateCommand, ExitCodesForBadInputAndFailedQuality) {
   testing::TempDir tmp;
-  EXPECT_EQ(run_lscal("calibrate " + (tmp.path() / "nope").string(), tmp.path()).exit_code, 2);
-  EXPECT_EQ(run_lscal("calibrate", tmp.path()).exit_code, 2);
+  EXPECT_EQ(lscal_run("calibrate " + (tmp.path() / "nope").string()).exit_code, 2);
+  EXPECT_EQ(lscal_run("calibrate").exit_code, 2);
   const fs::path dir = write_cached_session(tmp.path() / "session", -1);
-  EXPECT_EQ(run_lscal("calibrate " + dir.string() + " --estimator banana", tmp.path()).exit_code, 2);
-  EXPECT_EQ(run_lscal("calibrate " + dir.string() + " --frobnicate", tmp.path()).exit_code, 2);
-  const LscalRun q = run_lscal("calibrate " + dir.string() + " --max-sigma-v0 1e-6", tmp.path());
+  EXPECT_EQ(lscal_run("calibrate " + dir.string() + " --estimator banana").exit_code, 2);
+  EXPECT_EQ(lscal_run("calibrate " + dir.string() + " --frobnicate").exit_code, 2);
+  const LscalRun q = lscal_run("calibrate " + dir.string() + " --max-sigma-v0 1e-6");
   EXPECT_EQ(q.exit_code, 3) << q.out;
   EXPECT_NE(q.out.find("quality check failed: v0_determined"), std::string::npos) << q.out;
   EXPECT_FALSE(json::parse(testing::read_file(dir / "result.json")).at("quality").at("passed").get<bool>());
   std::ofstream(dir / "session.json") << "{ broken";
-  const LscalRun bad = run_lscal("calibrate " + dir.string(), tmp.path());
+  const LscalRun bad = lscal_run("calibrate " + dir.string());
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.out.find("session.json"), std::string::npos) << bad.out;
 }
@@ -161,12 +154,12 @@ TEST(CalibrateCommand, UpdateRigOnlyWhenQualityPasses) {
   testing::TempDir tmp;
   const fs::path dir = write_cached_session(tmp.path() / "session", -1);
   const std::string before = testing::read_file(dir / "rig.yaml");
-  const LscalRun failed = run_lscal("calibrate " + dir.string() + " --quiet --update-rig --max-sigma-v0 1e-6", tmp.path());
+  const LscalRun failed = lscal_run("calibrate " + dir.string() + " --quiet --update-rig --max-sigma-v0 1e-6");
   EXPECT_EQ(failed.exit_code, 3) << failed.out;
   EXPECT_NE(failed.out.find("rig file not updated: the result failed its quality checks"), std::string::npos) << failed.out;
   EXPECT_EQ(testing::read_file(dir / "rig.yaml"), before);
 
-  const LscalRun ok = run_lscal("calibrate " + dir.string() + " --quiet --update-rig", tmp.path());
+  const LscalRun ok = lscal_run("calibrate " + dir.string() + " --quiet --update-rig");
   ASSERT_EQ(ok.exit_code, 0) << ok.out;
   EXPECT_NE(ok.out.find("rig file " + (dir / "rig.yaml").string() + " updated"), std::string::npos) << ok.out;
   auto rig = load_rig_file((dir / "rig.yaml").string());
@@ -179,7 +172,7 @@ TEST(CalibrateCommand, UpdateRigOnlyWhenQualityPasses) {
 
   // Into another file: new (the session's rig plus the calibration), or an existing one of the same rig.
   const fs::path out = tmp.path() / "bench-rig.yaml";
-  ASSERT_EQ(run_lscal("calibrate " + dir.string() + " --quiet --rig-out " + out.string(), tmp.path()).exit_code, 0);
+  ASSERT_EQ(lscal_run("calibrate " + dir.string() + " --quiet --rig-out " + out.string()).exit_code, 0);
   auto created = load_rig_file(out.string());
   ASSERT_TRUE(created) << created.error().message;
   EXPECT_TRUE(created->calibration.has_value());
@@ -187,7 +180,7 @@ TEST(CalibrateCommand, UpdateRigOnlyWhenQualityPasses) {
   mine.calibration.reset();
   mine.line_pixel_pitch_um = 7.0;  // something only this file knows
   ASSERT_TRUE(write_file_atomically(out, rig_to_yaml(mine)));
-  ASSERT_EQ(run_lscal("calibrate " + dir.string() + " --quiet --rig-out " + out.string(), tmp.path()).exit_code, 0);
+  ASSERT_EQ(lscal_run("calibrate " + dir.string() + " --quiet --rig-out " + out.string()).exit_code, 0);
   auto kept = load_rig_file(out.string());
   ASSERT_TRUE(kept) << kept.error().message;
   EXPECT_TRUE(kept->calibration.has_value());
@@ -197,11 +190,11 @@ TEST(CalibrateCommand, UpdateRigOnlyWhenQualityPasses) {
   mine.rig_id = "other-rig";
   ASSERT_TRUE(write_file_atomically(out, rig_to_yaml(mine)));
   const std::string other = testing::read_file(out);
-  const LscalRun wrong = run_lscal("calibrate " + dir.string() + " --quiet --rig-out " + out.string(), tmp.path());
+  const LscalRun wrong = lscal_run("calibrate " + dir.string() + " --quiet --rig-out " + out.string());
   EXPECT_EQ(wrong.exit_code, 2) << wrong.out;
   EXPECT_NE(wrong.out.find("the rig file of rig 'other-rig'"), std::string::npos) << wrong.out;
   EXPECT_EQ(testing::read_file(out), other);
-  EXPECT_EQ(run_lscal("calibrate " + dir.string() + " --update-rig --rig-out " + out.string(), tmp.path()).exit_code, 2);
+  EXPECT_EQ(lscal_run("calibrate " + dir.string() + " --update-rig --rig-out " + out.string()).exit_code, 2);
 }
 
 }  // namespace
@@ -238,7 +231,7 @@ TEST(CalibrateCommand, IncludesTheMotionOfTheSessionsScans) {
       ASSERT_TRUE(scan->add_chunk(first, rendered->image.rowRange(first, std::min(rendered->image.rows, first + 256))));
     ASSERT_TRUE(scan->finish("complete"));
   }
-  const LscalRun r = run_lscal("calibrate " + dir.string() + " --estimator mle", tmp.path());
+  const LscalRun r = lscal_run("calibrate " + dir.string() + " --estimator mle");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const auto at = r.out.find("scan 's001' (600 lines, 3 frames):\nmotion (joint): V = (");
   ASSERT_NE(at, std::string::npos) << r.out;

@@ -8,6 +8,13 @@
 
 namespace lscal::testing {
 
+SimulatedRig paper_rig_without_distortion() {
+  SimulatedRig rig = paper_rig();
+  rig.line_camera.intrinsics.distortion = LineDistortion::kNone;
+  rig.line_camera.intrinsics.k = {};
+  return rig;
+}
+
 CalibrationInput paper_input(const SimulatedRig& rig, const std::vector<int>& poses, const NoiseModel& noise,
                              uint64_t seed) {
   std::mt19937_64 rng(seed);

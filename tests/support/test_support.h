@@ -13,6 +13,9 @@
 
 namespace lscal::testing {
 
+// The paper's rig (paper_rig()) with its line camera free of distortion.
+SimulatedRig paper_rig_without_distortion();
+
 // Observations of the paper's rig for poses M_j (1-based), with the given noise and seed
 // (seed 0: noise-free).
 CalibrationInput paper_input(const SimulatedRig& rig, const std::vector<int>& poses, const NoiseModel& noise,

@@ -6,17 +6,10 @@
 namespace lscal {
 namespace {
 
-SimulatedRig rig_without_distortion() {
-  SimulatedRig rig = paper_rig();
-  rig.line_camera.intrinsics.distortion = LineDistortion::kNone;
-  rig.line_camera.intrinsics.k = {0, 0, 0, 0};
-  return rig;
-}
-
 class ClosedForm : public ::testing::TestWithParam<ClosedFormMethod> {};
 
 TEST_P(ClosedForm, ExactOnNoiseFreeData) {
-  const SimulatedRig rig = rig_without_distortion();
+  const SimulatedRig rig = testing::paper_rig_without_distortion();
   const CalibrationInput input = testing::paper_input(rig, {1, 2, 3, 4, 5, 6, 7}, {0.5, 0.5}, 0);
   auto corr = build_correspondences(input);
   ASSERT_TRUE(corr) << corr.error().message;
@@ -29,7 +22,7 @@ TEST_P(ClosedForm, ExactOnNoiseFreeData) {
 }
 
 TEST_P(ClosedForm, ExactForAGeneralRig) {
-  SimulatedRig rig = rig_without_distortion();
+  SimulatedRig rig = testing::paper_rig_without_distortion();
   rig.line_camera.line_from_frame =
       Rigid3d::from_rotation_vector(Eigen::Vector3d(0.02, -0.03, 0.05), Eigen::Vector3d(0.01, -0.05, 0.01));
   rig.line_camera.intrinsics.f = 4321;
@@ -46,7 +39,7 @@ TEST_P(ClosedForm, ExactForAGeneralRig) {
 
 TEST_P(ClosedForm, NormalisationMattersUnderNoise) {
   // Hartley normalisation: the normalised solution is at least as accurate on noisy data.
-  const SimulatedRig rig = rig_without_distortion();
+  const SimulatedRig rig = testing::paper_rig_without_distortion();
   double err_norm = 0, err_raw = 0;
   for (uint64_t seed = 1; seed <= 20; ++seed) {
     const CalibrationInput input = testing::paper_input(rig, {1, 2, 3, 4, 5, 6, 7, 8, 9, 10}, {0.2, 0.2}, seed);
@@ -69,7 +62,7 @@ INSTANTIATE_TEST_SUITE_P(Methods, ClosedForm, ::testing::Values(ClosedFormMethod
 TEST(ClosedForm, PaperVariantRefusesWhenR11Vanishes) {
   // A line-scan camera rotated 90 deg about Z: its view plane contains the frame X axis, so
   // r11 = 0 and eqs 21-26 divide by zero. The general variant has no such singularity.
-  SimulatedRig rig = rig_without_distortion();
+  SimulatedRig rig = testing::paper_rig_without_distortion();
   rig.line_camera.line_from_frame =
       Rigid3d::from_rotation_vector(Eigen::Vector3d(0, 0, M_PI / 2), Eigen::Vector3d(0.0, 0.0, 0.0));
   // Poses with the pattern turned too, so that the cut crosses the triangles.
@@ -95,7 +88,7 @@ TEST(ClosedForm, PaperVariantRefusesWhenR11Vanishes) {
 }
 
 TEST(ClosedForm, DegenerateInputIsAClearError) {
-  const SimulatedRig rig = rig_without_distortion();
+  const SimulatedRig rig = testing::paper_rig_without_distortion();
   const CalibrationInput input = testing::paper_input(rig, {1, 6}, {0.5, 0.5}, 0);
   auto corr = build_correspondences(input);
   ASSERT_TRUE(corr);

@@ -11,7 +11,7 @@
 namespace lscal {
 namespace {
 
-const NoiseModel kNoise{0.1, 0.05, 1e-4};
+const NoiseModel kGuidanceNoise{0.1, 0.05, 1e-4};
 
 CalibrationState truth_without_k(const SimulatedRig& rig, const std::vector<Rigid3d>& poses) {
   CalibrationState s = true_state(rig, poses);
@@ -23,7 +23,7 @@ CalibrationState truth_without_k(const SimulatedRig& rig, const std::vector<Rigi
 TEST(Guidance, SuggestionIsUsableAndBeatsThePapersNextPose) {
   const SimulatedRig rig = paper_rig();
   const std::vector<int> so_far = {1, 2, 3};
-  const CalibrationInput input = testing::paper_input(rig, so_far, kNoise, 1);
+  const CalibrationInput input = testing::paper_input(rig, so_far, kGuidanceNoise, 1);
   const CalibrationState state = truth_without_k(rig, paper_poses(rig.pattern, so_far));
   GuidanceOptions options;
   options.target_f_relative = 1e-6;  // never enough: always suggest
@@ -47,7 +47,7 @@ TEST(Guidance, SuggestionIsUsableAndBeatsThePapersNextPose) {
   // The suggested pose is one the rig can record, and its predicted bound is what simulation gives.
   std::vector<Rigid3d> with = paper_poses(rig.pattern, so_far);
   with.push_back(g->next->frame_from_pattern);
-  auto sim = simulate_observations(rig, with, kNoise, nullptr);
+  auto sim = simulate_observations(rig, with, kGuidanceNoise, nullptr);
   ASSERT_TRUE(sim) << sim.error().message;
   auto after = cramer_rao_bound(*sim, truth_without_k(rig, with), MleOptions{});
   ASSERT_TRUE(after);
@@ -56,7 +56,7 @@ TEST(Guidance, SuggestionIsUsableAndBeatsThePapersNextPose) {
   EXPECT_LT(g->next->predicted_sigma_v0_px, g->sigma_v0_px);
 
   // It reduces the bound at least as much as the paper's next pose, M4.
-  auto m4 = simulate_observations(rig, paper_poses(rig.pattern, {1, 2, 3, 4}), kNoise, nullptr);
+  auto m4 = simulate_observations(rig, paper_poses(rig.pattern, {1, 2, 3, 4}), kGuidanceNoise, nullptr);
   auto m4_bound = cramer_rao_bound(*m4, truth_without_k(rig, paper_poses(rig.pattern, {1, 2, 3, 4})), MleOptions{});
   ASSERT_TRUE(m4_bound);
   const double score_advice = std::pow(g->next->predicted_sigma_f_px / 5000 / options.target_f_relative, 2) +
@@ -83,7 +83,7 @@ GuidanceOptions small_grid_options() {
 TEST(Guidance, EnoughWhenBothTargetsAreMet) {
   const SimulatedRig rig = paper_rig();
   const std::vector<int> poses = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
-  const CalibrationInput input = testing::paper_input(rig, poses, kNoise, 2);
+  const CalibrationInput input = testing::paper_input(rig, poses, kGuidanceNoise, 2);
   const CalibrationState state = truth_without_k(rig, paper_poses(rig.pattern, poses));
   GuidanceOptions options = small_grid_options();
   auto first = advise_next_pose(input, state, options);
@@ -108,7 +108,7 @@ TEST(Guidance, EnoughWhenBothTargetsAreMet) {
 TEST(Guidance, AccuracyTargetInMillimetresAlongTheWholeSensor) {
   const SimulatedRig rig = paper_rig();
   const std::vector<int> poses = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
-  const CalibrationInput input = testing::paper_input(rig, poses, kNoise, 2);
+  const CalibrationInput input = testing::paper_input(rig, poses, kGuidanceNoise, 2);
   const CalibrationState state = truth_without_k(rig, paper_poses(rig.pattern, poses));
   GuidanceOptions options = small_grid_options();
   auto crlb = cramer_rao_bound(input, state, MleOptions{});
@@ -176,7 +176,7 @@ TEST(Guidance, EnoughNeedsFivePosesAndADecidableDistortion) {
   for (int i = 0; i < 5; ++i)
     low.push_back(candidate_pose(rig.line_camera, rig.pattern, 0.9 + 0.1 * i, i % 2 ? 20 : -20, 0, 0.5, i % 2 ? -0.45 : -0.35));
   std::mt19937_64 rng(4);
-  auto one_side = simulate_observations(rig, low, kNoise, &rng);
+  auto one_side = simulate_observations(rig, low, kGuidanceNoise, &rng);
   ASSERT_TRUE(one_side) << one_side.error().message;
   for (const auto& v : one_side->views)
     for (const auto& e : v.edges) ASSERT_LT(e.v, rig.line_camera.intrinsics.v0);
@@ -192,7 +192,7 @@ TEST(Guidance, EnoughNeedsFivePosesAndADecidableDistortion) {
   std::vector<Rigid3d> spread;
   for (int i = 0; i < 5; ++i)
     spread.push_back(candidate_pose(rig.line_camera, rig.pattern, 0.9 + 0.1 * i, i % 2 ? 30 : -30, 0, 0.5, i % 2 ? 0.6 : -0.6));
-  auto input = simulate_observations(rig, spread, kNoise, &rng);
+  auto input = simulate_observations(rig, spread, kGuidanceNoise, &rng);
   ASSERT_TRUE(input) << input.error().message;
   g = advise_next_pose(*input, truth_without_k(rig, spread), options);
   ASSERT_TRUE(g) << g.error().message;
@@ -208,7 +208,7 @@ TEST(Guidance, EnoughNeedsFivePosesAndADecidableDistortion) {
 
 TEST(Guidance, SinglePoseIsNotYetDeterminedButGetsASuggestion) {
   const SimulatedRig rig = paper_rig();
-  const CalibrationInput input = testing::paper_input(rig, {1}, kNoise, 3);
+  const CalibrationInput input = testing::paper_input(rig, {1}, kGuidanceNoise, 3);
   auto g = advise_next_pose(input, truth_without_k(rig, paper_poses(rig.pattern, {1})));
   ASSERT_TRUE(g) << g.error().message;
   EXPECT_FALSE(std::isfinite(g->sigma_f_px));
@@ -220,7 +220,7 @@ TEST(Guidance, SinglePoseIsNotYetDeterminedButGetsASuggestion) {
 
 TEST(Guidance, BadOptionsAndMismatchedStateAreErrors) {
   const SimulatedRig rig = paper_rig();
-  const CalibrationInput input = testing::paper_input(rig, {1, 2}, kNoise, 3);
+  const CalibrationInput input = testing::paper_input(rig, {1, 2}, kGuidanceNoise, 3);
   const CalibrationState state = truth_without_k(rig, paper_poses(rig.pattern, {1, 2}));
   GuidanceOptions bad;
   bad.cut_position = {1.5};

@@ -18,13 +18,6 @@
 namespace lscal {
 namespace {
 
-SimulatedRig rig_without_distortion() {
-  SimulatedRig rig = paper_rig();
-  rig.line_camera.intrinsics.distortion = LineDistortion::kNone;
-  rig.line_camera.intrinsics.k = {};
-  return rig;
-}
-
 ReferenceCalibration stored(const SimulatedRig& rig, uint64_t seed) {
   auto r = verification_reference(rig, seed);
   EXPECT_TRUE(r) << r.error().message;
@@ -36,7 +29,7 @@ Expected<VerificationResult> verify(const SimulatedRig& rig, const ReferenceCali
 }
 
 TEST(Verification, CleanRigPassesAndTestsAreWellFormed) {
-  const SimulatedRig rig = rig_without_distortion();
+  const SimulatedRig rig = testing::paper_rig_without_distortion();
   int alarms = 0;
   for (uint64_t t = 0; t < 8; ++t) {
     const ReferenceCalibration ref = stored(rig, 100 + t);
@@ -63,7 +56,7 @@ TEST(Verification, CleanRigPassesAndTestsAreWellFormed) {
 // then F-tests, whose p-values are F(dof, nu)'s and which are more lenient than the chi-square
 // tests of the same factors taken as exact, by as much as the redundancy is small.
 TEST(Verification, EstimatedStoredNoiseMakesFTests) {
-  const SimulatedRig rig = rig_without_distortion();
+  const SimulatedRig rig = testing::paper_rig_without_distortion();
   const ReferenceCalibration ref = stored(rig, 103);
   ASSERT_GT(ref.edge_redundancy, 0);  // the reference estimated its noise (calibrate's default)
   ASSERT_GT(ref.marker_redundancy, 0);
@@ -122,7 +115,7 @@ TEST(Verification, EstimatedStoredNoiseMakesFTests) {
 }
 
 TEST(Verification, DetectsAndNamesAMovedPrincipalPoint) {
-  const SimulatedRig rig = rig_without_distortion();
+  const SimulatedRig rig = testing::paper_rig_without_distortion();
   SimulatedRig moved = rig;
   moved.line_camera.intrinsics.v0 += 1.0;
   for (uint64_t t = 0; t < 3; ++t) {
@@ -143,7 +136,7 @@ TEST(Verification, DetectsAndNamesAMovedPrincipalPoint) {
 }
 
 TEST(Verification, DetectsATenthOfADegreeOfLineFromFrameRotation) {
-  const SimulatedRig rig = rig_without_distortion();
+  const SimulatedRig rig = testing::paper_rig_without_distortion();
   const SimulatedRig rotated = perturbed_rig(rig, RigPerturbation{"rotation", 0.1});
   for (uint64_t t = 0; t < 3; ++t) {
     const ReferenceCalibration ref = stored(rig, 300 + t);
@@ -154,7 +147,7 @@ TEST(Verification, DetectsATenthOfADegreeOfLineFromFrameRotation) {
 }
 
 TEST(Verification, WithoutTheStoredCovarianceSaysWhatItCannotTest) {
-  const SimulatedRig rig = rig_without_distortion();
+  const SimulatedRig rig = testing::paper_rig_without_distortion();
   ReferenceCalibration ref = stored(rig, 400);
   ref.parameters.valid = false;
   ref.missing_covariance_reason = "rig.yaml has no calibration.covariance";
@@ -166,7 +159,7 @@ TEST(Verification, WithoutTheStoredCovarianceSaysWhatItCannotTest) {
 }
 
 TEST(Verification, RefusesBadOptionsAndUnusablePoses) {
-  const SimulatedRig rig = rig_without_distortion();
+  const SimulatedRig rig = testing::paper_rig_without_distortion();
   const ReferenceCalibration ref = stored(rig, 401);
   VerificationOptions bad;
   bad.alpha = 0.7;
@@ -181,7 +174,7 @@ TEST(Verification, RefusesBadOptionsAndUnusablePoses) {
 }
 
 TEST(CalibrationDiff, IndependentCalibrationsOfOneRigDoNotDiffer) {
-  const SimulatedRig rig = rig_without_distortion();
+  const SimulatedRig rig = testing::paper_rig_without_distortion();
   int significant = 0;
   for (uint64_t t = 0; t < 8; ++t) {
     auto d = compare_calibrations(stored(rig, 1000 + 2 * t), stored(rig, 1001 + 2 * t));
@@ -194,7 +187,7 @@ TEST(CalibrationDiff, IndependentCalibrationsOfOneRigDoNotDiffer) {
 }
 
 TEST(CalibrationDiff, AMovedPrincipalPointIsSignificantAndMovesTheViewPlanePointByDOverF) {
-  const SimulatedRig rig = rig_without_distortion();
+  const SimulatedRig rig = testing::paper_rig_without_distortion();
   const ReferenceCalibration a = stored(rig, 1100);
   ReferenceCalibration b = a;
   b.camera.intrinsics.v0 += 1.0;  // the same calibration, v0 moved by 1 px: 1 px = D / f on the plane
@@ -219,7 +212,7 @@ TEST(CalibrationDiff, AMovedPrincipalPointIsSignificantAndMovesTheViewPlanePoint
 // F-tests, as verify's. For b = a shifted, both shares are equal and Satterthwaite gives twice the
 // smaller group redundancy; the statistic is the same as the chi-square test's, the threshold higher.
 TEST(CalibrationDiff, EstimatedNoiseMakesFTests) {
-  const SimulatedRig rig = rig_without_distortion();
+  const SimulatedRig rig = testing::paper_rig_without_distortion();
   const ReferenceCalibration a = stored(rig, 1100);
   ASSERT_GT(a.edge_redundancy, 0);
   ASSERT_GT(a.marker_redundancy, 0);
@@ -250,7 +243,7 @@ TEST(CalibrationDiff, EstimatedNoiseMakesFTests) {
 }
 
 TEST(CalibrationDiff, NeedsBothCovariances) {
-  const SimulatedRig rig = rig_without_distortion();
+  const SimulatedRig rig = testing::paper_rig_without_distortion();
   const ReferenceCalibration a = stored(rig, 1200);
   ReferenceCalibration b = a;
   b.parameters.valid = false;

@@ -10,7 +10,7 @@
 namespace lscal {
 namespace {
 
-const NoiseModel kNoise{0.1, 0.05, 1e-4};
+const NoiseModel kRejectionNoise{0.1, 0.05, 1e-4};
 const std::vector<int> kPoses = {1, 2, 3, 4, 5, 6, 7, 8};
 
 TEST(ViewRejection, ChiSquareQuantileInvertsTheSurvivalFunction) {
@@ -22,7 +22,7 @@ TEST(ViewRejection, ChiSquareQuantileInvertsTheSurvivalFunction) {
 TEST(ViewRejection, CleanSessionsKeepEveryView) {
   const SimulatedRig rig = paper_rig();
   for (uint64_t seed = 1; seed <= 5; ++seed) {
-    const CalibrationInput input = testing::paper_input(rig, kPoses, kNoise, seed);
+    const CalibrationInput input = testing::paper_input(rig, kPoses, kRejectionNoise, seed);
     auto r = calibrate_rejecting_bad_views(input);
     ASSERT_TRUE(r) << r.error().message;
     EXPECT_TRUE(r->rejected.empty()) << "seed " << seed << ": " << r->rejected[0].view_id << ": " << r->rejected[0].reason;
@@ -37,7 +37,7 @@ class CorruptedPose : public ::testing::TestWithParam<int> {};
 // edges of the pose shifted 1.5 px); 2: a marker mis-detected by 3 px.
 TEST_P(CorruptedPose, IsRejectedAndNamedAndTheRestCalibrates) {
   const SimulatedRig rig = paper_rig();
-  CalibrationInput input = testing::paper_input(rig, kPoses, kNoise, 11);
+  CalibrationInput input = testing::paper_input(rig, kPoses, kRejectionNoise, 11);
   ViewObservations& bad = input.views[3];
   switch (GetParam()) {
     case 0: bad.edges[2].v += 2.0; break;
@@ -71,7 +71,7 @@ INSTANTIATE_TEST_SUITE_P(Kinds, CorruptedPose, ::testing::Values(0, 1, 2));
 
 TEST(ViewRejection, UnusablePoseIsRejectedAtTheCorrespondenceStage) {
   const SimulatedRig rig = paper_rig();
-  CalibrationInput input = testing::paper_input(rig, kPoses, kNoise, 5);
+  CalibrationInput input = testing::paper_input(rig, kPoses, kRejectionNoise, 5);
   input.views[2].markers.resize(2);  // PnP needs more
   auto r = calibrate_rejecting_bad_views(input);
   ASSERT_TRUE(r) << r.error().message;
@@ -83,7 +83,7 @@ TEST(ViewRejection, UnusablePoseIsRejectedAtTheCorrespondenceStage) {
 
 TEST(ViewRejection, NeverDropsBelowTheMinimumNumberOfViews) {
   const SimulatedRig rig = paper_rig();
-  CalibrationInput input = testing::paper_input(rig, {1, 6, 7}, kNoise, 5);
+  CalibrationInput input = testing::paper_input(rig, {1, 6, 7}, kRejectionNoise, 5);
   for (auto& e : input.views[1].edges) e.v += 3.0;
   auto r = calibrate_rejecting_bad_views(input);
   ASSERT_TRUE(r) << r.error().message;
@@ -93,7 +93,7 @@ TEST(ViewRejection, NeverDropsBelowTheMinimumNumberOfViews) {
 
 TEST(ViewRejection, PaperEstimatorAfterRobustRejection) {
   const SimulatedRig rig = paper_rig();
-  CalibrationInput input = testing::paper_input(rig, kPoses, kNoise, 3);
+  CalibrationInput input = testing::paper_input(rig, kPoses, kRejectionNoise, 3);
   input.views[5].edges[1].v -= 2.5;
   CalibrationOptions options;
   options.estimator = Estimator::kPaper;

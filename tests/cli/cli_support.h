@@ -13,8 +13,14 @@
 #ifndef LSCAL_CLI_PATH
 #error "LSCAL_CLI_PATH must name the lscal executable"
 #endif
+#ifndef LSCAL_SOURCE_DIR
+#error "LSCAL_SOURCE_DIR must name the source tree"
+#endif
 
 namespace lscal::testing {
+
+// The sessions committed under tests/data/sessions/.
+inline const std::filesystem::path kSessions = std::filesystem::path(LSCAL_SOURCE_DIR) / "tests" / "data" / "sessions";
 
 // lscal's exit status (-1 if it did not exit) and everything it printed, stderr merged.
 inline std::pair<int, std::string> run_lscal(const std::string& arguments) {

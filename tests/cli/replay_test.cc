@@ -22,7 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-const fs::path kSessions = fs::path(LSCAL_SOURCE_DIR) / "tests" / "data" / "sessions";
+using testing::kSessions;
 
 using testing::run_lscal;
 

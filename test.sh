@@ -29,10 +29,13 @@ stage "release build" release_build
 stage "release ctest" ctest --test-dir build/release --output-on-failure -j "$jobs"
 
 # -O1 without debug info keeps the (template-heavy) sanitized build affordable on 2 cores;
-# assertions stay enabled (no NDEBUG).
+# assertions stay enabled (no NDEBUG). A unity build (8 sources per unit) parses the Eigen, Ceres,
+# OpenCV and gtest headers once per unit rather than once per file: the five daemon integration test
+# files take 44 s of CPU as one unit against 101 s apart. The release build above stays one unit per
+# file, so every file still compiles on its own.
 asan_build() {
   cmake -S . -B build/asan "${common[@]}" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE=-O1 \
-    -DLSCAL_SANITIZE=address,undefined -DLSCAL_BUILD_BENCH=OFF >/dev/null
+    -DLSCAL_SANITIZE=address,undefined -DLSCAL_BUILD_BENCH=OFF -DCMAKE_UNITY_BUILD=ON -DCMAKE_UNITY_BUILD_BATCH_SIZE=8 >/dev/null
   cmake --build build/asan -j "$jobs"
 }
 stage "ASan+UBSan build" asan_build

@@ -412,15 +412,16 @@ TEST(ScanRecorder, FreeRunningLinesFollowTheBeltSpeed) {
   const BeltMotion m = belt_motion();
   auto model = [&](int i, double delta) { return m.position_m(i / 4000.0 - delta) / metres_per_row(); };
   double best_delta = 0, best_err = 1e9;
-  auto search = [&](double from, double to, double step) {
+  auto search = [&](double from, double to, double step, int every) {
+    best_err = 1e9;
     for (double delta = from; delta < to; delta += step) {
       double err = 0;
-      for (int i = 0; i < 600 && err < best_err; i += 7) err = std::max(err, std::abs(rows[i] - model(i, delta)));
+      for (int i = 0; i < 600 && err < best_err; i += every) err = std::max(err, std::abs(rows[i] - model(i, delta)));
       if (err < best_err) best_err = err, best_delta = delta;
     }
   };
-  search(-0.005, 0.15, 5e-5);  // coarse, then fine around the best
-  search(best_delta - 1e-4, best_delta + 1e-4, 1e-6);
+  search(-0.005, 0.15, 5e-5, 7);                        // coarse, on every 7th line
+  search(best_delta - 2e-4, best_delta + 2e-4, 1e-6, 1);  // fine, on every line
   double worst = 0;
   for (int i = 0; i < 600; ++i) worst = std::max(worst, std::abs(rows[i] - model(i, best_delta)));
   EXPECT_LE(worst, 0.55) << "delta " << best_delta * 1e3 << " ms";

@@ -3,7 +3,7 @@
 // same state table and handlers as the control socket's (the same refusal, the same pose); without
 // the token or with a wrong CSRF token nothing runs; the rate, size and client limits; no path
 // leaves the page's files or the session reports; the token file is private; the event stream;
-// systemd's socket activation.
+// the Scan button's command; systemd's socket activation.
 #include <sys/stat.h>
 
 #include <atomic>
@@ -260,6 +260,68 @@ TEST_F(WebConsoleTest, TheEventStreamCarriesTheStatusThenEveryEvent) {
     EXPECT_GT((*e)["published_ms"].get<int64_t>(), 0);
   }
   EXPECT_EQ(names, (std::vector<std::string>{"state", "session"}));
+}
+
+// The page's Scan button (issue 14) sends `scan` as lscalctl does: enabled only in Armed (the
+// command table it reads says so), refused elsewhere word for word as on the control socket; in
+// Armed the page sees the state go to Scanning, the scan's start and its record, and the scan's
+// usability advice (here: no line-scan calibration in the rig file yet, so "calibrate the static
+// poses first").
+TEST_F(WebConsoleTest, TheScanButtonScansOnlyWhenArmedAndShowsScanningAndTheAdvice) {
+  start([](YAML::Node& root) { root["scan"]["lines"] = 200; });  // the conveyor renders 200 lines, not 600
+  HttpConnection c = connect();
+  auto page = c.request("GET", "/");
+  ASSERT_TRUE(page);
+  EXPECT_NE(page->body.find("<button id=\"scan\">Scan</button>"), std::string::npos);
+  auto script = c.request("GET", "/console.js");
+  ASSERT_TRUE(script);
+  EXPECT_NE(script->body.find("operate('scan'"), std::string::npos) << "the Scan button sends no scan";
+  auto commands = c.request("GET", "/api/commands");
+  ASSERT_TRUE(commands);
+  nlohmann::json allowed;
+  const nlohmann::json table = commands->json();
+  for (const auto& cmd : table["result"])
+    if (cmd["name"] == "scan") allowed = cmd["allowed_in"];
+  EXPECT_EQ(allowed, nlohmann::json::array({"Armed"})) << commands->body;
+
+  const auto op = log_in(c);
+  auto refused = c.request("POST", "/api/scan", op, "{}");
+  ASSERT_TRUE(refused);
+  EXPECT_EQ(refused->status, 409);
+  const auto socket_refusal = reply_of(run(ctl(socket()) + "scan"));
+  EXPECT_EQ(refused->json()["error"], socket_refusal["error"]) << refused->body << "\n" << socket_refusal.dump();
+
+  HttpConnection stream = connect();
+  ASSERT_TRUE(stream.send_raw("GET /api/watch HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n"));
+  ASSERT_TRUE(stream.read_stream_head(std::chrono::seconds(10)));
+  auto started = c.request("POST", "/api/new-session", op, R"({"name": "webscan"})");
+  ASSERT_TRUE(started && started->status == 200) << (started ? started->body : started.error().message);
+  auto scan = c.request("POST", "/api/scan", op, R"({"wait": false})");
+  ASSERT_TRUE(scan);
+  ASSERT_EQ(scan->status, 200) << scan->body;
+  EXPECT_EQ(scan->json()["result"]["scan"], "s001");
+  bool scanning = false, announced = false;
+  nlohmann::json recorded;
+  for (int i = 0; i < 100 && recorded.is_null(); ++i) {
+    auto e = stream.next_event(std::chrono::seconds(60));
+    ASSERT_TRUE(e) << e.error().message;
+    const std::string event = (*e)["event"];
+    if (event == "state" && (*e)["data"]["state"] == "Scanning") scanning = true;
+    if (event == "scan_started") announced = (*e)["data"]["lines"] == 200;
+    if (event == "scan") recorded = (*e)["data"];
+  }
+  EXPECT_TRUE(scanning);
+  EXPECT_TRUE(announced);
+  ASSERT_FALSE(recorded.is_null());
+  EXPECT_EQ(recorded["status"], "complete") << recorded.dump();
+  EXPECT_EQ(recorded["lines"], 200);
+  EXPECT_FALSE(recorded["usable"].get<bool>());
+  EXPECT_NE(recorded["motion"]["advice"].get<std::string>().find("calibrate the static poses first"), std::string::npos) << recorded.dump();
+  // The page's status (what it shows after a reload) has the scan too, and the daemon is Armed again.
+  auto now = c.request("GET", "/api/status");
+  ASSERT_TRUE(now);
+  EXPECT_EQ(now->json()["result"]["last_scan"]["motion"]["advice"], recorded["motion"]["advice"]);
+  EXPECT_EQ(now->json()["result"]["state"], "Armed");
 }
 
 // 20 pages open while the operator captures: each gets every event and the view of each pose as

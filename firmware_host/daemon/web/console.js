@@ -6,7 +6,7 @@
 'use strict';
 
 const SVG = 'http://www.w3.org/2000/svg';
-const KNOWN_BUTTONS = { 'capture': 'capture', 'discard-last': 'discard', 'calibrate': 'calibrate', 'new-session': 'new-session' };
+const KNOWN_BUTTONS = { 'capture': 'capture', 'discard-last': 'discard', 'calibrate': 'calibrate', 'scan': 'scan', 'new-session': 'new-session' };
 const page = {
   role: 'read-only', csrf: '', state: '', session: null, poses: new Map(), sigmas: [], viewPose: null, commands: [],
 };
@@ -98,6 +98,7 @@ function updateButtons() {
   $('capture').disabled = !allowedNow('capture');
   $('discard').disabled = !allowedNow('discard-last') || page.poses.size === 0;
   $('calibrate').disabled = !allowedNow('calibrate');
+  $('scan').disabled = !allowedNow('scan');
   $('new-session').querySelector('button').disabled = !allowedNow('new-session');
   for (const b of $('more-commands').querySelectorAll('button')) b.disabled = !allowedNow(b.dataset.cmd);
 }
@@ -113,6 +114,7 @@ function showStatus(s) {
   if (s.progress) showProgress(s.progress);
   if (s.last_pose) addPose(s.last_pose);
   if (s.result) showResult(s.result);
+  if (s.last_scan) showScan(s.last_scan);
   if (s.last_pose) loadView();
 }
 
@@ -275,6 +277,27 @@ function showResult(r) {
   box.replaceChildren(dl, checks, link);
 }
 
+// --- scans (lscalctl scan): what was recorded, and whether it is usable and how to move the target -----
+
+function showScan(d) {
+  $('scan-card').hidden = false;
+  const m = d.motion || {};
+  const usable = !!d.usable;
+  $('scan-note').textContent = `${d.scan}: ${usable ? 'usable' : 'not usable'}`;
+  $('scan-note').className = 'note ' + (usable ? 'passed' : 'failed');
+  $('scan-advice').textContent = m.advice || (m.problems || []).join('; ');
+  const dl = el('dl');
+  const row = (k, v) => dl.append(el('dt', {}, k), el('dd', {}, v));
+  row('status', d.status);
+  row('lines', `${d.recorded_lines} of ${d.lines} recorded, ${d.lost_lines} lost`);
+  row('frames', `${d.frames} (${d.frames_missing} missing), ${m.frames_used ?? 0} used`);
+  if (m.velocity_mm_per_line) row('V', m.velocity_mm_per_line.map((q) => `${fmt(q.value, 5)} ± ${fmt(q.sigma, 5)}`).join(', ') + ' mm/line');
+  if (m.along_track_mm_per_line) row('along-track pixel', `${fmt(m.along_track_mm_per_line.value, 5)} ± ${fmt(m.along_track_mm_per_line.sigma, 5)} mm`);
+  if (m.square_pixel_line_rate_hz) row('line rate for square pixels', `${fmt(m.square_pixel_line_rate_hz.value, 1)} ± ${fmt(m.square_pixel_line_rate_hz.sigma, 1)} Hz`);
+  for (const p of m.problems || []) row('problem', p);
+  $('scan-result').replaceChildren(dl);
+}
+
 // --- commands added to the daemon: a button each ---------------------------------------------------
 
 async function loadCommands() {
@@ -312,6 +335,7 @@ const handlers = {
     page.sigmas = [];
     $('poses').querySelector('tbody').replaceChildren();
     $('result-card').hidden = true;
+    $('scan-card').hidden = true;
     drawSigmas();
     clearView();
     say(`Session ${d.session} started` + (d.resumed ? ' (resumed)' : ''));
@@ -333,6 +357,13 @@ const handlers = {
     say(d.quality_passed ? 'Calibrated: quality checks passed' : 'Calibrated, but the quality checks failed', !d.quality_passed);
   },
   capture_failed: (d) => say(`Capture failed: ${d.message}`, true),
+  scan_started: (d) => say(`Scanning ${d.scan}: ${d.lines} lines at ${d.line_rate_hz} lines/s, a frame every ${d.trigger_every} lines: move the target through the view now`),
+  scan: (d) => {
+    showScan(d);
+    const advice = (d.motion && d.motion.advice) || '';
+    say(`Scan ${d.scan} ${d.usable ? 'usable' : 'not usable'}` + (advice ? `: ${advice}` : ''), !d.usable);
+  },
+  scan_failed: (d) => say(`Scan ${d.scan} failed: ${d.error.message}`, true),
   calibration_failed: (d) => say(`Calibration failed: ${d.message}`, true),
   replay_failed: (d) => say(`Replay failed: ${d.message}`, true),
   button_ignored: (d) => say(`Button ignored: ${d.reason}`, true),
@@ -367,6 +398,7 @@ async function start() {
   $('capture').addEventListener('click', async () => { if ((await operate('capture', { wait: false })).ok) say('Capturing…'); });
   $('discard').addEventListener('click', () => operate('discard-last'));
   $('calibrate').addEventListener('click', async () => { if ((await operate('calibrate', { wait: false })).ok) say('Calibrating…'); });
+  $('scan').addEventListener('click', async () => { if ((await operate('scan', { wait: false })).ok) say('Scanning…'); });
   $('new-session').addEventListener('submit', (e) => {
     e.preventDefault();
     operate('new-session', { name: $('session-name').value.trim() });

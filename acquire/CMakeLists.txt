@@ -19,6 +19,7 @@ add_library(lscal_acquire
   src/line_scan_camera_device.cc
   src/image_pool.cc
   src/replay.cc
+  src/scan_replay.cc
   src/scene_renderer.cc
   src/settings.cc
   src/status_led.cc

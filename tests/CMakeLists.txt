@@ -123,11 +123,12 @@ add_executable(lscal_daemon_tests
   daemon/protocol_test.cc
   daemon/config_test.cc
   daemon/control_server_test.cc
+  daemon/scan_replay_test.cc
 )
 if(LSCAL_WITH_WEB)
   target_sources(lscal_daemon_tests PRIVATE daemon/web_api_test.cc)
 endif()
-target_link_libraries(lscal_daemon_tests PRIVATE lscal::daemon yaml-cpp GTest::gtest_main lscal::compile_options)
+target_link_libraries(lscal_daemon_tests PRIVATE lscal::daemon lscal_test_support yaml-cpp GTest::gtest_main lscal::compile_options)
 target_compile_definitions(lscal_daemon_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(lscal_daemon_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})  # support/limits_support.h
 gtest_discover_tests(lscal_daemon_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

@@ -8,6 +8,7 @@
 
 #include "lscal/acquire/in_memory_gpio.h"
 #include "lscal/acquire/replay.h"
+#include "lscal/acquire/scan_replay.h"
 #include "lscal/acquire/scene_renderer.h"
 #include "lscal/acquire/simulated_gige_camera.h"
 #include "sim/in_memory_devices.h"
@@ -207,6 +208,7 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
     if (!plan) return plan.error();
     sim::SimWiring wiring{context.gpio, s.string_or("trigger_line", "trigger")};
     sim::SimLineScanCamera::LineProducer produce;
+    sim::Restamp restamp;
     if (spec.backend == "simulated") {
       Status ok = need(context.renderer && context.scene_operator, spec, "a renderer and a simulated operator");
       if (!ok) return ok.error();
@@ -214,6 +216,9 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
         if (auto moving = r->moving_lines(seq, lines)) return std::move(*moving);
         return r->render_line(op->pose(), lines);
       };
+    } else if (context.scan_replay) {
+      produce = [scan = context.scan_replay](uint64_t seq, int) { return scan->buffer_lines(seq); };
+      restamp = [scan = context.scan_replay](Capture& c) { scan->restamp_line(c); };
     } else {
       Status ok = need(context.replay != nullptr, spec, "a replay source");
       if (!ok) return ok.error();
@@ -222,10 +227,10 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
         if (!entry) return Error(ErrorCode::kNotFound, "replay: no entry for trigger " + std::to_string(seq));
         return read_image(entry->line_image);
       };
+      restamp = replay_restamp(context.replay, true);
     }
     return std::unique_ptr<LineScanCameraDevice>(
-        new sim::SimLineScanCamera(device_name(spec, ""), std::move(*plan), std::move(produce), wiring,
-                                   spec.backend == "replay" ? replay_restamp(context.replay, true) : sim::Restamp{}));
+        new sim::SimLineScanCamera(device_name(spec, ""), std::move(*plan), std::move(produce), wiring, std::move(restamp)));
   }
   return unknown_backend(spec);
 }
@@ -246,6 +251,7 @@ Expected<std::unique_ptr<FrameCameraDevice>> make_frame_camera(const BackendSpec
     if (!plan) return plan.error();
     sim::SimWiring wiring{context.gpio, s.string_or("trigger_line", "trigger")};
     sim::SimFrameCamera::FrameProducer produce;
+    sim::Restamp restamp;
     if (spec.backend == "simulated") {
       Status ok = need(context.renderer && context.scene_operator, spec, "a renderer and a simulated operator");
       if (!ok) return ok.error();
@@ -253,6 +259,9 @@ Expected<std::unique_ptr<FrameCameraDevice>> make_frame_camera(const BackendSpec
         if (auto moving = r->moving_frame(seq)) return std::move(*moving);
         return r->render_frame(op->pose());
       };
+    } else if (context.scan_replay) {
+      produce = [scan = context.scan_replay](uint64_t pulse) { return scan->frame(pulse); };
+      restamp = [scan = context.scan_replay](Capture& c) { scan->restamp_frame(c); };
     } else {
       Status ok = need(context.replay != nullptr, spec, "a replay source");
       if (!ok) return ok.error();
@@ -261,10 +270,10 @@ Expected<std::unique_ptr<FrameCameraDevice>> make_frame_camera(const BackendSpec
         if (!entry) return Error(ErrorCode::kNotFound, "replay: no entry for trigger " + std::to_string(seq));
         return read_image(entry->frame_image);
       };
+      restamp = replay_restamp(context.replay, false);
     }
     return std::unique_ptr<FrameCameraDevice>(
-        new sim::SimFrameCamera(device_name(spec, ""), std::move(*plan), std::move(produce), wiring,
-                                spec.backend == "replay" ? replay_restamp(context.replay, false) : sim::Restamp{}));
+        new sim::SimFrameCamera(device_name(spec, ""), std::move(*plan), std::move(produce), wiring, std::move(restamp)));
   }
   return unknown_backend(spec);
 }

@@ -14,6 +14,7 @@
 
 #include "lscal/acquire/in_memory_gpio.h"
 #include "lscal/acquire/replay.h"
+#include "lscal/acquire/scan_replay.h"
 #include "lscal/calib/core/file_io.h"
 #include "lscal/calib/estimate/calibrate.h"
 #include "lscal/calib/estimate/view_rejection.h"
@@ -218,28 +219,49 @@ Expected<Session> load_session_for_measurement(const std::filesystem::path& sess
   return load_session(session_dir, options);
 }
 
-// The rig that replays `session`: acquire's replay cameras, triggered through an in-memory line,
-// each delivering the recorded captures in the recorded order with the recorded timing.
-acquire::RigConfig replay_rig(const Session& session) {
-  const auto& cap = session.manifest.capture;
+// A rig of acquire's replay cameras (line and frame camera settings as given), triggered through an
+// in-memory line.
+acquire::RigConfig replay_rig_of(std::map<std::string, std::string> line, std::map<std::string, std::string> frame) {
   const auto spec = [](const char* role, const char* backend, std::map<std::string, std::string> values) {
     return acquire::BackendSpec{role, backend, acquire::Settings(std::string(role) + " (" + backend + ")", std::move(values))};
   };
   acquire::RigConfig rc;
-  rc.line_camera = spec("line_camera", "replay",
-                        {{"width", std::to_string(session.rig.line_sensor_pixels)},
-                         {"lines_per_capture", std::to_string(std::max(1, cap.lines_per_capture))},
-                         {"pixel_format", cap.bit_depth == 8 ? "Mono8" : "Mono16"},
-                         {"trigger", "Line0"}});
-  rc.frame_camera = spec("frame_camera", "replay",
-                         {{"width", std::to_string(session.rig.frame_camera.width)},
-                          {"height", std::to_string(session.rig.frame_camera.height)},
-                          {"pixel_format", cap.bit_depth == 8 ? "GREY" : "Y16"},
-                          {"external_trigger", "true"}});
+  rc.line_camera = spec("line_camera", "replay", std::move(line));
+  rc.frame_camera = spec("frame_camera", "replay", std::move(frame));
   rc.trigger = spec("trigger", "in_memory", {});
   rc.button = spec("button", "in_memory", {});
   rc.status_led = spec("status_led", "in_memory", {{"line", "replay_led"}});
   return rc;
+}
+
+// The rig that replays `session`: acquire's replay cameras, triggered through an in-memory line,
+// each delivering the recorded captures in the recorded order with the recorded timing.
+acquire::RigConfig replay_rig(const Session& session) {
+  const auto& cap = session.manifest.capture;
+  return replay_rig_of({{"width", std::to_string(session.rig.line_sensor_pixels)},
+                        {"lines_per_capture", std::to_string(std::max(1, cap.lines_per_capture))},
+                        {"pixel_format", cap.bit_depth == 8 ? "Mono8" : "Mono16"},
+                        {"trigger", "Line0"}},
+                       {{"width", std::to_string(session.rig.frame_camera.width)},
+                        {"height", std::to_string(session.rig.frame_camera.height)},
+                        {"pixel_format", cap.bit_depth == 8 ? "GREY" : "Y16"},
+                        {"external_trigger", "true"}});
+}
+
+// The rig that replays one recorded scan: acquire's replay cameras streaming it (scan_replay.h),
+// the line camera as wide as the scan with its buffers, the frame camera of its frames' size, an
+// in-memory trigger between them.
+acquire::RigConfig replay_scan_rig(const acquire::ScanReplaySource& source, const RigFile& rig) {
+  const ScanDirectory& scan = source.scan();
+  const cv::Size frame = source.frame_size().area() > 0 ? source.frame_size() : cv::Size(rig.frame_camera.width, rig.frame_camera.height);
+  return replay_rig_of({{"width", std::to_string(scan.sensor_pixels)},
+                        {"lines_per_capture", std::to_string(source.lines_per_buffer())},
+                        {"pixel_format", scan.significant_bits == 8 ? "Mono8" : "Mono16"},
+                        {"trigger", "Line0"}},
+                       {{"width", std::to_string(frame.width)},
+                        {"height", std::to_string(frame.height)},
+                        {"pixel_format", source.frame_depth() == CV_16U ? "Y16" : "GREY"},
+                        {"external_trigger", "true"}});
 }
 
 }  // namespace
@@ -673,6 +695,45 @@ Expected<std::string> replay_session_name(const DaemonConfig& config, const std:
   return name;
 }
 
+Status replay_scan(const Session& session, const ScanDirectory& scan, SessionWriter& target, const DaemonConfig& config) {
+  auto source = acquire::ScanReplaySource::from_scan(scan, session.manifest.capture.lines_per_capture, config.scan.first_trigger,
+                                                     config.scan.trigger_every);
+  if (!source) return source.error();
+  acquire::BackendContext ctx;
+  ctx.gpio = std::make_shared<acquire::InMemoryGpioChip>();
+  ctx.scan_replay = *source;
+  auto devices = RigDevices::open(replay_scan_rig(**source, session.rig), ctx, config.stereo);
+  if (!devices) return devices.error().with_context("scan replay devices");
+  auto w = target.begin_scan(Session::scan_id(scan), scan);
+  if (!w) return w.error();
+  acquire::ScanRecordOptions o;
+  o.lines = (*source)->lines();
+  o.trigger_every = (*source)->trigger_every();
+  o.first_trigger = (*source)->first_trigger();
+  o.chunk_lines = (*source)->chunk_lines();
+  o.ring_chunks = static_cast<size_t>(config.scan.ring_chunks);
+  const double line_rate_hz = scan.clock.kind == LineClock::Kind::kTime && scan.clock.line_rate_hz > 0 ? scan.clock.line_rate_hz
+                                                                                                       : config.scan.line_rate_hz;
+  bool restored = true;
+  auto recorded = (*devices)->record_scan(*w, o, line_rate_hz, restored);
+  if (!recorded) return recorded.error();
+  const auto ranges = [](const std::vector<ScanLoss>& losses) {
+    std::vector<std::pair<int, int>> r;
+    for (const ScanLoss& l : losses) r.emplace_back(l.first_line, l.lines);
+    return r;
+  };
+  if (recorded->status != "complete" || recorded->lines != scan.lines || ranges(recorded->losses) != ranges(scan.lost) ||
+      recorded->frames != static_cast<int>(scan.triggers.size()))
+    return Error(ErrorCode::kInternal, "the replay recorded " + std::to_string(recorded->lines) + " lines with " +
+                                           std::to_string(recorded->losses.size()) + " lost range(s) and " +
+                                           std::to_string(recorded->frames) + " frame(s), status '" + recorded->status +
+                                           "'; the recording has " + std::to_string(scan.lines) + " lines, " +
+                                           std::to_string(scan.lost.size()) + " lost range(s) and " +
+                                           std::to_string(scan.triggers.size()) +
+                                           " frame(s) (a machine too busy for the recorded line rate: replay again)");
+  return Status::ok();
+}
+
 Expected<nlohmann::json> replay_session(const std::filesystem::path& source, const std::filesystem::path& target,
                                         const DaemonConfig& config) {
   auto session = load_session(source);
@@ -694,35 +755,8 @@ Expected<nlohmann::json> replay_session(const std::filesystem::path& source, con
     // The recorded timing travels with the images.
     if (Status s = writer->add_pose(p, pair->frame.image, pair->line.image); !s) return s.error();
   }
-  // The session's scans: each recorded chunk, frame and loss through the same ScanWriter, in line
-  // order with the recorded timestamps, so the replayed session holds the scans as recorded.
-  for (const ScanDirectory& scan : session->scans) {
-    const std::string id = Session::scan_id(scan);
-    auto w = writer->begin_scan(id, scan);
-    if (!w) return w.error().with_context("replaying scan " + id);
-    size_t frame = 0, lost = 0;
-    auto frames_up_to = [&](int line) -> Status {
-      for (; frame < scan.triggers.size() && scan.triggers[frame].line < line; ++frame) {
-        auto image = read_gray_image(scan.path(scan.triggers[frame].frame));
-        if (!image) return image.error();
-        if (Status s = w->add_frame(scan.triggers[frame].line, *image, scan.triggers[frame].timestamp_ns); !s) return s;
-      }
-      return Status::ok();
-    };
-    for (const ScanChunk& c : scan.chunks) {
-      for (; lost < scan.lost.size() && scan.lost[lost].first_line < c.first_line; ++lost)
-        if (Status s = w->add_lost(scan.lost[lost].first_line, scan.lost[lost].lines, scan.lost[lost].cause); !s) return s.error();
-      if (Status s = frames_up_to(c.end_line()); !s) return s.error().with_context("replaying scan " + id);
-      auto image = read_gray_image(scan.path(c.file));
-      if (!image) return image.error().with_context("replaying scan " + id);
-      if (Status s = w->add_chunk(c.first_line, *image, c.first_ns, c.last_ns); !s) return s.error();
-    }
-    for (; lost < scan.lost.size(); ++lost)
-      if (Status s = w->add_lost(scan.lost[lost].first_line, scan.lost[lost].lines, scan.lost[lost].cause); !s) return s.error();
-    if (Status s = frames_up_to(std::numeric_limits<int>::max()); !s) return s.error().with_context("replaying scan " + id);
-    if (scan.ended)
-      if (Status s = w->finish(scan.end_status); !s) return s.error();
-  }
+  for (const ScanDirectory& scan : session->scans)
+    if (Status s = replay_scan(*session, scan, *writer, config); !s) return s.error().with_context("replaying scan " + Session::scan_id(scan));
   if (const auto discarded = load_discarded(source); !discarded.empty())
     if (Status s = store_discarded(target, discarded); !s) return s.error();
   auto outcome = calibrate_session(target, config, /*update_rig=*/false);

@@ -33,6 +33,7 @@ class SceneRenderer;
 class SimulatedOperator;
 class InMemoryGpioChip;
 class ReplaySource;
+class ScanReplaySource;
 class SimulatedGigeCamera;
 
 struct BackendSpec {
@@ -59,6 +60,8 @@ struct BackendContext {
   std::shared_ptr<SimulatedOperator> scene_operator;
   std::shared_ptr<InMemoryGpioChip> gpio;
   std::shared_ptr<ReplaySource> replay;
+  // Set: the replay cameras replay this recorded scan instead of `replay`'s poses (scan_replay.h).
+  std::shared_ptr<ScanReplaySource> scan_replay;
   // Fault-injection handles of simulated hardware that the factory starts, shared by every copy
   // of the context: make_line_scan_camera() leaves the simulated GigE camera here (line_camera
   // `backend: aravis` + `simulated_camera: true`) and reuses it when the device is made again.

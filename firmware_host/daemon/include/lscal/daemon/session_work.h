@@ -216,12 +216,19 @@ Expected<nlohmann::json> load_result_summary(const std::filesystem::path& sessio
 // The first of NAME-replay, NAME-replay2, ... not in the session root.
 Expected<std::string> replay_session_name(const DaemonConfig& config, const std::string& source_name);
 
+// Replays the recorded scan `scan` of `session` into `target` (a scan of the same id) as a live scan
+// records: RigDevices::record_scan and acquire's record_scan, the lines streamed by a replay line
+// camera in the recorded buffers, with the recorded sequence numbers, times and losses, the frames
+// delivered at their trigger lines by a replay frame camera (acquire/scan_replay.h). The replayed
+// scan has the recorded chunks, frames and lost ranges; a replay that lost other lines (a machine
+// too busy for the recorded line rate) or frames fails, naming both.
+Status replay_scan(const Session& session, const ScanDirectory& scan, SessionWriter& target, const DaemonConfig& config);
+
 // Replays the recorded session `source` into the new session `target`: acquire's replay cameras
 // deliver the recorded pairs through the same stereo capture, and the result comes from the same
 // measurement and calibration as live captures (the rig file is not updated). The session's scans
-// go through the same ScanWriter chunk by chunk (recorded lines, frames, losses and timestamps),
-// so the replayed calibration computes the same motion as live. The result summary plus
-// `replayed_from`.
+// replay through the replay cameras and the scan recorder (replay_scan), so the replayed
+// calibration computes the same motion as live. The result summary plus `replayed_from`.
 Expected<nlohmann::json> replay_session(const std::filesystem::path& source, const std::filesystem::path& target,
                                         const DaemonConfig& config);
 

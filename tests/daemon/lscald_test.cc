@@ -1,7 +1,7 @@
 // lscald and lscalctl as processes, the way the unit and the demo run them: a full simulated
 // session through lscalctl (the simulated operator following the guidance), calibrated headless, checked against the simulated truth within its
 // own 3 sigma, a scan of the simulated conveyor whose motion is within 3 sigma of its truth, then
-// replayed and calibrated headless to the same result; and the failure modes: bad config, bad requests,
+// replayed (the scan byte for byte) and calibrated headless to the same result; and the failure modes: bad config, bad requests,
 // a second daemon on the same socket, a full session directory, refused operations.
 #include <signal.h>
 #include <sys/socket.h>
@@ -21,8 +21,10 @@
 #include <gtest/gtest.h>
 
 #include "daemon_fixture.h"
-#include "process_fixture.h"
+#include "lscal/calib/session/scan_directory.h"
 #include "lscal/daemon/control_client.h"
+#include "process_fixture.h"
+#include "scan_compare.h"
 
 namespace lscal::daemon {
 namespace {
@@ -305,19 +307,34 @@ TEST(Lscald, GuidedSessionCalibratesWithinThreeSigmaAndReplaysToTheSameResult) {
     EXPECT_NEAR(again["motions"][0]["velocity_mm_per_line"][i]["value"].get<double>(), v, 1e-3 * sigma_v) << "V[" << i << "]";
     EXPECT_NEAR(again["motions"][0]["velocity_mm_per_line"][i]["sigma"].get<double>(), sigma_v, 1e-3 * sigma_v) << "V[" << i << "]";
   }
-  // Headless: lscal calibrate on the session directory prints "V = (x +- sx, y +- sy, z +- sz)" in mm/line (6 decimals).
-  const ProcessRun headless = run(std::string(LSCAL_PATH) + " calibrate " + (dir.path() / "sessions/sim1-replay").string());
-  ASSERT_TRUE(headless.exit_code == 0 || headless.exit_code == 3) << headless.output;
-  const size_t v_at = headless.output.find("V = (");
-  ASSERT_NE(v_at, std::string::npos) << headless.output;
-  std::istringstream in(headless.output.substr(v_at + 5));
+  // The replayed scan went through the replay cameras and the scan recorder (session_work.h
+  // replay_scan): it is the recorded one, chunk for chunk, frame for frame, byte for byte.
+  auto recorded_scan = load_scan_directory((dir.path() / "sessions/sim1/scans/s001").string());
+  auto replayed_scan = load_scan_directory((dir.path() / "sessions/sim1-replay/scans/s001").string());
+  ASSERT_TRUE(recorded_scan && replayed_scan) << (recorded_scan ? replayed_scan.error().message : recorded_scan.error().message);
+  lscal::testing::expect_same_scan(*recorded_scan, *replayed_scan);
+  // Headless: lscal calibrate on the session directory prints "V = (x +- sx, y +- sy, z +- sz)" in
+  // mm/line (6 decimals): the replayed session's equals the recorded session's and the live result.
+  const auto headless_v = [&](const char* session) {
+    const ProcessRun headless = run(std::string(LSCAL_PATH) + " calibrate " + (dir.path() / "sessions" / session).string());
+    EXPECT_TRUE(headless.exit_code == 0 || headless.exit_code == 3) << headless.output;
+    const size_t v_at = headless.output.find("V = (");
+    EXPECT_NE(v_at, std::string::npos) << headless.output;
+    std::array<std::pair<double, double>, 3> v{};
+    std::istringstream in(v_at == std::string::npos ? std::string() : headless.output.substr(v_at + 5));
+    for (auto& [value, sigma] : v) {
+      std::string pm, unit;
+      in >> value >> pm >> sigma >> unit;
+      EXPECT_EQ(pm, "+-") << headless.output;
+    }
+    return v;
+  };
+  const auto headless_recorded = headless_v("sim1"), headless_replayed = headless_v("sim1-replay");
   for (int i = 0; i < 3; ++i) {
-    double v = 0, sigma_v = 0;
-    std::string pm, unit;
-    in >> v >> pm >> sigma_v >> unit;
-    ASSERT_EQ(pm, "+-") << headless.output;
-    EXPECT_NEAR(v, live_v[i]["value"].get<double>(), 1.5e-6) << "V[" << i << "]\n" << headless.output;
-    EXPECT_NEAR(sigma_v, live_v[i]["sigma"].get<double>(), 1.5e-6) << "V[" << i << "]\n" << headless.output;
+    EXPECT_NEAR(headless_replayed[i].first, headless_recorded[i].first, 1.5e-6) << "V[" << i << "]";
+    EXPECT_NEAR(headless_replayed[i].second, headless_recorded[i].second, 1.5e-6) << "V[" << i << "]";
+    EXPECT_NEAR(headless_replayed[i].first, live_v[i]["value"].get<double>(), 1.5e-6) << "V[" << i << "]";
+    EXPECT_NEAR(headless_replayed[i].second, live_v[i]["sigma"].get<double>(), 1.5e-6) << "V[" << i << "]";
   }
 
   // Verify mode against the calibration just stored (with its covariance): the same rig passes.

@@ -11,7 +11,8 @@ camera is then Aravis on its fake GigE camera). Steps, each checked:
   HTTP-only; a new session and a click on Capture record a pose and the page shows its verdict,
   the frame image with markers, pattern and cut, and the line profile with its edges, without a
   reload; after three poses sigma(f), sigma(v0) and the advice are drawn; Calibrate shows the
-  result and a link to report.html, which is served.
+  result and a link to report.html, which is served; Scan records a scan of the simulated conveyor
+  and the page shows it with the daemon's usability advice.
 
 Measured and printed: how long each daemon event took to show in the page (the daemon's publish
 time, wall clock, to the page's DOM update, same machine). The CI assertion is that every event
@@ -145,8 +146,9 @@ def main():
         wait.until(lambda d: text("#role") == "operator")
         check(driver.find_element(By.ID, "controls").is_displayed(), "logged in with the token: the operator's controls show")
         wait.until(lambda d: not d.find_element(By.CSS_SELECTOR, "#new-session button").get_attribute("disabled"))
-        check(driver.find_element(By.ID, "capture").get_attribute("disabled") is not None,
-              "Idle: Capture is disabled and New session enabled, as the state table says (GET /api/commands)")
+        check(driver.find_element(By.ID, "capture").get_attribute("disabled") is not None and
+              driver.find_element(By.ID, "scan").get_attribute("disabled") is not None,
+              "Idle: Capture and Scan are disabled and New session enabled, as the state table says (GET /api/commands)")
         check("lscal_session" not in driver.execute_script("return document.cookie"),
               "the session cookie is HTTP-only (page scripts cannot read it)")
         check(fetch("/api/new-session", {"Content-Type": "application/json", "X-CSRF-Token": "0" * 64}) == 403,
@@ -193,6 +195,15 @@ def main():
             "const done = arguments[arguments.length - 1]; fetch(arguments[0]).then(r => done(r.status));", report)
         check(status == 200, "report.html is served")
         shot("console-result.png", "#result-card")
+
+        click("#scan")
+        wait.until(lambda d: text("#state") == "Scanning" or d.find_element(By.ID, "scan-card").is_displayed())
+        wait.until(lambda d: d.find_element(By.ID, "scan-card").is_displayed() and text("#state") == "Armed")
+        last_scan = ctl("status")["result"]["last_scan"]
+        check("s001" in text("#scan-note") and text("#scan-advice") == last_scan["motion"]["advice"],
+              f"Scan: the page shows scan s001, {'usable' if last_scan['usable'] else 'not usable'}, with the daemon's advice")
+        check(driver.find_element(By.ID, "scan").get_attribute("disabled") is None, "Scan is enabled again in Armed")
+        shot("console-scan.png", "#scan-card")
         driver.set_window_size(1280, 900)
         driver.execute_script("window.scrollTo(0, 0)")
         shot("console-laptop.png")

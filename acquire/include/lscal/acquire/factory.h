@@ -61,7 +61,7 @@ struct BackendContext {
   std::shared_ptr<InMemoryGpioChip> gpio;
   std::shared_ptr<ReplaySource> replay;
   // Set: the replay cameras replay this recorded scan instead of `replay`'s poses (scan_replay.h).
-  std::shared_ptr<ScanReplaySource> scan_replay;
+  std::shared_ptr<ScanReplaySource> scan_replay = nullptr;
   // Fault-injection handles of simulated hardware that the factory starts, shared by every copy
   // of the context: make_line_scan_camera() leaves the simulated GigE camera here (line_camera
   // `backend: aravis` + `simulated_camera: true`) and reuses it when the device is made again.

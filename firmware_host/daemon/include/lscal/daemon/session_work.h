@@ -1,10 +1,10 @@
 // The work the daemon does with sessions, mostly on its worker thread: sessions in the session
 // root, one capture (the rig's stereo pair into the session, measured and judged), discarding a
 // pose, the session's progress, one scan (recorded into the session, then checked), calibration
-// and replay. Built on the session format (session.h),
-// the pose measurement shared with `lscal calibrate` (pose_measurement.h), guidance (guidance.h)
-// and the calibration with bad-view rejection, results and report (view_rejection.h,
-// result_io.h, report.h). Every function returns its result; nothing here touches the event loop
+// and replay. Built on the session format (session.h), the pose measurement shared with `lscal
+// calibrate` (pose_measurement.h), guidance (guidance.h), the calibration with bad-view rejection,
+// results and report (view_rejection.h, result_io.h, report.h) and the scans' motion
+// (scan_motion.h). Every function returns its result; nothing here touches the event loop
 // or the daemon's state, so each can be run and tested on its own.
 #pragma once
 

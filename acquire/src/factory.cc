@@ -220,7 +220,7 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
         return r->render_line(op->pose(), lines);
       };
     } else if (context.scan_replay) {
-      produce = [scan = context.scan_replay](uint64_t seq, int) { return scan->buffer_lines(seq); };
+      produce = [scan = context.scan_replay](uint64_t seq, const std::vector<int64_t>&) { return scan->buffer_lines(seq); };
       restamp = [scan = context.scan_replay](Capture& c) { scan->restamp_line(c); };
     } else {
       Status ok = need(context.replay != nullptr, spec, "a replay source");

@@ -22,7 +22,7 @@ namespace fs = std::filesystem;
 constexpr int kWidth = 512;
 
 RigFile scan_rig() {
-  RigFile rig = testing::small_rig();
+  RigFile rig = lscal::testing::small_rig();
   rig.line_sensor_pixels = kWidth;
   return rig;
 }
@@ -97,13 +97,13 @@ std::pair<ScanDirectory, ScanDirectory> replay(const fs::path& recorded, const f
 // 12-bit, buffers of 8 lines, chunks of 128: lines lost to missing packets (failed buffers) and to
 // a frame-id gap (buffers that never came), a frame that did not come (line 250).
 TEST(ScanReplay, AReplayedScanIsTheRecordedOneByteForByte) {
-  testing::TempDir tmp;
+  lscal::testing::TempDir tmp;
   const fs::path recorded = record_session(tmp.path() / "rec", 640, 8, 128, 12, {{200, 16, "missing packets"}, {400, 24, "frame-id gap"}},
                                            {50, 150, 350, 450, 550});
   const auto [a, b] = replay(recorded, tmp.path() / "rec-replay");
   ASSERT_EQ(a.chunks.size(), 6u);  // from 0, 128, (lost) 216, 344, (lost) 424, 552
   ASSERT_EQ(a.lost.size(), 2u);
-  testing::expect_same_scan(a, b);
+  lscal::testing::expect_same_scan(a, b);
   EXPECT_EQ(b.end_status, "complete");
   auto ia = read_scan_image(a), ib = read_scan_image(b);
   ASSERT_TRUE(ia && ib);
@@ -117,7 +117,7 @@ TEST(ScanReplay, AReplayedScanIsTheRecordedOneByteForByte) {
 // back over the same lines as a frame-id gap (the replayed stream skips them: the one cause a
 // replay cannot make again, scan_replay.h).
 TEST(ScanReplay, ChunksOfNoWholeBufferAndAHostLossReplayAtTheirLines) {
-  testing::TempDir tmp;
+  lscal::testing::TempDir tmp;
   const char* kRingFull = "ring full (the disk fell behind the stream)";
   const fs::path recorded = record_session(tmp.path() / "rec", 600, 16, 256, 8, {{256, 256, kRingFull}}, {100, 300, 500});
   auto [a, b] = replay(recorded, tmp.path() / "rec-replay");
@@ -125,7 +125,7 @@ TEST(ScanReplay, ChunksOfNoWholeBufferAndAHostLossReplayAtTheirLines) {
   ASSERT_EQ(b.lost.size(), 1u);
   EXPECT_EQ(b.lost[0].cause, "frame-id gap");
   a.lost[0].cause = b.lost[0].cause;
-  testing::expect_same_scan(a, b);
+  lscal::testing::expect_same_scan(a, b);
 }
 
 }  // namespace

@@ -6,6 +6,13 @@
 //    backend free running with every capture recorded to a file by CaptureRecorder (its own
 //    thread; fsync + rename at the end), then arv-camera-test-0.8 again, three times over;
 //    counters: both rates, their ratio (target >= 0.95; also min and median of the rounds), lost buffers.
+//  BM_AravisScanVsArvCameraTest/<lines_per_capture>/<stream_thread_priority>/<socket_buffer_KiB>/<packet_resend>:
+//    issue 14's throughput: a kScanLines-line scan recorded to disk by record_scan (acquire/scan_recorder.h)
+//    from the fake camera free running at its highest frame rate through the lscal Aravis backend,
+//    a frame (simulated camera on the in-memory trigger) every kTriggerEvery lines, alternating
+//    with arv-camera-test-0.8 on the same geometry as above; counters: both line rates, their
+//    ratio, CPU per line of each, lines lost by cause, RSS before / after / peak, the transport's
+//    counters and how the receive threads were scheduled; per-thread CPU printed per round.
 //  BM_TriggerToPair: software trigger -> stereo pair (Aravis line capture + simulated free-running
 //    frame camera): median and p99 of the latency.
 #include <fcntl.h>
@@ -14,13 +21,19 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <dirent.h>
+
 #include <algorithm>
 #include <array>
+#include <atomic>
+#include <fstream>
+#include <map>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -30,13 +43,18 @@
 #include "lscal/acquire/capture_recorder.h"
 #include "lscal/acquire/factory.h"
 #include "lscal/acquire/in_memory_gpio.h"
+#include "lscal/acquire/scan_recorder.h"
 #include "lscal/acquire/scene_renderer.h"
 #include "lscal/acquire/stereo_capture.h"
+#include "lscal/calib/session/scan_writer.h"
 
 namespace lscal::acquire {
 namespace {
 
 constexpr double kSeconds = 4.0;
+}  // namespace
+pid_t g_fake_camera = 0;  // the arv-fake-gv-camera-0.8 process (set by main)
+namespace {
 
 BackendSpec spec(const std::string& role, const std::string& backend, std::map<std::string, std::string> s) {
   return {role, backend, Settings(role + " (" + backend + ")", std::move(s))};
@@ -56,6 +74,24 @@ double cpu_ms(int who) {
   return 1e3 * (static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec)) +
          1e-3 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
+// Reads utime + stime (ms) from a /proc/.../stat line (fields 14 and 15, after the "(comm)").
+double stat_cpu_ms(const std::string& path, std::string* comm = nullptr) {
+  std::ifstream in(path);
+  std::string line;
+  if (!std::getline(in, line)) return 0;
+  const size_t open = line.find('('), close = line.rfind(')');
+  if (open == std::string::npos || close == std::string::npos) return 0;
+  if (comm != nullptr) *comm = line.substr(open + 1, close - open - 1);
+  std::istringstream rest(line.substr(close + 2));
+  std::string field;
+  unsigned long long utime = 0, stime = 0;
+  for (int i = 3; i <= 15 && rest >> field; ++i) {
+    if (i == 14) utime = std::stoull(field);
+    if (i == 15) stime = std::stoull(field);
+  }
+  return 1e3 * static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
 ToolRun run_arv_camera_test(int lines) {
   const std::string cmd = "arv-camera-test-0.8 -n 127.0.0.1 -w 2048 -h " + std::to_string(lines) +
                           " -f 1000 --duration=" + std::to_string(static_cast<int>(kSeconds)) + " 2>&1";
@@ -236,6 +272,280 @@ void BM_TriggerToPair(benchmark::State& state) {
 }
 BENCHMARK(BM_TriggerToPair)->Arg(64)->Iterations(300)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+
+// ---- issue 14: a scan recorded to disk from the fake camera, against arv-camera-test ----
+
+constexpr int kScanLines = 100000;
+constexpr int kTriggerEvery = 1000;
+
+long status_kb(const std::string& key) {  // a "Vm...:" line of /proc/self/status
+  std::ifstream in("/proc/self/status");
+  std::string k;
+  long value = -1;
+  while (in >> k) {
+    if (k == key + ":") {
+      in >> value;
+      return value;
+    }
+    in.ignore(1 << 20, '\n');
+  }
+  return value;
+}
+
+// The CPU time of every thread of this process while a scan runs, by thread name, from
+// /proc/self/task every 100 ms. A thread that ends keeps its last sample (up to 100 ms of it missed).
+class ThreadCpuSampler {
+ public:
+  ThreadCpuSampler() {
+    sample(baseline_);
+    thread_ = std::thread([this] {
+      pthread_setname_np(pthread_self(), "bench-sampler");
+      while (!stop_) {
+        {
+          std::lock_guard lock(mutex_);
+          sample(last_);
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      }
+    });
+  }
+  std::map<std::string, double> finish() {
+    stop_ = true;
+    thread_.join();
+    sample(last_);
+    std::map<std::string, double> ms;
+    for (const auto& [tid, v] : last_) {
+      const auto b = baseline_.find(tid);
+      ms[v.first] += v.second - (b != baseline_.end() ? b->second.second : 0.0);
+    }
+    return ms;
+  }
+
+ private:
+  using Samples = std::map<std::string, std::pair<std::string, double>>;  // tid -> (name, ms)
+  static void sample(Samples& into) {
+    DIR* d = opendir("/proc/self/task");
+    if (d == nullptr) return;
+    while (dirent* e = readdir(d)) {
+      if (e->d_name[0] == '.') continue;
+      std::string comm;
+      const double ms = stat_cpu_ms(std::string("/proc/self/task/") + e->d_name + "/stat", &comm);
+      if (!comm.empty()) into[e->d_name] = {comm, ms};
+    }
+    closedir(d);
+  }
+  Samples baseline_, last_;
+  std::mutex mutex_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+struct ScanSetup {
+  int lines_per_capture = 64;
+  int priority = 0;           // LineScanConfig::stream_thread_priority
+  int socket_buffer_kib = 0;  // LineScanConfig::socket_buffer_bytes / 1024
+  bool packet_resend = true;
+};
+
+struct ScanRun {
+  bool ok = false;
+  std::string error, status;
+  int lines = 0, recorded = 0, frames = 0, frames_missing = 0;
+  size_t peak_ring = 0;
+  std::vector<ScanLoss> losses;
+  double seconds = 0, lines_per_s = 0, cpu_us_per_line = 0, fake_cpu_us_per_line = 0;
+  long rss_before_kb = 0, rss_after_kb = 0, rss_peak_kb = 0;
+  TransportStats transport;
+  CaptureStats stats;
+  std::map<std::string, double> thread_ms;
+};
+
+ScanRun run_backend_scan(const ScanSetup& setup) {
+  ScanRun r;
+  BackendContext ctx;
+  ctx.renderer = std::make_shared<FlatRenderer>();
+  ctx.scene_operator = std::make_shared<SimulatedOperator>(std::vector<Rigid3d>{Rigid3d()});
+  ctx.gpio = std::make_shared<InMemoryGpioChip>();
+  auto line = make_line_scan_camera(spec("line_camera", "aravis", {{"address", "127.0.0.1"}}));
+  auto frame = make_frame_camera(spec("frame_camera", "simulated", {}), ctx);
+  auto trigger = make_trigger_output(spec("trigger", "in_memory", {{"pulse_width_us", "20"}}), ctx);
+  if (!line || !frame || !trigger) return r.error = "cannot make the devices", r;
+  LineScanConfig lc;
+  lc.width = 2048;
+  lc.lines_per_capture = setup.lines_per_capture;
+  lc.trigger = TriggerSource::kFreeRunning;
+  lc.frame_rate_hz = 1000;  // the fake's maximum: it then sends as fast as it can
+  lc.buffer_count = 32;
+  lc.stream_thread_priority = setup.priority;
+  lc.socket_buffer_bytes = setup.socket_buffer_kib * 1024;
+  lc.packet_resend = setup.packet_resend;
+  FrameCameraConfig fc;
+  fc.width = 640;
+  fc.height = 480;
+  fc.external_trigger = true;
+  Status opened = (*line)->open();
+  if (opened) opened = (*line)->configure(lc);
+  if (opened) opened = (*frame)->open();
+  if (opened) opened = (*frame)->configure(fc);
+  if (opened) opened = (*trigger)->open();
+  if (!opened) return r.error = opened.error().message, r;
+  const char* where = std::getenv("LSCAL_BENCH_DIR");
+  const std::filesystem::path out = std::filesystem::path(where ? where : std::filesystem::temp_directory_path().string()) /
+                                    ("lscal_scan_bench_" + std::to_string(getpid()));
+  std::filesystem::remove_all(out);
+  ScanDirectory d;
+  d.sensor_pixels = lc.width;
+  d.clock.line_rate_hz = lc.frame_rate_hz * lc.lines_per_capture;  // nominal
+  d.chunk_lines = std::max(1024, lc.lines_per_capture);
+  auto writer = ScanWriter::create(out, d);
+  if (!writer) return r.error = writer.error().message, r;
+  ScanRecordOptions o;
+  o.lines = kScanLines;
+  o.trigger_every = kTriggerEvery;
+  o.first_trigger = kTriggerEvery / 2;
+  o.chunk_lines = d.chunk_lines;
+  o.ring_chunks = 8;
+  { std::ofstream("/proc/self/clear_refs") << "5"; }  // resets VmHWM: the peak is this scan's
+  r.rss_before_kb = status_kb("VmRSS");
+  const double cpu0 = cpu_ms(RUSAGE_SELF);
+  const std::string fake_stat = "/proc/" + std::to_string(g_fake_camera) + "/stat";
+  const double fake0 = stat_cpu_ms(fake_stat);
+  ThreadCpuSampler threads;
+  auto result = record_scan(**line, **frame, **trigger, *writer, o);
+  r.thread_ms = threads.finish();
+  const double cpu = cpu_ms(RUSAGE_SELF) - cpu0;
+  const double fake = stat_cpu_ms(fake_stat) - fake0;
+  r.rss_after_kb = status_kb("VmRSS");
+  r.rss_peak_kb = status_kb("VmHWM");
+  r.transport = (*line)->transport_stats();
+  r.stats = (*line)->stats();
+  (void)(*line)->close();
+  (void)(*frame)->close();
+  std::filesystem::remove_all(out);
+  if (!result) return r.error = result.error().message, r;
+  r.ok = true;
+  r.status = result->status;
+  r.lines = result->lines;
+  r.recorded = result->recorded_lines;
+  r.losses = result->losses;
+  r.frames = result->frames;
+  r.frames_missing = result->frames_missing;
+  r.peak_ring = result->peak_ring;
+  r.seconds = result->seconds;
+  r.lines_per_s = result->seconds > 0 ? result->lines / result->seconds : 0;
+  r.cpu_us_per_line = result->lines > 0 ? 1e3 * cpu / result->lines : 0;
+  r.fake_cpu_us_per_line = result->lines > 0 ? 1e3 * fake / result->lines : 0;
+  for (auto& [name, ms] : r.thread_ms) ms = result->lines > 0 ? 1e3 * ms / result->lines : 0;  // now us per line
+  return r;
+}
+
+void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
+  ScanSetup setup;
+  setup.lines_per_capture = static_cast<int>(state.range(0));
+  setup.priority = static_cast<int>(state.range(1));
+  setup.socket_buffer_kib = static_cast<int>(state.range(2));
+  setup.packet_resend = state.range(3) != 0;
+  const double per = setup.lines_per_capture;
+  for (auto _ : state) {
+    std::vector<double> ratios;
+    double tool_sum = 0, ours_sum = 0, tool_cpu = 0, ours_cpu = 0;
+    long rss_growth_max = 0, rss_peak_max = 0;
+    std::map<std::string, int> lost_by_cause;
+    int lost = 0, frames = 0, frames_missing = 0, failed_rounds = 0;
+    uint64_t underruns = 0, missing_frames = 0, missing_packets = 0, resent = 0, overflowed = 0;
+    std::string stream_thread, receive_thread;
+    ToolRun before = run_arv_camera_test(setup.lines_per_capture);
+    for (int round = 0; round < kRounds; ++round) {
+      const ScanRun ours = run_backend_scan(setup);
+      const ToolRun after = run_arv_camera_test(setup.lines_per_capture);
+      const double tool_lps = 0.5 * (before.fps + after.fps) * per;
+      const double tool_cpu_us = 1e3 * 0.5 * (before.cpu_ms_per_frame + after.cpu_ms_per_frame) / per;
+      before = after;
+      if (!ours.ok) {
+        ++failed_rounds;
+        std::printf("  round %d: scan failed: %s\n", round + 1, ours.error.c_str());
+        continue;
+      }
+      ratios.push_back(tool_lps > 0 ? ours.lines_per_s / tool_lps : 0.0);
+      std::printf("  round %d: arv-camera-test %.0f lines/s (%.3f us CPU/line); lscal scan %d lines in %.2f s = %.0f lines/s "
+                  "(%.3f us CPU/line), ratio %.3f; %s; recorded %d, lost %d; frames %d/%d; ring peak %zu; "
+                  "RSS %ld -> %ld kB (peak %ld); fake camera %.3f us CPU/line\n",
+                  round + 1, tool_lps, tool_cpu_us, ours.lines, ours.seconds, ours.lines_per_s, ours.cpu_us_per_line,
+                  ratios.back(), ours.status.c_str(), ours.recorded, ours.lines - ours.recorded, ours.frames,
+                  ours.frames + ours.frames_missing, ours.peak_ring, ours.rss_before_kb, ours.rss_after_kb, ours.rss_peak_kb,
+                  ours.fake_cpu_us_per_line);
+      for (const ScanLoss& l : ours.losses)
+        std::printf("    lost lines %d..%d (%d): %s\n", l.first_line, l.first_line + l.lines - 1, l.lines, l.cause.c_str());
+      std::printf("    CPU per line by thread (us):");
+      for (const auto& [name, us] : ours.thread_ms)
+        if (us >= 0.0005) std::printf(" %s %.3f;", name.c_str(), us);
+      const TransportStats& t = ours.transport;
+      std::printf("\n    Aravis: %llu buffers completed, %llu failed, %llu underruns, %llu missing frames, %llu missing "
+                  "packets, %llu resend requests, %llu resent; device queue overflowed %llu; stream thread %s, receive thread %s; "
+                  "socket buffer %lld (rmem_max %lld)\n",
+                  static_cast<unsigned long long>(t.completed_buffers), static_cast<unsigned long long>(t.failures),
+                  static_cast<unsigned long long>(t.underruns), static_cast<unsigned long long>(t.missing_frames),
+                  static_cast<unsigned long long>(t.missing_packets), static_cast<unsigned long long>(t.resend_requests),
+                  static_cast<unsigned long long>(t.resent_packets), static_cast<unsigned long long>(ours.stats.overflowed),
+                  t.stream_thread.c_str(), t.receive_thread.c_str(), static_cast<long long>(t.socket_buffer_requested),
+                  static_cast<long long>(t.socket_buffer_limit));
+      std::fflush(stdout);
+      tool_sum += tool_lps;
+      ours_sum += ours.lines_per_s;
+      tool_cpu += tool_cpu_us;
+      ours_cpu += ours.cpu_us_per_line;
+      rss_growth_max = std::max(rss_growth_max, ours.rss_after_kb - ours.rss_before_kb);
+      rss_peak_max = std::max(rss_peak_max, ours.rss_peak_kb);
+      for (const ScanLoss& l : ours.losses) lost_by_cause[l.cause] += l.lines;
+      lost += ours.lines - ours.recorded;
+      frames += ours.frames;
+      frames_missing += ours.frames_missing;
+      underruns += t.underruns;
+      missing_frames += t.missing_frames;
+      missing_packets += t.missing_packets;
+      resent += t.resent_packets;
+      overflowed += ours.stats.overflowed;
+      stream_thread = t.stream_thread;
+      receive_thread = t.receive_thread;
+    }
+    const double n = static_cast<double>(std::max<size_t>(ratios.size(), 1));
+    std::sort(ratios.begin(), ratios.end());
+    state.counters["arv_camera_test_lines_per_s"] = tool_sum / n;
+    state.counters["lscal_scan_lines_per_s"] = ours_sum / n;
+    state.counters["ratio"] = tool_sum > 0 ? ours_sum / tool_sum : 0.0;
+    state.counters["ratio_min"] = ratios.empty() ? 0.0 : ratios.front();
+    state.counters["ratio_median"] = ratios.empty() ? 0.0 : ratios[ratios.size() / 2];
+    state.counters["tool_cpu_us_per_line"] = tool_cpu / n;
+    state.counters["lscal_cpu_us_per_line"] = ours_cpu / n;
+    state.counters["lines_lost"] = lost;
+    state.counters["frames"] = frames;
+    state.counters["frames_missing"] = frames_missing;
+    state.counters["rss_growth_max_kB"] = static_cast<double>(rss_growth_max);
+    state.counters["rss_peak_max_kB"] = static_cast<double>(rss_peak_max);
+    state.counters["aravis_underruns"] = static_cast<double>(underruns);
+    state.counters["aravis_missing_frames"] = static_cast<double>(missing_frames);
+    state.counters["aravis_missing_packets"] = static_cast<double>(missing_packets);
+    state.counters["aravis_resent_packets"] = static_cast<double>(resent);
+    state.counters["queue_overflowed"] = static_cast<double>(overflowed);
+    state.counters["failed_rounds"] = failed_rounds;
+    std::string causes;
+    for (const auto& [cause, lines] : lost_by_cause) causes += (causes.empty() ? "" : "; ") + cause + ": " + std::to_string(lines);
+    state.SetLabel("lost by cause: " + (causes.empty() ? std::string("none") : causes) + "; stream thread " + stream_thread +
+                   ", receive thread " + receive_thread);
+  }
+}
+// lines per buffer / stream thread priority / socket buffer KiB / packet resend
+BENCHMARK(BM_AravisScanVsArvCameraTest)
+    ->Args({64, 0, 0, 1})
+    ->Args({256, 0, 0, 1})
+    ->Args({1024, 0, 0, 1})
+    ->Args({256, 20, 0, 1})
+    ->Args({256, 0, 4096, 1})
+    ->Args({256, 0, 0, 0})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
+
 }  // namespace
 }  // namespace lscal::acquire
 
@@ -247,6 +557,7 @@ int main(int argc, char** argv) {
   }
   // One fake camera for the whole run.
   const pid_t fake = fork();
+  lscal::acquire::g_fake_camera = fake;
   if (fake == 0) {
     const int null = ::open("/dev/null", O_WRONLY);
     dup2(null, 1);

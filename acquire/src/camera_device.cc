@@ -53,6 +53,8 @@ Status CameraDevice::start() {
     {
       std::lock_guard lock(mutex_);
       queue_.clear();
+      overflow_run_ = 0;
+      overflow_gap_cause_.clear();
     }
     return do_start();
   });
@@ -128,7 +130,16 @@ void CameraDevice::deliver(Capture capture) {
   if (!capture.ok()) capture.image.release();
   if (queue_.size() >= queue_capacity_) {
     ++stats_.overflowed;
+    // The next capture queued tells the consumer how many went before it, and the gap before them.
+    ++overflow_run_;
+    if (overflow_gap_cause_.empty()) overflow_gap_cause_ = std::move(capture.gap_cause);
     return;
+  }
+  if (overflow_run_ > 0) {
+    capture.overflowed_before = overflow_run_;
+    if (capture.gap_cause.empty()) capture.gap_cause = std::move(overflow_gap_cause_);
+    overflow_run_ = 0;
+    overflow_gap_cause_.clear();
   }
   queue_.push_back(std::move(capture));
   completed_.notify_all();

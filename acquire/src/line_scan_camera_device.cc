@@ -76,6 +76,11 @@ Expected<LineScanConfig> LineScanConfig::from_settings(const Settings& s) {
     if (!f) return s.error(ErrorCode::kInvalidArgument, "pixel_format", f.error().message);
     c.pixel_format = *f;
   }
+  if (s.has("packet_resend")) {
+    auto r = s.boolean_or("packet_resend", c.packet_resend);
+    if (!r) return r.error();
+    c.packet_resend = *r;
+  }
   if (s.has("trigger")) {
     auto t = parse_trigger_source(s.string_or("trigger", ""));
     if (!t) return s.error(ErrorCode::kInvalidArgument, "trigger", t.error().message);

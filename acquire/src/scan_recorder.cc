@@ -1,9 +1,11 @@
 #include "lscal/acquire/scan_recorder.h"
 
+#include <algorithm>
 #include <condition_variable>
 #include <deque>
 #include <mutex>
 #include <optional>
+#include <pthread.h>
 #include <thread>
 
 namespace lscal::acquire {
@@ -94,6 +96,7 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
   std::optional<Error> disk_error;  // set by the disk thread; the stream stops at it
   std::mutex disk_mutex;
   std::thread disk([&] {
+    pthread_setname_np(pthread_self(), "lscal-scan-disk");
     while (auto e = ring.pop()) {
       {
         std::lock_guard lock(disk_mutex);
@@ -156,7 +159,9 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
       ring.push({Event::kLost, pending_lost_first, pending_lost, pending_cause, {}, 0, 0});
       pending_lost = 0;
     }
-    Event e{Event::kChunk, chunk_first, 0, {}, chunk.rowRange(0, chunk_rows).clone(), chunk_first_ns, chunk_last_ns};
+    // The chunk's rows go to the ring as they are (no copy); the next chunk gets a buffer of its own.
+    Event e{Event::kChunk, chunk_first, 0, {}, chunk.rowRange(0, chunk_rows), chunk_first_ns, chunk_last_ns};
+    chunk.release();
     if (ring.push(std::move(e))) {
       result.recorded_lines += chunk_rows;
     } else {
@@ -195,8 +200,13 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
     const int line = static_cast<int>((c->sequence - *first_sequence) * static_cast<uint64_t>(per_buffer));
     if (line < next_line) continue;  // a duplicate or reordered buffer: already counted
     if (line > next_line) {
+      // The gap's last buffers are the ones the camera's queue dropped (this thread fell behind),
+      // the rest never reached the host (the backend says why: an underrun, or nothing arrived).
       flush_chunk();
-      lose(next_line, line - next_line, "frame-id gap");
+      const int gap = line - next_line;
+      const int overflowed = static_cast<int>(std::min<uint64_t>(c->overflowed_before, static_cast<uint64_t>(gap / per_buffer))) * per_buffer;
+      lose(next_line, gap - overflowed, c->gap_cause.empty() ? "frame-id gap" : c->gap_cause);
+      lose(line - overflowed, overflowed, "queue full (the recorder fell behind the camera)");
       next_line = line;
       chunk_first = next_line;
     }

@@ -1,8 +1,14 @@
 #include "aravis/aravis_line_scan_camera.h"
 
 #include <arv.h>
+#include <pthread.h>
+#include <sched.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
+#include <fstream>
 
 #include "image_pool.h"
 
@@ -100,6 +106,45 @@ void unpack_mono12_packed(const uint8_t* src, size_t line_bytes, cv::Mat& dst) {
   }
 }
 
+// How the calling thread is scheduled, read back from the kernel: "SCHED_RR 20", "SCHED_OTHER nice -10".
+std::string thread_scheduling() {
+  const int policy = sched_getscheduler(0) & ~SCHED_RESET_ON_FORK;
+  sched_param param{};
+  sched_getparam(0, &param);
+  if (policy == SCHED_RR || policy == SCHED_FIFO)
+    return std::string(policy == SCHED_RR ? "SCHED_RR " : "SCHED_FIFO ") + std::to_string(param.sched_priority);
+  return "SCHED_OTHER nice " + std::to_string(getpriority(PRIO_PROCESS, static_cast<id_t>(gettid())));
+}
+
+// Raises the calling thread as Aravis offers it: realtime (arv_make_thread_realtime: SCHED_RR by
+// sched_setscheduler, else through rtkit); if refused, nice -10 (arv_make_thread_high_priority goes
+// through rtkit only, so setpriority directly where the process may, e.g. with CAP_SYS_NICE).
+// Returns what the thread got, read back (Aravis reports success for some failures).
+std::string raise_thread_priority(int priority) {
+  constexpr int kNice = -10;
+  if (priority <= 0) return thread_scheduling();
+  (void)arv_make_thread_realtime(priority);
+  const int policy = sched_getscheduler(0) & ~SCHED_RESET_ON_FORK;
+  if (policy == SCHED_RR || policy == SCHED_FIFO) return thread_scheduling();
+  if (!arv_make_thread_high_priority(kNice)) (void)setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), kNice);
+  return thread_scheduling() + " (realtime refused)";
+}
+
+int64_t kernel_socket_buffer_limit() {
+  std::ifstream in("/proc/sys/net/core/rmem_max");
+  int64_t v = 0;
+  return in >> v ? v : 0;
+}
+
+int info_id(ArvStream* stream, const char* name) {
+  const guint n = arv_stream_get_n_infos(stream);
+  for (guint i = 0; i < n; ++i) {
+    const char* info = arv_stream_get_info_name(stream, i);
+    if (info != nullptr && std::strcmp(info, name) == 0) return static_cast<int>(i);
+  }
+  return -1;
+}
+
 }  // namespace
 
 Expected<std::unique_ptr<LineScanCameraDevice>> AravisLineScanCamera::create(const BackendSpec& spec,
@@ -133,10 +178,12 @@ void AravisLineScanCamera::on_control_lost(void* /*device*/, void* self) {
 }
 
 void AravisLineScanCamera::on_stream_event(void* self, int type, ArvBuffer* /*buffer*/) {
-  // Runs on the Aravis stream thread: raise its priority there, once.
+  // Runs on the Aravis stream thread: raise its priority there, once, and record what it got.
   if (type != ARV_STREAM_CALLBACK_TYPE_INIT) return;
-  const int priority = static_cast<AravisLineScanCamera*>(self)->config_.stream_thread_priority;
-  if (priority > 0 && !arv_make_thread_realtime(priority)) arv_make_thread_high_priority(-10);
+  auto* cam = static_cast<AravisLineScanCamera*>(self);
+  std::string got = raise_thread_priority(cam->config_.stream_thread_priority);
+  std::lock_guard lock(cam->transport_mutex_);
+  cam->transport_.stream_thread = std::move(got);
 }
 
 Status AravisLineScanCamera::do_open() {
@@ -224,13 +271,33 @@ Status AravisLineScanCamera::do_start() {
     g_object_set(stream_, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_FIXED, "socket-buffer-size",
                  config_.socket_buffer_bytes, nullptr);
   }
+  g_object_set(stream_, "packet-resend",
+               config_.packet_resend ? ARV_GV_STREAM_PACKET_RESEND_ALWAYS : ARV_GV_STREAM_PACKET_RESEND_NEVER, nullptr);
+  info_missing_frames_ = info_id(stream_, "n_missing_frames");
+  info_missing_packets_ = info_id(stream_, "n_missing_packets");
+  info_resend_requests_ = info_id(stream_, "n_resend_requests");
+  info_resent_packets_ = info_id(stream_, "n_resent_packets");
+  info_received_packets_ = info_id(stream_, "n_received_packets");
+  have_sequence_ = false;
+  underruns_at_last_ = 0;
+  {
+    std::lock_guard lock(transport_mutex_);
+    const std::string stream_thread = transport_.stream_thread;  // the INIT callback may have run already
+    transport_ = {};
+    transport_.stream_thread = stream_thread;
+    transport_.socket_buffer_requested = config_.socket_buffer_bytes;
+    transport_.socket_buffer_limit = kernel_socket_buffer_limit();
+  }
   for (int i = 0; i < config_.buffer_count; ++i) arv_stream_push_buffer(stream_, arv_buffer_new(payload_, nullptr));
   // As many capture images as stream buffers: enough while the consumer keeps up.
   images_ = std::make_unique<ImagePool>(config_.lines_per_capture, config_.width,
                                         bytes_per_pixel(config_.pixel_format) == 1 ? CV_8UC1 : CV_16UC1,
                                         static_cast<size_t>(config_.buffer_count));
   receiving_ = true;
-  receiver_ = std::thread([this] { receive_loop(); });
+  receiver_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "lscal-arv-rx");
+    receive_loop();
+  });
   arv_camera_start_acquisition(camera_, &e);
   if (e) {
     receiving_ = false;
@@ -269,7 +336,37 @@ Status AravisLineScanCamera::do_software_trigger() {
   return Status::ok();
 }
 
-uint64_t AravisLineScanCamera::unwrap_frame_id(uint64_t id) {
+TransportStats AravisLineScanCamera::do_transport_stats() const {
+  std::lock_guard lock(transport_mutex_);
+  return transport_;
+}
+
+void AravisLineScanCamera::update_transport_stats() {
+  guint64 completed = 0, failures = 0, underruns = 0;
+  arv_stream_get_statistics(stream_, &completed, &failures, &underruns);
+  auto info = [&](int id) -> uint64_t { return id >= 0 ? arv_stream_get_info_uint64(stream_, static_cast<guint>(id)) : 0; };
+  const uint64_t missing_frames = info(info_missing_frames_), missing_packets = info(info_missing_packets_),
+                 resend_requests = info(info_resend_requests_), resent = info(info_resent_packets_),
+                 received = info(info_received_packets_);
+  std::lock_guard lock(transport_mutex_);
+  transport_.completed_buffers = completed;
+  transport_.failures = failures;
+  transport_.underruns = underruns;
+  transport_.missing_frames = missing_frames;
+  transport_.missing_packets = missing_packets;
+  transport_.resend_requests = resend_requests;
+  transport_.resent_packets = resent;
+  transport_.received_packets = received;
+}
+
+uint64_t AravisLineScanCamera::unwrap_frame_id(uint64_t id, bool failed) {
+  // A failed buffer whose leader packet was lost keeps the frame id of its previous use: it is
+  // the frame after the last one seen (Aravis completes frames in order).
+  if (failed && have_frame_id_) {
+    const uint64_t step = (id - last_frame_id_) & 0xffff;
+    const bool ahead = (id > 0xffff || last_frame_id_ > 0xffff) ? id > last_frame_id_ : step != 0 && step < 0x8000;
+    if (!ahead) id = last_frame_id_ == 0xffff ? 1 : last_frame_id_ + 1;
+  }
   // GigE Vision 1.x block ids are 16 bit and skip 0 (65535 is followed by 1): count the wraps so
   // that sequences keep growing by one per frame.
   if (have_frame_id_ && id < last_frame_id_ && last_frame_id_ - id > 0x8000 && last_frame_id_ <= 0xffff)
@@ -283,8 +380,8 @@ Capture AravisLineScanCamera::to_capture(ArvBuffer* buffer) {
   Capture c;
   c.host_timestamp_ns = monotonic_now_ns();
   c.device_timestamp_ns = static_cast<int64_t>(arv_buffer_get_timestamp(buffer));
-  c.sequence = unwrap_frame_id(arv_buffer_get_frame_id(buffer));
   const ArvBufferStatus status = arv_buffer_get_status(buffer);
+  c.sequence = unwrap_frame_id(arv_buffer_get_frame_id(buffer), status != ARV_BUFFER_STATUS_SUCCESS);
   c.status = map_status(status);
   if (!c.ok()) {
     c.detail = std::string("Aravis buffer status ") + arv_status_name(status);
@@ -315,6 +412,13 @@ void AravisLineScanCamera::receive_loop() {
   // Aravis's own heartbeat needs 6-14 s to declare control lost; when no buffer has come for
   // watchdog_ms, read a bootstrap register ourselves (GVCP, unicast) and report a failure at once.
   constexpr guint64 kHeartbeatTimeoutRegister = 0x0938;  // GigE Vision bootstrap register
+  // One below the stream thread: it copies buffers out so that Aravis never runs out of them.
+  const int own_priority = config_.stream_thread_priority > 0 ? std::max(1, config_.stream_thread_priority - 1) : 0;
+  const std::string scheduling = raise_thread_priority(own_priority);
+  {
+    std::lock_guard lock(transport_mutex_);
+    transport_.receive_thread = scheduling;
+  }
   int64_t last_activity = monotonic_now_ns();
   while (receiving_) {
     ArvBuffer* buffer = arv_stream_timeout_pop_buffer(stream_, 100000);  // us; re-checks receiving_
@@ -333,6 +437,15 @@ void AravisLineScanCamera::receive_loop() {
     last_activity = monotonic_now_ns();
     Capture c = to_capture(buffer);
     arv_stream_push_buffer(stream_, buffer);
+    // A gap in the frame ids: Aravis had no free buffer for those frames (an underrun: this
+    // thread or the consumer fell behind), or none of their packets arrived.
+    update_transport_stats();
+    const uint64_t underruns = do_transport_stats().underruns;
+    if (have_sequence_ && c.sequence > last_sequence_ + 1)
+      c.gap_cause = underruns > underruns_at_last_ ? "buffer underrun (Aravis had no free buffer)" : "frame-id gap";
+    underruns_at_last_ = underruns;
+    if (!have_sequence_ || c.sequence > last_sequence_) last_sequence_ = c.sequence;
+    have_sequence_ = true;
     deliver(std::move(c));
   }
 }

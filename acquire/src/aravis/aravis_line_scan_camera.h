@@ -10,6 +10,7 @@
 
 #include <atomic>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 
@@ -38,12 +39,14 @@ class AravisLineScanCamera final : public LineScanCameraDevice {
   Status do_stop() override;
   Status do_close() override;
   Status do_software_trigger() override;
+  TransportStats do_transport_stats() const override;
 
  private:
   AravisLineScanCamera(std::string name, std::string device);
   void receive_loop();
   Capture to_capture(ArvBuffer* buffer);
-  uint64_t unwrap_frame_id(uint64_t id);
+  uint64_t unwrap_frame_id(uint64_t id, bool failed);
+  void update_transport_stats();  // receive thread
   static void on_control_lost(void* device, void* self);
   static void on_stream_event(void* self, int type, ArvBuffer* buffer);
 
@@ -59,6 +62,14 @@ class AravisLineScanCamera final : public LineScanCameraDevice {
   uint64_t last_frame_id_ = 0;
   uint64_t frame_id_base_ = 0;
   int64_t watchdog_ns_ = 1000000000;  // no buffer for this long: probe the camera
+  // Receive thread only: the stream's infos (ids looked up at start) and the last delivered sequence.
+  int info_missing_frames_ = -1, info_missing_packets_ = -1, info_resend_requests_ = -1,
+      info_resent_packets_ = -1, info_received_packets_ = -1;
+  bool have_sequence_ = false;
+  uint64_t last_sequence_ = 0;
+  uint64_t underruns_at_last_ = 0;
+  mutable std::mutex transport_mutex_;  // guards transport_
+  TransportStats transport_;            // snapshot, updated by the receive thread after each buffer
   std::unique_ptr<ImagePool> images_;  // made by do_start for the configured geometry
   std::shared_ptr<void> companion_;   // destroyed after close() in the destructor
 };

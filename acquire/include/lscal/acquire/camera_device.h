@@ -44,6 +44,8 @@ class CameraDevice {
   size_t discard_pending();
 
   CaptureStats stats() const;
+  // The transport's counters (do_transport_stats(); zero for backends without a transport).
+  TransportStats transport_stats() const { return do_transport_stats(); }
   // Set when the backend detected that the device went away (cable, power, heartbeat). Then
   // every operation but stop and close is refused; close() and open() again reconnect to a
   // device that came back (open clears the loss).
@@ -61,6 +63,8 @@ class CameraDevice {
   // it instead of timing out: a loaded machine never turns into a late or missing buffer. Real
   // backends do not know of a buffer before it completes and keep the default.
   virtual bool do_buffer_overdue() const { return false; }
+  // Thread-safe; called from any thread, also while streaming.
+  virtual TransportStats do_transport_stats() const { return {}; }
 
   // For the derived interfaces' configure()/trigger(): checks the table, runs `hook`, and moves
   // to the next state if it succeeded. Errors of the hook get the device name prefixed.
@@ -80,6 +84,8 @@ class CameraDevice {
   DeviceState state_ = DeviceState::kClosed;
   std::deque<Capture> queue_;
   CaptureStats stats_;
+  uint64_t overflow_run_ = 0;         // captures dropped since the last one queued
+  std::string overflow_gap_cause_;    // the gap cause a dropped capture carried
   std::optional<Error> control_lost_;
   // Serialises the operations themselves, so that hooks run without holding mutex_ (backends
   // deliver() from their threads while do_stop() waits for them).

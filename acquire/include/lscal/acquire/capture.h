@@ -33,6 +33,13 @@ struct Capture {
   // The trigger pulse this capture answers, where the backend can know it (simulated, replay);
   // real cameras do not report it, and stereo pairing then relies on timestamps alone.
   std::optional<uint64_t> trigger_sequence;
+  // A gap in `sequence` before this capture (buffers the host never delivered), and why:
+  // `gap_cause` is the backend's ("buffer underrun (...)" when the driver had no free buffer,
+  // "frame-id gap" when no packet of them arrived; empty: unknown), and `overflowed_before` counts
+  // the buffers just before this one that the device's queue dropped because the consumer did not
+  // take them in time (CameraDevice::deliver; the last ones of the gap).
+  std::string gap_cause;
+  uint64_t overflowed_before = 0;
 
   bool ok() const { return status == CaptureStatus::kOk; }
 };
@@ -50,6 +57,27 @@ struct CaptureStats {
   uint64_t triggers = 0;
 
   uint64_t failed() const { return missing_packets + timeouts + size_mismatches + aborted + other_failures; }
+};
+
+// The transport's own counters, where the backend has them (GigE Vision through Aravis:
+// arv_stream_get_statistics and the stream's infos), and how its receive threads are scheduled.
+// Zero / empty for backends without a network transport.
+struct TransportStats {
+  uint64_t completed_buffers = 0;  // buffers the driver completed (good or failed)
+  uint64_t failures = 0;           // of those, failed (missing packets, timeouts, ...)
+  uint64_t underruns = 0;          // packets of frames dropped because the driver had no free buffer
+  uint64_t missing_frames = 0;     // frame-id gaps the driver saw (underruns included)
+  uint64_t missing_packets = 0;    // packets never received
+  uint64_t resend_requests = 0;    // packet resend requests sent to the camera
+  uint64_t resent_packets = 0;     // packets the camera resent
+  uint64_t received_packets = 0;
+  // e.g. "SCHED_RR 20" or "SCHED_OTHER nice -10 (realtime refused)": what the driver's stream
+  // thread and our receive thread actually run with, read back from the kernel.
+  std::string stream_thread;
+  std::string receive_thread;
+  // The receive socket buffer asked for and the kernel's cap (net.core.rmem_max), bytes; 0: default.
+  int64_t socket_buffer_requested = 0;
+  int64_t socket_buffer_limit = 0;
 };
 
 }  // namespace lscal::acquire

@@ -34,8 +34,11 @@ struct LineScanConfig {
   std::optional<double> line_rate_hz;  // AcquisitionLineRate, if the camera has it
   double frame_rate_hz = 1000.0;       // AcquisitionFrameRate cap (free running, and the fake's timer)
   int packet_size = 0;                 // GVSP packet size in bytes; 0 = camera/auto
-  int socket_buffer_bytes = 0;         // receive socket buffer; 0 = Aravis default
-  int stream_thread_priority = 0;      // SCHED_FIFO priority of the receive thread; 0 = normal
+  int socket_buffer_bytes = 0;         // fixed receive socket buffer (capped by net.core.rmem_max); 0 = Aravis's (the system default)
+  // Realtime (SCHED_RR, arv_make_thread_realtime) priority of the driver's stream thread, and one
+  // below it for the thread that copies buffers out; if refused, nice -10; 0 = normal scheduling.
+  int stream_thread_priority = 0;
+  bool packet_resend = true;           // ask the camera to resend missing GVSP packets (Aravis's default)
   int buffer_count = 16;               // buffers in the pool
 
   // The numeric settings and their limits, read by from_settings() and checked by check().

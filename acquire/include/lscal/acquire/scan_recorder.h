@@ -7,8 +7,13 @@
 // Line numbering: line i of the scan is line i since the stream started, counted from the
 // buffers' sequence numbers (GigE frame id / the simulator's), so a lost buffer leaves a gap at
 // the right place. Every loss is recorded with its line range and cause: "missing packets" (a
-// buffer that failed), "frame-id gap" (buffers the camera sent and the host never saw), "ring
-// full" (the disk fell behind the stream: chunks dropped rather than memory grown).
+// buffer that failed), "frame-id gap" (buffers the camera sent and the host never saw), "buffer
+// underrun (Aravis had no free buffer)" (the driver dropped them: the receive side fell behind),
+// "queue full (the recorder fell behind the camera)" (the camera device's queue dropped them:
+// this thread fell behind), "ring full" (the disk fell behind the stream: chunks dropped rather
+// than memory grown). The threads: the driver's stream thread receives packets only; the
+// backend's receive thread copies each buffer out; the caller's thread assembles chunks and sends
+// the trigger pulses; a disk thread of its own encodes and writes.
 //
 // Frame tags: the trigger pulse for line L is sent when the stream has delivered line L, and the
 // frame is tagged L. On the simulated rig the frame shows the target at exactly line L; on a real

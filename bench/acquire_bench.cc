@@ -6,7 +6,7 @@
 //    backend free running with every capture recorded to a file by CaptureRecorder (its own
 //    thread; fsync + rename at the end), then arv-camera-test-0.8 again, three times over;
 //    counters: both rates, their ratio (target >= 0.95; also min and median of the rounds), lost buffers.
-//  BM_AravisScanVsArvCameraTest/<lines_per_capture>/<stream_thread_priority>/<socket_buffer_KiB>/<packet_resend>:
+//  BM_AravisScanVsArvCameraTest/<lines_per_capture>/<stream_thread_priority>/<socket_buffer_KiB>/<packet_resend>/<chunk zlib level>:
 //    issue 14's throughput: a kScanLines-line scan recorded to disk by record_scan (acquire/scan_recorder.h)
 //    from the fake camera free running at its highest frame rate through the lscal Aravis backend,
 //    a frame (simulated camera on the in-memory trigger) every kTriggerEvery lines, alternating
@@ -345,6 +345,7 @@ struct ScanSetup {
   int priority = 0;           // LineScanConfig::stream_thread_priority
   int socket_buffer_kib = 0;  // LineScanConfig::socket_buffer_bytes / 1024
   bool packet_resend = true;
+  int chunk_compression = 1;  // ScanRecordOptions::chunk_compression
 };
 
 struct ScanRun {
@@ -405,6 +406,7 @@ ScanRun run_backend_scan(const ScanSetup& setup) {
   o.first_trigger = kTriggerEvery / 2;
   o.chunk_lines = d.chunk_lines;
   o.ring_chunks = 8;
+  o.chunk_compression = setup.chunk_compression;
   { std::ofstream("/proc/self/clear_refs") << "5"; }  // resets VmHWM: the peak is this scan's
   r.rss_before_kb = status_kb("VmRSS");
   const double cpu0 = cpu_ms(RUSAGE_SELF);
@@ -445,6 +447,7 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
   setup.priority = static_cast<int>(state.range(1));
   setup.socket_buffer_kib = static_cast<int>(state.range(2));
   setup.packet_resend = state.range(3) != 0;
+  setup.chunk_compression = static_cast<int>(state.range(4));
   const double per = setup.lines_per_capture;
   for (auto _ : state) {
     std::vector<double> ratios;
@@ -534,14 +537,15 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
                    ", receive thread " + receive_thread);
   }
 }
-// lines per buffer / stream thread priority / socket buffer KiB / packet resend
+// lines per buffer / stream thread priority / socket buffer KiB / packet resend / chunk PNG zlib level
 BENCHMARK(BM_AravisScanVsArvCameraTest)
-    ->Args({64, 0, 0, 1})
-    ->Args({256, 0, 0, 1})
-    ->Args({1024, 0, 0, 1})
-    ->Args({256, 20, 0, 1})
-    ->Args({256, 0, 4096, 1})
-    ->Args({256, 0, 0, 0})
+    ->Args({64, 0, 0, 1, 1})
+    ->Args({64, 0, 0, 1, 0})
+    ->Args({256, 0, 0, 1, 0})
+    ->Args({1024, 0, 0, 1, 0})
+    ->Args({256, 20, 0, 1, 0})
+    ->Args({256, 0, 4096, 1, 0})
+    ->Args({256, 0, 0, 0, 0})
     ->Iterations(1)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();

@@ -73,6 +73,8 @@ Status ScanRecordOptions::check() const {
   if (first_trigger < 0) return Error(ErrorCode::kInvalidArgument, "scan: first_trigger must be >= 0");
   if (chunk_lines < 1) return Error(ErrorCode::kInvalidArgument, "scan: chunk_lines must be at least 1");
   if (ring_chunks < 1) return Error(ErrorCode::kInvalidArgument, "scan: ring_chunks must be at least 1");
+  if (chunk_compression < 0 || chunk_compression > 9)
+    return Error(ErrorCode::kInvalidArgument, "scan: chunk_compression must be a zlib level in [0, 9] (0: stored, fastest)");
   return Status::ok();
 }
 
@@ -90,6 +92,7 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
   if (config->trigger == TriggerSource::kSoftware)
     return Error(ErrorCode::kInvalidArgument, line_camera.name() + ": a scan streams: trigger must be free running or a line input (Line0..2)");
   const int per_buffer = config->lines_per_capture;
+  if (Status s = writer.set_chunk_compression(options.chunk_compression); !s) return s.error();
 
   ScanRecordResult result;
   Ring ring(options.ring_chunks);

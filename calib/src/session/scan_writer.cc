@@ -63,14 +63,21 @@ Status ScanWriter::add_chunk(int first_line, const cv::Mat& lines, int64_t first
                  strprintf("%s: a chunk must be %d pixels wide and %d-bit (got %d x %d, depth %d)", directory_.c_str(),
                            description_.sensor_pixels, want == CV_16U ? 16 : 8, lines.cols, lines.rows, lines.depth()));
   const std::string name = strprintf("chunks/%09d.png", first_line);
-  // Level 1: the chunks are written while the scan streams; the size barely differs.
-  auto png = detail::encode_png(lines, directory_.string() + ": chunk at line " + std::to_string(first_line), 1);
+  // Level 1 by default: the chunks are written while the scan streams; the size barely differs.
+  auto png = detail::encode_png(lines, directory_.string() + ": chunk at line " + std::to_string(first_line), chunk_compression_);
   if (!png) return png.error();
   const nlohmann::json record = {
       {"chunk", {{"file", name}, {"first_line", first_line}, {"lines", lines.rows}, {"timestamps_ns", {first_ns, last_ns}}}}};
   if (Status s = commit(directory_ / name, *png, record); !s) return s;
   next_line_ += lines.rows;
   ++chunks_;
+  return Status::ok();
+}
+
+Status ScanWriter::set_chunk_compression(int level) {
+  if (level < 0 || level > 9)
+    return Error(ErrorCode::kInvalidArgument, strprintf("%s: chunk compression must be a zlib level in [0, 9] (got %d)", directory_.c_str(), level));
+  chunk_compression_ = level;
   return Status::ok();
 }
 

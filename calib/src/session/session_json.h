@@ -30,7 +30,8 @@ struct JournalText {
 JournalText split_journal(const std::string& text);
 
 // The writers' parts (session_writer.cc), shared by the pose and the scan writer:
-// a PNG of a non-empty single-channel 8/16-bit image, or an error naming `what`;
+// a PNG of a non-empty single-channel 8/16-bit image, or an error naming `what` (`compression`
+// 0: stored, no deflate, filter None — fast; 1..9: OpenCV's encoder at that zlib level);
 Expected<std::string> encode_png(const cv::Mat& image, const std::string& what, int compression = 3);
 // the journal commit (session_format.h): `line` (ending in '\n') appended with one write() on an
 // O_APPEND descriptor and fdatasync'ed; on failure the file is cut back to its previous length, so

@@ -15,8 +15,10 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "core/file_syscalls.h"
+#include "session/session_json.h"
 #include "lscal/calib/session/session.h"
 #include "support/session_support.h"
 
@@ -130,6 +132,42 @@ TEST(ScanRecord, RoundTripKeepsEveryLineFrameTimestampAndLoss) {
   cv::Mat want = scan_lines();
   want.rowRange(300, 310).setTo(0);
   EXPECT_EQ(cv::norm(*image, want, cv::NORM_INF), 0.0);
+}
+
+// Chunks stored without deflate (ScanWriter::set_chunk_compression(0), for line rates the encoder
+// would not keep up with) read back bit for bit: 16-bit chunks of 128 lines span three stored
+// blocks, an 8-bit odd-width image decodes through OpenCV unchanged; a level outside zlib's is refused.
+TEST(ScanRecord, StoredChunksReadBackBitForBitAndOtherLevelsAreRefused) {
+  TempDir dir;
+  auto session = SessionWriter::create(dir.path() / "session", {}, scan_rig(), Pattern::paper_simulation());
+  ASSERT_TRUE(session.has_value()) << session.error().message;
+  auto w = session->begin_scan("s001", scan_description());
+  ASSERT_TRUE(w.has_value()) << w.error().message;
+  Status refused = w->set_chunk_compression(10);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("[0, 9]"), std::string::npos) << refused.error().message;
+  ASSERT_TRUE(w->set_chunk_compression(0));
+  const cv::Mat all = scan_lines(11);
+  for (int first = 0; first < kLines; first += kChunk) {
+    Status s = w->add_chunk(first, all.rowRange(first, std::min(kLines, first + kChunk)));
+    ASSERT_TRUE(s) << s.error().message;
+  }
+  ASSERT_TRUE(w->finish("complete"));
+  auto loaded = load_session(dir.path() / "session");
+  ASSERT_TRUE(loaded.has_value()) << loaded.error().message;
+  ASSERT_EQ(loaded->scans.size(), 1u);
+  auto image = read_scan_image(loaded->scans[0]);
+  ASSERT_TRUE(image.has_value()) << image.error().message;
+  EXPECT_EQ(cv::norm(*image, all, cv::NORM_INF), 0.0);
+
+  cv::Mat grey(37, 301, CV_8UC1);
+  cv::RNG(3).fill(grey, cv::RNG::UNIFORM, 0, 256);
+  auto png = detail::encode_png(grey, "grey", 0);
+  ASSERT_TRUE(png.has_value()) << png.error().message;
+  const std::vector<uchar> bytes(png->begin(), png->end());
+  const cv::Mat decoded = cv::imdecode(bytes, cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(decoded.type(), CV_8UC1);
+  EXPECT_EQ(cv::norm(decoded, grey, cv::NORM_INF), 0.0);
 }
 
 // The writer (a child process) is killed at instants spread over the scan; each time, the scan

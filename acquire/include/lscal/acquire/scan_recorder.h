@@ -40,6 +40,10 @@ struct ScanRecordOptions {
   int first_trigger = 100;   // the first frame's line
   int chunk_lines = 256;     // lines per chunk on disk
   size_t ring_chunks = 8;    // chunks waiting for the disk (memory: ring_chunks x chunk bytes)
+  // zlib level of the chunks' PNGs (ScanWriter::set_chunk_compression): 1 compresses; 0 stores
+  // them (~2 us of CPU per 2048-pixel line instead of 13-60: for line rates the encoder cannot keep
+  // up with, at the cost of disk space and bandwidth). docs/acquire.md, "Measured figures".
+  int chunk_compression = 1;
   std::chrono::milliseconds buffer_timeout{3000};  // no line buffer for this long: the scan fails
 
   Status check() const;  // errors name the option

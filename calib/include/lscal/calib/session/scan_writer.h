@@ -31,6 +31,12 @@ class ScanWriter {
   // is recorded with add_lost first) as chunks/LLLLLLLLL.png. CV_8UC1 for 8 significant bits,
   // else CV_16UC1; sensor_pixels wide. `first_ns`, `last_ns`: its first and last line's time.
   Status add_chunk(int first_line, const cv::Mat& lines, int64_t first_ns = 0, int64_t last_ns = 0);
+  // The zlib level of the chunks' PNGs (default 1). 0 stores them uncompressed (filter None,
+  // stored deflate blocks: ~2 us per 2048-pixel line instead of 13-60 us at level 1, for a line
+  // rate the encoder would not keep up with; the files are as large as the pixels). Errors: a level
+  // outside [0, 9].
+  Status set_chunk_compression(int level);
+  int chunk_compression() const { return chunk_compression_; }
   // Lines [first_line, first_line + lines) that the stream lost (first_line = next_line()), and why.
   Status add_lost(int first_line, int lines, const std::string& cause);
   // The frame camera's image triggered at scan line `line` (increasing from call to call) as
@@ -53,6 +59,7 @@ class ScanWriter {
   int last_trigger_ = -1;
   int chunks_ = 0;
   int frames_ = 0;
+  int chunk_compression_ = 1;
   bool finished_ = false;
 };
 

@@ -6,7 +6,7 @@
 //    backend free running with every capture recorded to a file by CaptureRecorder (its own
 //    thread; fsync + rename at the end), then arv-camera-test-0.8 again, three times over;
 //    counters: both rates, their ratio (target >= 0.95; also min and median of the rounds), lost buffers.
-//  BM_AravisScanVsArvCameraTest/<lines_per_capture>/<stream_thread_priority>/<socket_buffer_KiB>/<packet_resend>/<chunk zlib level>:
+//  BM_AravisScanVsArvCameraTest/<lines_per_capture>/<stream_thread_priority>/<socket_buffer_KiB>/<packet_resend>/<chunk zlib level>/<chunk lines>:
 //    issue 14's throughput: a kScanLines-line scan recorded to disk by record_scan (acquire/scan_recorder.h)
 //    from the fake camera free running at its highest frame rate through the lscal Aravis backend,
 //    a frame (simulated camera on the in-memory trigger) every kTriggerEvery lines, alternating
@@ -346,6 +346,7 @@ struct ScanSetup {
   int socket_buffer_kib = 0;  // LineScanConfig::socket_buffer_bytes / 1024
   bool packet_resend = true;
   int chunk_compression = 1;  // ScanRecordOptions::chunk_compression
+  int chunk_lines = 1024;     // ScanRecordOptions::chunk_lines (at least one buffer)
 };
 
 struct ScanRun {
@@ -397,7 +398,7 @@ ScanRun run_backend_scan(const ScanSetup& setup) {
   ScanDirectory d;
   d.sensor_pixels = lc.width;
   d.clock.line_rate_hz = lc.frame_rate_hz * lc.lines_per_capture;  // nominal
-  d.chunk_lines = std::max(1024, lc.lines_per_capture);
+  d.chunk_lines = std::max(setup.chunk_lines, lc.lines_per_capture);
   auto writer = ScanWriter::create(out, d);
   if (!writer) return r.error = writer.error().message, r;
   ScanRecordOptions o;
@@ -448,6 +449,7 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
   setup.socket_buffer_kib = static_cast<int>(state.range(2));
   setup.packet_resend = state.range(3) != 0;
   setup.chunk_compression = static_cast<int>(state.range(4));
+  setup.chunk_lines = static_cast<int>(state.range(5));
   const double per = setup.lines_per_capture;
   for (auto _ : state) {
     std::vector<double> ratios;
@@ -537,15 +539,16 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
                    ", receive thread " + receive_thread);
   }
 }
-// lines per buffer / stream thread priority / socket buffer KiB / packet resend / chunk PNG zlib level
+// lines per buffer / stream thread priority / socket buffer KiB / packet resend / chunk PNG zlib level / chunk lines
 BENCHMARK(BM_AravisScanVsArvCameraTest)
-    ->Args({64, 0, 0, 1, 1})
-    ->Args({64, 0, 0, 1, 0})
-    ->Args({256, 0, 0, 1, 0})
-    ->Args({1024, 0, 0, 1, 0})
-    ->Args({256, 20, 0, 1, 0})
-    ->Args({256, 0, 4096, 1, 0})
-    ->Args({256, 0, 0, 0, 0})
+    ->Args({64, 0, 0, 1, 1, 1024})
+    ->Args({64, 0, 0, 1, 0, 1024})
+    ->Args({256, 0, 0, 1, 0, 1024})
+    ->Args({1024, 0, 0, 1, 0, 1024})
+    ->Args({256, 0, 0, 1, 0, 4096})
+    ->Args({256, 20, 0, 1, 0, 1024})
+    ->Args({256, 0, 4096, 1, 0, 1024})
+    ->Args({256, 0, 0, 0, 0, 1024})
     ->Iterations(1)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();

@@ -304,6 +304,7 @@ class ThreadCpuSampler {
         {
           std::lock_guard lock(mutex_);
           sample(last_);
+          rss_kb_.push_back(status_kb("VmRSS"));
         }
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
       }
@@ -320,6 +321,12 @@ class ThreadCpuSampler {
     }
     return ms;
   }
+  // Resident memory at 25, 50, 75 and 100 % of the sampled time (after finish()).
+  std::vector<long> rss_quarters_kb() const {
+    std::vector<long> q;
+    for (int k = 1; k <= 4 && !rss_kb_.empty(); ++k) q.push_back(rss_kb_[(rss_kb_.size() - 1) * static_cast<size_t>(k) / 4]);
+    return q;
+  }
 
  private:
   using Samples = std::map<std::string, std::pair<std::string, double>>;  // tid -> (name, ms)
@@ -335,6 +342,7 @@ class ThreadCpuSampler {
     closedir(d);
   }
   Samples baseline_, last_;
+  std::vector<long> rss_kb_;
   std::mutex mutex_;
   std::atomic<bool> stop_{false};
   std::thread thread_;
@@ -357,6 +365,7 @@ struct ScanRun {
   std::vector<ScanLoss> losses;
   double seconds = 0, lines_per_s = 0, cpu_us_per_line = 0, fake_cpu_us_per_line = 0;
   long rss_before_kb = 0, rss_after_kb = 0, rss_peak_kb = 0;
+  std::vector<long> rss_quarters_kb;  // during the scan, at 25/50/75/100 % of its time
   TransportStats transport;
   CaptureStats stats;
   std::map<std::string, double> thread_ms;
@@ -416,6 +425,7 @@ ScanRun run_backend_scan(const ScanSetup& setup) {
   ThreadCpuSampler threads;
   auto result = record_scan(**line, **frame, **trigger, *writer, o);
   r.thread_ms = threads.finish();
+  r.rss_quarters_kb = threads.rss_quarters_kb();
   const double cpu = cpu_ms(RUSAGE_SELF) - cpu0;
   const double fake = stat_cpu_ms(fake_stat) - fake0;
   r.rss_after_kb = status_kb("VmRSS");
@@ -454,7 +464,7 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
   for (auto _ : state) {
     std::vector<double> ratios;
     double tool_sum = 0, ours_sum = 0, tool_cpu = 0, ours_cpu = 0;
-    long rss_growth_max = 0, rss_peak_max = 0;
+    long rss_growth_max = 0, rss_peak_max = 0, rss_drift_max = 0;  // drift: RSS at the scan's end - at its first quarter
     std::map<std::string, int> lost_by_cause;
     int lost = 0, frames = 0, frames_missing = 0, failed_rounds = 0;
     uint64_t underruns = 0, missing_frames = 0, missing_packets = 0, resent = 0, overflowed = 0;
@@ -479,6 +489,9 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
                   ratios.back(), ours.status.c_str(), ours.recorded, ours.lines - ours.recorded, ours.frames,
                   ours.frames + ours.frames_missing, ours.peak_ring, ours.rss_before_kb, ours.rss_after_kb, ours.rss_peak_kb,
                   ours.fake_cpu_us_per_line);
+      std::printf("    RSS during the scan at 25/50/75/100 %% of its time:");
+      for (long kb : ours.rss_quarters_kb) std::printf(" %ld", kb);
+      std::printf(" kB\n");
       for (const ScanLoss& l : ours.losses)
         std::printf("    lost lines %d..%d (%d): %s\n", l.first_line, l.first_line + l.lines - 1, l.lines, l.cause.c_str());
       std::printf("    CPU per line by thread (us):");
@@ -500,6 +513,8 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
       tool_cpu += tool_cpu_us;
       ours_cpu += ours.cpu_us_per_line;
       rss_growth_max = std::max(rss_growth_max, ours.rss_after_kb - ours.rss_before_kb);
+      if (ours.rss_quarters_kb.size() == 4)
+        rss_drift_max = std::max(rss_drift_max, ours.rss_quarters_kb[3] - ours.rss_quarters_kb[0]);
       rss_peak_max = std::max(rss_peak_max, ours.rss_peak_kb);
       for (const ScanLoss& l : ours.losses) lost_by_cause[l.cause] += l.lines;
       lost += ours.lines - ours.recorded;
@@ -527,6 +542,7 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
     state.counters["frames_missing"] = frames_missing;
     state.counters["rss_growth_max_kB"] = static_cast<double>(rss_growth_max);
     state.counters["rss_peak_max_kB"] = static_cast<double>(rss_peak_max);
+    state.counters["rss_drift_max_kB"] = static_cast<double>(rss_drift_max);
     state.counters["aravis_underruns"] = static_cast<double>(underruns);
     state.counters["aravis_missing_frames"] = static_cast<double>(missing_frames);
     state.counters["aravis_missing_packets"] = static_cast<double>(missing_packets);

@@ -34,6 +34,14 @@ devices:
     trigger: Line0           # wired to the trigger output
     exposure_us: 200
     packet_size: 8192        # jumbo frames on the camera link
+    # Receiving long scans without loss (docs/acquire.md, "Scan acquisition" and "Measured figures";
+    # a loss is reported with its line range and cause: missing packets, frame-id gap, buffer underrun):
+    # stream_thread_priority: 20   # SCHED_RR for Aravis's stream thread, 19 for the copy thread; 0 (default)
+    #                              # = normal. Needs RestrictRealtime=no + LimitRTPRIO=20 in the unit; refused
+    #                              # -> nice -10 where allowed, and the scan's transport stats say so
+    # socket_buffer_bytes: 4194304 # fixed receive buffer; the kernel caps it at net.core.rmem_max (raise both)
+    # packet_resend: true          # default: ask the camera for missing GVSP packets again
+    # buffer_count: 32             # Aravis buffers (default 16): slack before an underrun
   frame_camera:
     backend: v4l2
     device: /dev/video0

@@ -245,6 +245,7 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
     take_frames(std::chrono::milliseconds(0));
   }
   (void)line_camera.stop();
+  result.transport = line_camera.transport_stats();
   flush_chunk();
   take_frames(std::chrono::milliseconds(1000));  // the last frames are still on their way
   result.frames_missing += static_cast<int>(triggered.size());

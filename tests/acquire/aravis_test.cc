@@ -217,6 +217,37 @@ TEST_F(AravisFake, PacketLossGivesFailedCapturesNeverBadData) {
   RecordProperty("absent", absent);
 }
 
+// The receive settings reach the stream and the transport's counters come back: the stream
+// thread and the receive thread run realtime (read back from the kernel) where the process may,
+// else say that realtime was refused; the socket buffer asked for is reported with the kernel's cap.
+TEST_F(AravisFake, ReceiveSettingsApplyAndTransportCountersAreReported) {
+  auto cam = open();
+  ASSERT_TRUE(cam);
+  LineScanConfig c = config(2048, 16, LinePixelFormat::kMono8, TriggerSource::kFreeRunning);
+  c.frame_rate_hz = 200.0;
+  c.stream_thread_priority = 5;
+  c.packet_resend = false;
+  c.socket_buffer_bytes = 1 << 20;
+  ASSERT_TRUE(cam->configure(c));
+  ASSERT_TRUE(cam->start());
+  int good = 0;
+  for (int i = 0; i < 10; ++i) {
+    auto got = cam->next_capture(milliseconds(2000));
+    ASSERT_TRUE(got) << got.error().message;
+    good += got->ok() ? 1 : 0;
+  }
+  ASSERT_TRUE(cam->stop());
+  const TransportStats t = cam->transport_stats();
+  EXPECT_GE(t.completed_buffers, 10u);
+  EXPECT_GE(t.completed_buffers - t.failures, static_cast<uint64_t>(good));
+  EXPECT_GT(t.received_packets, 10u * 2048u * 16u / 1500u);  // at least the payload's packets
+  EXPECT_TRUE(t.stream_thread == "SCHED_RR 5" || t.stream_thread.find("realtime refused") != std::string::npos) << t.stream_thread;
+  EXPECT_TRUE(t.receive_thread == "SCHED_RR 4" || t.receive_thread.find("realtime refused") != std::string::npos) << t.receive_thread;
+  EXPECT_EQ(t.socket_buffer_requested, 1 << 20);
+  EXPECT_GT(t.socket_buffer_limit, 0);
+  EXPECT_TRUE(cam->close());
+}
+
 TEST_F(AravisFake, StoppingTheCameraMidStreamIsControlLost) {
   auto cam = open();
   ASSERT_TRUE(cam);

@@ -89,6 +89,13 @@ TEST(BadConfig, OutOfRangeAndMalformedValues) {
   auto trig = LineScanConfig::from_settings(Settings("line_camera (x)", {{"trigger", "Line7"}}));
   ASSERT_FALSE(trig);
   expect_mentions(trig.error(), {"trigger", "Line7"});
+  auto resend = LineScanConfig::from_settings(Settings("line_camera (x)", {{"packet_resend", "sometimes"}}));
+  ASSERT_FALSE(resend);
+  expect_mentions(resend.error(), {"line_camera (x)", "packet_resend", "'sometimes' is not a boolean"});
+  auto no_resend = LineScanConfig::from_settings(Settings("line_camera (x)", {{"packet_resend", "false"}}));
+  ASSERT_TRUE(no_resend) << no_resend.error().message;
+  EXPECT_FALSE(no_resend->packet_resend);
+  EXPECT_TRUE(LineScanConfig().packet_resend);  // Aravis's default: ask for missing packets again
 }
 
 TEST(BadConfig, GpioLineSpecErrors) {

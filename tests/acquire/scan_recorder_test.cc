@@ -112,6 +112,20 @@ fs::path temp(const std::string& name) {
   return p;
 }
 
+TEST(ScanRecorder, OptionsOutsideTheirRangesAreRefusedByName) {
+  ScanRecordOptions o;
+  EXPECT_TRUE(o.check());
+  EXPECT_EQ(o.chunk_compression, 1);
+  o.chunk_compression = 10;
+  Status s = o.check();
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("chunk_compression"), std::string::npos) << s.error().message;
+  o.chunk_compression = 0;  // stored: allowed
+  EXPECT_TRUE(o.check());
+  o.ring_chunks = 0;
+  EXPECT_FALSE(o.check());
+}
+
 TEST(ScanRecorder, EveryLineAndFrameOfTheConveyorLandsAtItsLineAndEachLossIsNamed) {
   ASSERT_TRUE(conveyor());
   // Buffer 20 never arrives (a frame-id gap: lines 152..159), buffer 40 fails (missing packets: 312..319).

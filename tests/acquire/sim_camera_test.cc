@@ -145,6 +145,16 @@ TEST(SimulatedLineScanCamera, QueueOverflowIsCounted) {
   EXPECT_EQ(st.delivered, 100u);
   EXPECT_EQ(st.overflowed, 36u);
   EXPECT_EQ(cam->discard_pending(), 64u);
+  // The next capture queued says how many the queue dropped just before it (a scan reports
+  // those lines as "queue full", not as lost by the camera).
+  ASSERT_TRUE(cam->trigger());
+  auto next = cam->next_capture(milliseconds(2000));
+  ASSERT_TRUE(next) << next.error().message;
+  EXPECT_EQ(next->overflowed_before, 36u);
+  ASSERT_TRUE(cam->trigger());
+  auto after = cam->next_capture(milliseconds(2000));
+  ASSERT_TRUE(after) << after.error().message;
+  EXPECT_EQ(after->overflowed_before, 0u);
 }
 
 TEST(SimulatedFrameCamera, FreeRunningAtTheConfiguredRate) {

@@ -279,7 +279,7 @@ Status AravisLineScanCamera::do_start() {
   info_resent_packets_ = info_id(stream_, "n_resent_packets");
   info_received_packets_ = info_id(stream_, "n_received_packets");
   have_sequence_ = false;
-  underruns_at_last_ = 0;
+  underruns_explained_ = 0;
   {
     std::lock_guard lock(transport_mutex_);
     const std::string stream_thread = transport_.stream_thread;  // the INIT callback may have run already
@@ -438,12 +438,14 @@ void AravisLineScanCamera::receive_loop() {
     Capture c = to_capture(buffer);
     arv_stream_push_buffer(stream_, buffer);
     // A gap in the frame ids: Aravis had no free buffer for those frames (an underrun: this
-    // thread or the consumer fell behind), or none of their packets arrived.
+    // thread fell behind), or none of their packets arrived. The underruns are counted when the
+    // frames arrive, while buffers from before the gap may still wait in the stream's output
+    // queue: underruns not yet explained by a gap or a failed buffer explain the next one.
     update_transport_stats();
     const uint64_t underruns = do_transport_stats().underruns;
-    if (have_sequence_ && c.sequence > last_sequence_ + 1)
-      c.gap_cause = underruns > underruns_at_last_ ? "buffer underrun (Aravis had no free buffer)" : "frame-id gap";
-    underruns_at_last_ = underruns;
+    const bool gap = have_sequence_ && c.sequence > last_sequence_ + 1;
+    if (gap) c.gap_cause = underruns > underruns_explained_ ? "buffer underrun (Aravis had no free buffer)" : "frame-id gap";
+    if (gap || !c.ok()) underruns_explained_ = underruns;  // an underrun mid-frame fails that frame
     if (!have_sequence_ || c.sequence > last_sequence_) last_sequence_ = c.sequence;
     have_sequence_ = true;
     deliver(std::move(c));

@@ -95,7 +95,8 @@ Status ScanWriter::add_frame(int line, const cv::Mat& image, int64_t timestamp_n
     return Error(ErrorCode::kInvalidArgument, strprintf("%s: a frame at line %d after one at line %d: triggers must be in increasing line order",
                                                         directory_.c_str(), line, last_trigger_));
   const std::string name = strprintf("frames/line_%06d.png", line);
-  auto png = detail::encode_png(image, directory_.string() + ": frame at line " + std::to_string(line));
+  // Level 3 as a pose's frame; stored as well when the chunks are (the scan's rate asked for it).
+  auto png = detail::encode_png(image, directory_.string() + ": frame at line " + std::to_string(line), chunk_compression_ == 0 ? 0 : 3);
   if (!png) return png.error();
   const nlohmann::json record = {{"trigger", {{"line", line}, {"frame", name}, {"timestamp_ns", timestamp_ns}}}};
   if (Status s = commit(directory_ / name, *png, record); !s) return s;

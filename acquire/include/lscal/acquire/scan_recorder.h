@@ -59,6 +59,7 @@ struct ScanRecordResult {
   double seconds = 0;             // from the first to the last line buffer
   std::string status;             // the end line's: "complete", or "failed: <why>"
   std::vector<std::string> notes; // e.g. a frame that failed, the disk error that ended the scan
+  TransportStats transport;       // the line camera's at the end (underruns, missing packets, threads)
   int lost_lines() const;
 };
 

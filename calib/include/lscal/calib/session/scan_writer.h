@@ -31,10 +31,10 @@ class ScanWriter {
   // is recorded with add_lost first) as chunks/LLLLLLLLL.png. CV_8UC1 for 8 significant bits,
   // else CV_16UC1; sensor_pixels wide. `first_ns`, `last_ns`: its first and last line's time.
   Status add_chunk(int first_line, const cv::Mat& lines, int64_t first_ns = 0, int64_t last_ns = 0);
-  // The zlib level of the chunks' PNGs (default 1). 0 stores them uncompressed (filter None,
-  // stored deflate blocks: ~2 us per 2048-pixel line instead of 13-60 us at level 1, for a line
-  // rate the encoder would not keep up with; the files are as large as the pixels). Errors: a level
-  // outside [0, 9].
+  // The zlib level of the chunks' PNGs (default 1; frames: 3). 0 stores chunks and frames
+  // uncompressed (filter None, stored deflate blocks: ~2 us per 2048-pixel line instead of 13-60 us
+  // at level 1, for a line rate the encoder would not keep up with; the files are as large as the
+  // pixels). Errors: a level outside [0, 9].
   Status set_chunk_compression(int level);
   int chunk_compression() const { return chunk_compression_; }
   // Lines [first_line, first_line + lines) that the stream lost (first_line = next_line()), and why.

@@ -6,7 +6,7 @@
 //    backend free running with every capture recorded to a file by CaptureRecorder (its own
 //    thread; fsync + rename at the end), then arv-camera-test-0.8 again, three times over;
 //    counters: both rates, their ratio (target >= 0.95; also min and median of the rounds), lost buffers.
-//  BM_AravisScanVsArvCameraTest/<lines_per_capture>/<stream_thread_priority>/<socket_buffer_KiB>/<packet_resend>/<chunk zlib level>/<chunk lines>:
+//  BM_AravisScanVsArvCameraTest/<lines_per_capture>/<stream_thread_priority>/<socket_buffer_KiB>/<packet_resend>/<chunk zlib level>/<chunk lines>/<ring chunks>:
 //    issue 14's throughput: a kScanLines-line scan recorded to disk by record_scan (acquire/scan_recorder.h)
 //    from the fake camera free running at its highest frame rate through the lscal Aravis backend,
 //    a frame (simulated camera on the in-memory trigger) every kTriggerEvery lines, alternating
@@ -355,6 +355,7 @@ struct ScanSetup {
   bool packet_resend = true;
   int chunk_compression = 1;  // ScanRecordOptions::chunk_compression
   int chunk_lines = 1024;     // ScanRecordOptions::chunk_lines (at least one buffer)
+  int ring_chunks = 8;        // ScanRecordOptions::ring_chunks
 };
 
 struct ScanRun {
@@ -415,7 +416,7 @@ ScanRun run_backend_scan(const ScanSetup& setup) {
   o.trigger_every = kTriggerEvery;
   o.first_trigger = kTriggerEvery / 2;
   o.chunk_lines = d.chunk_lines;
-  o.ring_chunks = 8;
+  o.ring_chunks = static_cast<size_t>(setup.ring_chunks);
   o.chunk_compression = setup.chunk_compression;
   { std::ofstream("/proc/self/clear_refs") << "5"; }  // resets VmHWM: the peak is this scan's
   r.rss_before_kb = status_kb("VmRSS");
@@ -460,6 +461,7 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
   setup.packet_resend = state.range(3) != 0;
   setup.chunk_compression = static_cast<int>(state.range(4));
   setup.chunk_lines = static_cast<int>(state.range(5));
+  setup.ring_chunks = static_cast<int>(state.range(6));
   const double per = setup.lines_per_capture;
   for (auto _ : state) {
     std::vector<double> ratios;
@@ -555,16 +557,17 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
                    ", receive thread " + receive_thread);
   }
 }
-// lines per buffer / stream thread priority / socket buffer KiB / packet resend / chunk PNG zlib level / chunk lines
+// lines per buffer / stream thread priority / socket buffer KiB / packet resend / chunk PNG zlib level / chunk lines / ring chunks
 BENCHMARK(BM_AravisScanVsArvCameraTest)
-    ->Args({64, 0, 0, 1, 1, 1024})
-    ->Args({64, 0, 0, 1, 0, 1024})
-    ->Args({256, 0, 0, 1, 0, 1024})
-    ->Args({1024, 0, 0, 1, 0, 1024})
-    ->Args({256, 0, 0, 1, 0, 4096})
-    ->Args({256, 20, 0, 1, 0, 1024})
-    ->Args({256, 0, 4096, 1, 0, 1024})
-    ->Args({256, 0, 0, 0, 0, 1024})
+    ->Args({64, 0, 0, 1, 1, 1024, 8})
+    ->Args({64, 0, 0, 1, 0, 1024, 8})
+    ->Args({256, 0, 0, 1, 0, 1024, 8})
+    ->Args({1024, 0, 0, 1, 0, 1024, 8})
+    ->Args({256, 0, 0, 1, 0, 1024, 32})
+    ->Args({256, 0, 0, 1, 0, 4096, 8})
+    ->Args({256, 20, 0, 1, 0, 4096, 8})
+    ->Args({256, 0, 4096, 1, 0, 4096, 8})
+    ->Args({256, 0, 0, 0, 0, 4096, 8})
     ->Iterations(1)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();

@@ -6,7 +6,7 @@
 //    backend free running with every capture recorded to a file by CaptureRecorder (its own
 //    thread; fsync + rename at the end), then arv-camera-test-0.8 again, three times over;
 //    counters: both rates, their ratio (target >= 0.95; also min and median of the rounds), lost buffers.
-//  BM_AravisScanVsArvCameraTest/<lines_per_capture>/<stream_thread_priority>/<socket_buffer_KiB>/<packet_resend>/<chunk zlib level>/<chunk lines>/<ring chunks>:
+//  BM_AravisScanVsArvCameraTest/<lines_per_capture>/<stream_thread_priority>/<socket_buffer_KiB>/<packet_resend>/<chunk zlib level>/<chunk lines>/<ring chunks>/<Aravis buffers>:
 //    issue 14's throughput: a kScanLines-line scan recorded to disk by record_scan (acquire/scan_recorder.h)
 //    from the fake camera free running at its highest frame rate through the lscal Aravis backend,
 //    a frame (simulated camera on the in-memory trigger) every kTriggerEvery lines, alternating
@@ -356,6 +356,7 @@ struct ScanSetup {
   int chunk_compression = 1;  // ScanRecordOptions::chunk_compression
   int chunk_lines = 1024;     // ScanRecordOptions::chunk_lines (at least one buffer)
   int ring_chunks = 8;        // ScanRecordOptions::ring_chunks
+  int buffer_count = 32;      // LineScanConfig::buffer_count (Aravis buffers)
 };
 
 struct ScanRun {
@@ -387,7 +388,7 @@ ScanRun run_backend_scan(const ScanSetup& setup) {
   lc.lines_per_capture = setup.lines_per_capture;
   lc.trigger = TriggerSource::kFreeRunning;
   lc.frame_rate_hz = 1000;  // the fake's maximum: it then sends as fast as it can
-  lc.buffer_count = 32;
+  lc.buffer_count = setup.buffer_count;
   lc.stream_thread_priority = setup.priority;
   lc.socket_buffer_bytes = setup.socket_buffer_kib * 1024;
   lc.packet_resend = setup.packet_resend;
@@ -462,6 +463,7 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
   setup.chunk_compression = static_cast<int>(state.range(4));
   setup.chunk_lines = static_cast<int>(state.range(5));
   setup.ring_chunks = static_cast<int>(state.range(6));
+  setup.buffer_count = static_cast<int>(state.range(7));
   const double per = setup.lines_per_capture;
   for (auto _ : state) {
     std::vector<double> ratios;
@@ -557,17 +559,20 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
                    ", receive thread " + receive_thread);
   }
 }
-// lines per buffer / stream thread priority / socket buffer KiB / packet resend / chunk PNG zlib level / chunk lines / ring chunks
+// lines per buffer / stream thread priority / socket buffer KiB / packet resend / chunk PNG zlib level / chunk lines / ring chunks / Aravis buffers
 BENCHMARK(BM_AravisScanVsArvCameraTest)
-    ->Args({64, 0, 0, 1, 1, 1024, 8})
-    ->Args({64, 0, 0, 1, 0, 1024, 8})
-    ->Args({256, 0, 0, 1, 0, 1024, 8})
-    ->Args({1024, 0, 0, 1, 0, 1024, 8})
-    ->Args({256, 0, 0, 1, 0, 1024, 32})
-    ->Args({256, 0, 0, 1, 0, 4096, 8})
-    ->Args({256, 20, 0, 1, 0, 4096, 8})
-    ->Args({256, 0, 4096, 1, 0, 4096, 8})
-    ->Args({256, 0, 0, 0, 0, 4096, 8})
+    ->Args({64, 0, 0, 1, 1, 1024, 8, 32})
+    ->Args({64, 0, 0, 1, 0, 1024, 8, 32})
+    ->Args({256, 0, 0, 1, 0, 1024, 8, 32})
+    ->Args({1024, 0, 0, 1, 0, 1024, 8, 32})
+    ->Args({256, 0, 0, 1, 0, 1024, 32, 32})
+    ->Args({256, 0, 0, 1, 0, 4096, 8, 32})
+    ->Args({256, 20, 0, 1, 0, 4096, 8, 32})
+    ->Args({256, 0, 4096, 1, 0, 4096, 8, 32})
+    ->Args({256, 0, 0, 0, 0, 4096, 8, 32})
+    // two Aravis buffers: the receive thread must pop each within a buffer's time (underruns by cause)
+    ->Args({64, 0, 0, 1, 0, 1024, 8, 2})
+    ->Args({64, 20, 0, 1, 0, 1024, 8, 2})
     ->Iterations(1)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();

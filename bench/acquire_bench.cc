@@ -471,7 +471,7 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
     long rss_growth_max = 0, rss_peak_max = 0, rss_drift_max = 0;  // drift: RSS at the scan's end - at its first quarter
     std::map<std::string, int> lost_by_cause;
     int lost = 0, frames = 0, frames_missing = 0, failed_rounds = 0;
-    uint64_t underruns = 0, missing_frames = 0, missing_packets = 0, resent = 0, overflowed = 0;
+    uint64_t underruns = 0, missing_frames = 0, missing_packets = 0, resent = 0, overflowed = 0, socket_drops = 0;
     std::string stream_thread, receive_thread;
     ToolRun before = run_arv_camera_test(setup.lines_per_capture);
     for (int round = 0; round < kRounds; ++round) {
@@ -503,12 +503,13 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
         if (us >= 0.0005) std::printf(" %s %.3f;", name.c_str(), us);
       const TransportStats& t = ours.transport;
       std::printf("\n    Aravis: %llu buffers completed, %llu failed, %llu underruns, %llu missing frames, %llu missing "
-                  "packets, %llu resend requests, %llu resent; device queue overflowed %llu; stream thread %s, receive thread %s; "
+                  "packets, %llu resend requests, %llu resent; %llu socket drops; device queue overflowed %llu; stream thread %s, receive thread %s; "
                   "socket buffer %lld (rmem_max %lld)\n",
                   static_cast<unsigned long long>(t.completed_buffers), static_cast<unsigned long long>(t.failures),
                   static_cast<unsigned long long>(t.underruns), static_cast<unsigned long long>(t.missing_frames),
                   static_cast<unsigned long long>(t.missing_packets), static_cast<unsigned long long>(t.resend_requests),
-                  static_cast<unsigned long long>(t.resent_packets), static_cast<unsigned long long>(ours.stats.overflowed),
+                  static_cast<unsigned long long>(t.resent_packets), static_cast<unsigned long long>(t.socket_drops),
+                  static_cast<unsigned long long>(ours.stats.overflowed),
                   t.stream_thread.c_str(), t.receive_thread.c_str(), static_cast<long long>(t.socket_buffer_requested),
                   static_cast<long long>(t.socket_buffer_limit));
       std::fflush(stdout);
@@ -528,6 +529,7 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
       missing_frames += t.missing_frames;
       missing_packets += t.missing_packets;
       resent += t.resent_packets;
+      socket_drops += t.socket_drops;
       overflowed += ours.stats.overflowed;
       stream_thread = t.stream_thread;
       receive_thread = t.receive_thread;
@@ -552,6 +554,7 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
     state.counters["aravis_missing_packets"] = static_cast<double>(missing_packets);
     state.counters["aravis_resent_packets"] = static_cast<double>(resent);
     state.counters["queue_overflowed"] = static_cast<double>(overflowed);
+    state.counters["socket_drops"] = static_cast<double>(socket_drops);
     state.counters["failed_rounds"] = failed_rounds;
     std::string causes;
     for (const auto& [cause, lines] : lost_by_cause) causes += (causes.empty() ? "" : "; ") + cause + ": " + std::to_string(lines);

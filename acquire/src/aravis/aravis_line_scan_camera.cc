@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cstring>
 #include <fstream>
+#include <sstream>
 
 #include "image_pool.h"
 
@@ -134,6 +135,25 @@ int64_t kernel_socket_buffer_limit() {
   std::ifstream in("/proc/sys/net/core/rmem_max");
   int64_t v = 0;
   return in >> v ? v : 0;
+}
+
+// Packets the kernel dropped on the UDP socket bound to local `port` because its receive buffer was
+// full (/proc/net/udp, last column "drops"; this network namespace); 0 if not found.
+uint64_t socket_drops(unsigned port) {
+  std::ifstream in("/proc/net/udp");
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    std::string slot, local;
+    if (!(fields >> slot >> local)) continue;
+    const size_t colon = local.find(':');
+    if (colon == std::string::npos || std::stoul(local.substr(colon + 1), nullptr, 16) != port) continue;
+    std::string last, field;
+    while (fields >> field) last = field;
+    return last.empty() ? 0 : std::stoull(last);
+  }
+  return 0;
 }
 
 int info_id(ArvStream* stream, const char* name) {
@@ -280,6 +300,9 @@ Status AravisLineScanCamera::do_start() {
   info_received_packets_ = info_id(stream_, "n_received_packets");
   have_sequence_ = false;
   underruns_explained_ = 0;
+  stream_port_ = ARV_IS_GV_STREAM(stream_) ? arv_gv_stream_get_port(ARV_GV_STREAM(stream_)) : 0;
+  socket_drops_explained_ = stream_port_ != 0 ? socket_drops(stream_port_) : 0;
+  socket_drops_at_start_ = socket_drops_explained_;
   {
     std::lock_guard lock(transport_mutex_);
     const std::string stream_thread = transport_.stream_thread;  // the INIT callback may have run already
@@ -314,6 +337,11 @@ Status AravisLineScanCamera::do_stop() {
   if (camera_ && !control_lost()) arv_camera_stop_acquisition(camera_, &e);
   receiving_ = false;
   if (receiver_.joinable()) receiver_.join();
+  if (stream_port_ != 0) {
+    const uint64_t drops = socket_drops(stream_port_);
+    std::lock_guard lock(transport_mutex_);
+    transport_.socket_drops = drops - socket_drops_at_start_;
+  }
   // Unreferencing the stream stops its thread and frees the pool.
   g_clear_object(&stream_);
   if (e) return take(e, ErrorCode::kUnavailable, "AcquisitionStop failed");
@@ -443,9 +471,20 @@ void AravisLineScanCamera::receive_loop() {
     // queue: underruns not yet explained by a gap or a failed buffer explain the next one.
     update_transport_stats();
     const uint64_t underruns = do_transport_stats().underruns;
+    // Counters cannot apportion a burst exactly: an underrun or a kernel drop since the previous
+    // gap explains this one (a failed buffer of the same burst is credited to it as well). Else no
+    // packet of the frames arrived at the socket: lost on the wire, or not sent.
     const bool gap = have_sequence_ && c.sequence > last_sequence_ + 1;
-    if (gap) c.gap_cause = underruns > underruns_explained_ ? "buffer underrun (Aravis had no free buffer)" : "frame-id gap";
-    if (gap || !c.ok()) underruns_explained_ = underruns;  // an underrun mid-frame fails that frame
+    if (gap) {
+      const uint64_t drops = stream_port_ != 0 ? socket_drops(stream_port_) : 0;
+      if (underruns > underruns_explained_) c.gap_cause = "buffer underrun (Aravis had no free buffer)";
+      else if (drops > socket_drops_explained_) c.gap_cause = "socket buffer overflow (the kernel dropped packets)";
+      else c.gap_cause = "frame-id gap";
+      underruns_explained_ = underruns;
+      socket_drops_explained_ = drops;
+      std::lock_guard lock(transport_mutex_);
+      transport_.socket_drops = drops - socket_drops_at_start_;
+    }
     if (!have_sequence_ || c.sequence > last_sequence_) last_sequence_ = c.sequence;
     have_sequence_ = true;
     deliver(std::move(c));

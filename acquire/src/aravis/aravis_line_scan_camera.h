@@ -67,7 +67,9 @@ class AravisLineScanCamera final : public LineScanCameraDevice {
       info_resent_packets_ = -1, info_received_packets_ = -1;
   bool have_sequence_ = false;
   uint64_t last_sequence_ = 0;
-  uint64_t underruns_explained_ = 0;  // by a gap or a failed buffer already delivered
+  uint64_t underruns_explained_ = 0;     // by a gap already delivered
+  unsigned stream_port_ = 0;              // the stream socket's local UDP port
+  uint64_t socket_drops_explained_ = 0, socket_drops_at_start_ = 0;
   mutable std::mutex transport_mutex_;  // guards transport_
   TransportStats transport_;            // snapshot, updated by the receive thread after each buffer
   std::unique_ptr<ImagePool> images_;  // made by do_start for the configured geometry

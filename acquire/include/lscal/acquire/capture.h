@@ -35,7 +35,8 @@ struct Capture {
   std::optional<uint64_t> trigger_sequence;
   // A gap in `sequence` before this capture (buffers the host never delivered), and why:
   // `gap_cause` is the backend's ("buffer underrun (...)" when the driver had no free buffer,
-  // "frame-id gap" when no packet of them arrived; empty: unknown), and `overflowed_before` counts
+  // "socket buffer overflow (...)" when the kernel dropped their packets, "frame-id gap" when no
+  // packet of them arrived; empty: unknown), and `overflowed_before` counts
   // the buffers just before this one that the device's queue dropped because the consumer did not
   // take them in time (CameraDevice::deliver; the last ones of the gap).
   std::string gap_cause;
@@ -71,6 +72,7 @@ struct TransportStats {
   uint64_t resend_requests = 0;    // packet resend requests sent to the camera
   uint64_t resent_packets = 0;     // packets the camera resent
   uint64_t received_packets = 0;
+  uint64_t socket_drops = 0;       // packets the kernel dropped on the stream's socket (its buffer was full)
   // e.g. "SCHED_RR 20" or "SCHED_OTHER nice -10 (realtime refused)": what the driver's stream
   // thread and our receive thread actually run with, read back from the kernel.
   std::string stream_thread;

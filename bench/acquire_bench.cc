@@ -6,7 +6,7 @@
 //    backend free running with every capture recorded to a file by CaptureRecorder (its own
 //    thread; fsync + rename at the end), then arv-camera-test-0.8 again, three times over;
 //    counters: both rates, their ratio (target >= 0.95; also min and median of the rounds), lost buffers.
-//  BM_AravisScanVsArvCameraTest/<lines_per_capture>/<stream_thread_priority>/<socket_buffer_KiB>/<packet_resend>/<chunk zlib level>/<chunk lines>/<ring chunks>/<Aravis buffers>:
+//  BM_AravisScanVsArvCameraTest/<lines_per_capture>/<stream_thread_priority>/<socket_buffer_KiB>/<packet_resend>/<chunk zlib level>/<chunk lines>/<ring chunks>/<Aravis buffers>/<packet socket>:
 //    issue 14's throughput: a kScanLines-line scan recorded to disk by record_scan (acquire/scan_recorder.h)
 //    from the fake camera free running at its highest frame rate through the lscal Aravis backend,
 //    a frame (simulated camera on the in-memory trigger) every kTriggerEvery lines, alternating
@@ -357,6 +357,7 @@ struct ScanSetup {
   int chunk_lines = 1024;     // ScanRecordOptions::chunk_lines (at least one buffer)
   int ring_chunks = 8;        // ScanRecordOptions::ring_chunks
   int buffer_count = 32;      // LineScanConfig::buffer_count (Aravis buffers)
+  bool packet_socket = true;  // LineScanConfig::packet_socket
 };
 
 struct ScanRun {
@@ -392,6 +393,7 @@ ScanRun run_backend_scan(const ScanSetup& setup) {
   lc.stream_thread_priority = setup.priority;
   lc.socket_buffer_bytes = setup.socket_buffer_kib * 1024;
   lc.packet_resend = setup.packet_resend;
+  lc.packet_socket = setup.packet_socket;
   FrameCameraConfig fc;
   fc.width = 640;
   fc.height = 480;
@@ -464,6 +466,7 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
   setup.chunk_lines = static_cast<int>(state.range(5));
   setup.ring_chunks = static_cast<int>(state.range(6));
   setup.buffer_count = static_cast<int>(state.range(7));
+  setup.packet_socket = state.range(8) != 0;
   const double per = setup.lines_per_capture;
   for (auto _ : state) {
     std::vector<double> ratios;
@@ -472,7 +475,7 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
     std::map<std::string, int> lost_by_cause;
     int lost = 0, frames = 0, frames_missing = 0, failed_rounds = 0;
     uint64_t underruns = 0, missing_frames = 0, missing_packets = 0, resent = 0, overflowed = 0, socket_drops = 0;
-    std::string stream_thread, receive_thread;
+    std::string stream_thread, receive_thread, receive_path;
     ToolRun before = run_arv_camera_test(setup.lines_per_capture);
     for (int round = 0; round < kRounds; ++round) {
       const ScanRun ours = run_backend_scan(setup);
@@ -503,13 +506,13 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
         if (us >= 0.0005) std::printf(" %s %.3f;", name.c_str(), us);
       const TransportStats& t = ours.transport;
       std::printf("\n    Aravis: %llu buffers completed, %llu failed, %llu underruns, %llu missing frames, %llu missing "
-                  "packets, %llu resend requests, %llu resent; %llu socket drops; device queue overflowed %llu; stream thread %s, receive thread %s; "
+                  "packets, %llu resend requests, %llu resent; %llu socket drops; device queue overflowed %llu; %s; stream thread %s, receive thread %s; "
                   "socket buffer %lld (rmem_max %lld)\n",
                   static_cast<unsigned long long>(t.completed_buffers), static_cast<unsigned long long>(t.failures),
                   static_cast<unsigned long long>(t.underruns), static_cast<unsigned long long>(t.missing_frames),
                   static_cast<unsigned long long>(t.missing_packets), static_cast<unsigned long long>(t.resend_requests),
                   static_cast<unsigned long long>(t.resent_packets), static_cast<unsigned long long>(t.socket_drops),
-                  static_cast<unsigned long long>(ours.stats.overflowed),
+                  static_cast<unsigned long long>(ours.stats.overflowed), t.receive_path.c_str(),
                   t.stream_thread.c_str(), t.receive_thread.c_str(), static_cast<long long>(t.socket_buffer_requested),
                   static_cast<long long>(t.socket_buffer_limit));
       std::fflush(stdout);
@@ -532,6 +535,7 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
       socket_drops += t.socket_drops;
       overflowed += ours.stats.overflowed;
       stream_thread = t.stream_thread;
+      receive_path = t.receive_path;
       receive_thread = t.receive_thread;
     }
     const double n = static_cast<double>(std::max<size_t>(ratios.size(), 1));
@@ -558,24 +562,26 @@ void BM_AravisScanVsArvCameraTest(benchmark::State& state) {
     state.counters["failed_rounds"] = failed_rounds;
     std::string causes;
     for (const auto& [cause, lines] : lost_by_cause) causes += (causes.empty() ? "" : "; ") + cause + ": " + std::to_string(lines);
-    state.SetLabel("lost by cause: " + (causes.empty() ? std::string("none") : causes) + "; stream thread " + stream_thread +
+    state.SetLabel("lost by cause: " + (causes.empty() ? std::string("none") : causes) + "; " + receive_path + "; stream thread " + stream_thread +
                    ", receive thread " + receive_thread);
   }
 }
-// lines per buffer / stream thread priority / socket buffer KiB / packet resend / chunk PNG zlib level / chunk lines / ring chunks / Aravis buffers
+// lines per buffer / stream thread priority / socket buffer KiB / packet resend / chunk PNG zlib level / chunk lines /
+// ring chunks / Aravis buffers / packet socket
 BENCHMARK(BM_AravisScanVsArvCameraTest)
-    ->Args({64, 0, 0, 1, 1, 1024, 8, 32})
-    ->Args({64, 0, 0, 1, 0, 1024, 8, 32})
-    ->Args({256, 0, 0, 1, 0, 1024, 8, 32})
-    ->Args({1024, 0, 0, 1, 0, 1024, 8, 32})
-    ->Args({256, 0, 0, 1, 0, 1024, 32, 32})
-    ->Args({256, 0, 0, 1, 0, 4096, 8, 32})
-    ->Args({256, 20, 0, 1, 0, 4096, 8, 32})
-    ->Args({256, 0, 4096, 1, 0, 4096, 8, 32})
-    ->Args({256, 0, 0, 0, 0, 4096, 8, 32})
-    // two Aravis buffers: the receive thread must pop each within a buffer's time (underruns by cause)
-    ->Args({64, 0, 0, 1, 0, 1024, 8, 2})
-    ->Args({64, 20, 0, 1, 0, 1024, 8, 2})
+    ->Args({64, 0, 0, 1, 1, 1024, 8, 32, 1})  // the chunks deflated at level 1 (libpng)
+    ->Args({64, 0, 0, 1, 0, 1024, 8, 32, 1})  // stored from here on
+    ->Args({256, 0, 0, 1, 0, 1024, 8, 32, 1})
+    ->Args({1024, 0, 0, 1, 0, 1024, 8, 32, 1})
+    ->Args({256, 0, 0, 1, 0, 1024, 32, 32, 1})
+    ->Args({256, 0, 0, 1, 0, 4096, 8, 32, 1})
+    ->Args({256, 20, 0, 1, 0, 4096, 8, 32, 1})
+    ->Args({256, 0, 0, 1, 0, 4096, 8, 32, 0})     // the UDP socket, the system's default buffer
+    ->Args({256, 0, 4096, 1, 0, 4096, 8, 32, 0})  // the UDP socket, 4 MiB
+    ->Args({256, 0, 0, 0, 0, 4096, 8, 32, 1})
+    // two Aravis buffers: the receive thread must pop each within a buffer's time (losses by cause)
+    ->Args({64, 0, 0, 1, 0, 1024, 8, 2, 1})
+    ->Args({64, 20, 0, 1, 0, 1024, 8, 2, 1})
     ->Iterations(1)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();

@@ -72,7 +72,7 @@ std::string device_name(const BackendSpec& spec, const std::string& detail) {
 
 const std::set<std::string> kLineConfigKeys = {"width", "lines_per_capture", "pixel_format", "exposure_us", "gain",
                                                "trigger", "line_rate_hz", "frame_rate_hz", "packet_size",
-                                               "socket_buffer_bytes", "stream_thread_priority", "packet_resend",
+                                               "socket_buffer_bytes", "stream_thread_priority", "packet_resend", "packet_socket",
                                                "buffer_count"};
 const std::set<std::string> kFrameConfigKeys = {"width", "height", "pixel_format", "frame_rate_hz",
                                                 "external_trigger", "buffer_count"};

@@ -76,10 +76,10 @@ Expected<LineScanConfig> LineScanConfig::from_settings(const Settings& s) {
     if (!f) return s.error(ErrorCode::kInvalidArgument, "pixel_format", f.error().message);
     c.pixel_format = *f;
   }
-  if (s.has("packet_resend")) {
-    auto r = s.boolean_or("packet_resend", c.packet_resend);
+  for (auto [key, field] : {std::pair{"packet_resend", &LineScanConfig::packet_resend}, std::pair{"packet_socket", &LineScanConfig::packet_socket}}) {
+    auto r = s.boolean_or(key, c.*field);
     if (!r) return r.error();
-    c.packet_resend = *r;
+    c.*field = *r;
   }
   if (s.has("trigger")) {
     auto t = parse_trigger_source(s.string_or("trigger", ""));

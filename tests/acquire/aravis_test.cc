@@ -245,6 +245,18 @@ TEST_F(AravisFake, ReceiveSettingsApplyAndTransportCountersAreReported) {
   EXPECT_TRUE(t.receive_thread == "SCHED_RR 4" || t.receive_thread.find("realtime refused") != std::string::npos) << t.receive_thread;
   EXPECT_EQ(t.socket_buffer_requested, 1 << 20);
   EXPECT_GT(t.socket_buffer_limit, 0);
+  EXPECT_TRUE(t.receive_path == "AF_PACKET ring" || t.receive_path == "UDP socket") << t.receive_path;
+  // Without the packet socket the driver reads the UDP socket (the fixed buffer applies there).
+  c.packet_socket = false;
+  ASSERT_TRUE(cam->configure(c));
+  ASSERT_TRUE(cam->start());
+  for (int i = 0; i < 5; ++i) {
+    auto got = cam->next_capture(milliseconds(2000));
+    ASSERT_TRUE(got) << got.error().message;
+  }
+  ASSERT_TRUE(cam->stop());
+  EXPECT_EQ(cam->transport_stats().receive_path, "UDP socket");
+  EXPECT_GE(cam->transport_stats().completed_buffers, 5u);
   EXPECT_TRUE(cam->close());
 }
 

@@ -96,6 +96,12 @@ TEST(BadConfig, OutOfRangeAndMalformedValues) {
   ASSERT_TRUE(no_resend) << no_resend.error().message;
   EXPECT_FALSE(no_resend->packet_resend);
   EXPECT_TRUE(LineScanConfig().packet_resend);  // Aravis's default: ask for missing packets again
+  auto socket = LineScanConfig::from_settings(Settings("line_camera (x)", {{"packet_socket", "2"}}));
+  ASSERT_FALSE(socket);
+  expect_mentions(socket.error(), {"packet_socket", "'2' is not a boolean"});
+  auto udp = LineScanConfig::from_settings(Settings("line_camera (x)", {{"packet_socket", "off"}}));
+  ASSERT_TRUE(udp) << udp.error().message;
+  EXPECT_FALSE(udp->packet_socket);
 }
 
 TEST(BadConfig, GpioLineSpecErrors) {

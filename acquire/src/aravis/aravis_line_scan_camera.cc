@@ -2,7 +2,10 @@
 
 #include <arv.h>
 #include <pthread.h>
+#include <arpa/inet.h>
+#include <linux/if_ether.h>
 #include <sched.h>
+#include <sys/socket.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -284,6 +287,16 @@ Status AravisLineScanCamera::do_configure(const LineScanConfig& c) {
 
 Status AravisLineScanCamera::do_start() {
   GError* e = nullptr;
+  // Aravis 0.8.26 receives through an AF_PACKET ring when it may open one (arvgvstream.c, the
+  // stream thread's own probe, repeated here to know which path the stream takes).
+  arv_camera_gv_set_stream_options(camera_, config_.packet_socket ? ARV_GV_STREAM_OPTION_NONE
+                                                                  : ARV_GV_STREAM_OPTION_PACKET_SOCKET_DISABLED);
+  bool ring = false;
+  if (config_.packet_socket) {
+    const int fd = ::socket(PF_PACKET, SOCK_RAW, htons(ETH_P_ALL));
+    ring = fd >= 0;
+    if (fd >= 0) ::close(fd);
+  }
   stream_ = arv_camera_create_stream(camera_, reinterpret_cast<ArvStreamCallback>(&AravisLineScanCamera::on_stream_event),
                                      this, &e);
   if (!stream_) return take(e, ErrorCode::kUnavailable, "cannot create the GVSP stream");
@@ -300,7 +313,8 @@ Status AravisLineScanCamera::do_start() {
   info_received_packets_ = info_id(stream_, "n_received_packets");
   have_sequence_ = false;
   underruns_explained_ = 0;
-  stream_port_ = ARV_IS_GV_STREAM(stream_) ? arv_gv_stream_get_port(ARV_GV_STREAM(stream_)) : 0;
+  // The UDP socket's drops mean something only when the driver reads it.
+  stream_port_ = !ring && ARV_IS_GV_STREAM(stream_) ? arv_gv_stream_get_port(ARV_GV_STREAM(stream_)) : 0;
   socket_drops_explained_ = stream_port_ != 0 ? socket_drops(stream_port_) : 0;
   socket_drops_at_start_ = socket_drops_explained_;
   {
@@ -309,6 +323,7 @@ Status AravisLineScanCamera::do_start() {
     transport_ = {};
     transport_.stream_thread = stream_thread;
     transport_.socket_buffer_requested = config_.socket_buffer_bytes;
+    transport_.receive_path = ring ? "AF_PACKET ring" : "UDP socket";
     transport_.socket_buffer_limit = kernel_socket_buffer_limit();
   }
   for (int i = 0; i < config_.buffer_count; ++i) arv_stream_push_buffer(stream_, arv_buffer_new(payload_, nullptr));

@@ -72,7 +72,10 @@ struct TransportStats {
   uint64_t resend_requests = 0;    // packet resend requests sent to the camera
   uint64_t resent_packets = 0;     // packets the camera resent
   uint64_t received_packets = 0;
-  uint64_t socket_drops = 0;       // packets the kernel dropped on the stream's socket (its buffer was full)
+  uint64_t socket_drops = 0;       // packets the kernel dropped on the stream's UDP socket (its buffer was full)
+  // "AF_PACKET ring" or "UDP socket": how the driver receives (socket_drops count only for the latter:
+  // with the ring nothing reads the UDP socket, and its drops are every packet).
+  std::string receive_path;
   // e.g. "SCHED_RR 20" or "SCHED_OTHER nice -10 (realtime refused)": what the driver's stream
   // thread and our receive thread actually run with, read back from the kernel.
   std::string stream_thread;

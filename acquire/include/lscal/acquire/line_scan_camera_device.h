@@ -39,6 +39,9 @@ struct LineScanConfig {
   // below it for the thread that copies buffers out; if refused, nice -10; 0 = normal scheduling.
   int stream_thread_priority = 0;
   bool packet_resend = true;           // ask the camera to resend missing GVSP packets (Aravis's default)
+  // Receive through an AF_PACKET ring (Aravis's default where the process may open one, i.e. with
+  // CAP_NET_RAW: 32 MiB of kernel ring, socket_buffer_bytes does not apply) or, false, the UDP socket.
+  bool packet_socket = true;
   int buffer_count = 16;               // buffers in the pool
 
   // The numeric settings and their limits, read by from_settings() and checked by check().

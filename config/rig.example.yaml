@@ -39,7 +39,8 @@ devices:
     # stream_thread_priority: 20   # SCHED_RR for Aravis's stream thread, 19 for the copy thread; 0 (default)
     #                              # = normal. Needs RestrictRealtime=no + LimitRTPRIO=20 in the unit; refused
     #                              # -> nice -10 where allowed, and the scan's transport stats say so
-    # socket_buffer_bytes: 4194304 # fixed receive buffer; the kernel caps it at net.core.rmem_max (raise both)
+    # packet_socket: true          # default: an AF_PACKET ring (32 MiB) where allowed (CAP_NET_RAW), else the UDP socket
+    # socket_buffer_bytes: 4194304 # UDP path: fixed receive buffer; the kernel caps it at net.core.rmem_max (raise both)
     # packet_resend: true          # default: ask the camera for missing GVSP packets again
     # buffer_count: 32             # Aravis buffers (default 16): slack before an underrun
   frame_camera:

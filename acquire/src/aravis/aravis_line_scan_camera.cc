@@ -403,11 +403,12 @@ void AravisLineScanCamera::update_transport_stats() {
 }
 
 uint64_t AravisLineScanCamera::unwrap_frame_id(uint64_t id, bool failed) {
-  // A failed buffer whose leader packet was lost keeps the frame id of its previous use: it is
-  // the frame after the last one seen (Aravis completes frames in order).
+  // A failed buffer whose leader packet was lost keeps the frame id of its previous use (0 for a
+  // buffer never filled, an id GigE Vision never sends): it is the frame after the last one seen
+  // (Aravis completes frames in order).
   if (failed && have_frame_id_) {
     const uint64_t step = (id - last_frame_id_) & 0xffff;
-    const bool ahead = (id > 0xffff || last_frame_id_ > 0xffff) ? id > last_frame_id_ : step != 0 && step < 0x8000;
+    const bool ahead = id != 0 && ((id > 0xffff || last_frame_id_ > 0xffff) ? id > last_frame_id_ : step != 0 && step < 0x8000);
     if (!ahead) id = last_frame_id_ == 0xffff ? 1 : last_frame_id_ + 1;
   }
   // GigE Vision 1.x block ids are 16 bit and skip 0 (65535 is followed by 1): count the wraps so

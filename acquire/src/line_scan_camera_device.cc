@@ -114,6 +114,11 @@ Expected<LineScanConfig> LineScanConfig::from_settings(const Settings& s) {
     if (!f) return s.error(ErrorCode::kInvalidArgument, "pixel_format", f.error().message);
     c.pixel_format = *f;
   }
+  for (auto [key, field] : {std::pair{"packet_resend", &LineScanConfig::packet_resend}, std::pair{"packet_socket", &LineScanConfig::packet_socket}}) {
+    auto r = s.boolean_or(key, c.*field);
+    if (!r) return r.error();
+    c.*field = *r;
+  }
   if (s.has("trigger")) {
     auto t = parse_trigger_source(s.string_or("trigger", ""));
     if (!t) return s.error(ErrorCode::kInvalidArgument, "trigger", t.error().message);

@@ -1,11 +1,13 @@
 #include "lscal/acquire/scan_recorder.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <condition_variable>
 #include <deque>
 #include <mutex>
 #include <optional>
+#include <pthread.h>
 #include <thread>
 
 namespace lscal::acquire {
@@ -73,6 +75,8 @@ Status ScanRecordOptions::check() const {
   if (first_trigger < 0) return Error(ErrorCode::kInvalidArgument, "scan: first_trigger must be >= 0");
   if (chunk_lines < 1) return Error(ErrorCode::kInvalidArgument, "scan: chunk_lines must be at least 1");
   if (ring_chunks < 1) return Error(ErrorCode::kInvalidArgument, "scan: ring_chunks must be at least 1");
+  if (chunk_compression < 0 || chunk_compression > 9)
+    return Error(ErrorCode::kInvalidArgument, "scan: chunk_compression must be a zlib level in [0, 9] (0: stored, fastest)");
   return Status::ok();
 }
 
@@ -90,6 +94,7 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
   if (config->trigger == TriggerSource::kSoftware)
     return Error(ErrorCode::kInvalidArgument, line_camera.name() + ": a scan streams: trigger must be free running or a line input (Line0..2)");
   const int per_buffer = config->lines_per_capture;
+  if (Status s = writer.set_chunk_compression(options.chunk_compression); !s) return s.error();
   const LineClock& clock = writer.description().clock;
   if (config->encoder_triggered() && (clock.kind != LineClock::Kind::kEncoder || clock.encoder_divider != config->encoder_divider))
     return Error(ErrorCode::kInvalidArgument,
@@ -112,6 +117,7 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
   std::optional<Error> disk_error;  // set by the disk thread; the stream stops at it
   std::mutex disk_mutex;
   std::thread disk([&] {
+    pthread_setname_np(pthread_self(), "lscal-scan-disk");
     while (auto e = ring.pop()) {
       {
         std::lock_guard lock(disk_mutex);
@@ -174,7 +180,9 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
       ring.push({Event::kLost, pending_lost_first, pending_lost, pending_cause, {}, 0, 0});
       pending_lost = 0;
     }
-    Event e{Event::kChunk, chunk_first, 0, {}, chunk.rowRange(0, chunk_rows).clone(), chunk_first_ns, chunk_last_ns};
+    // The chunk's rows go to the ring as they are (no copy); the next chunk gets a buffer of its own.
+    Event e{Event::kChunk, chunk_first, 0, {}, chunk.rowRange(0, chunk_rows), chunk_first_ns, chunk_last_ns};
+    chunk.release();
     if (ring.push(std::move(e))) {
       result.recorded_lines += chunk_rows;
     } else {
@@ -251,8 +259,13 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
     const int line = static_cast<int>((c->sequence - *first_sequence) * static_cast<uint64_t>(per_buffer));
     if (line < next_line) continue;  // a duplicate or reordered buffer: already counted
     if (line > next_line) {
+      // The gap's last buffers are the ones the camera's queue dropped (this thread fell behind),
+      // the rest never reached the host (the backend says why: an underrun, or nothing arrived).
       flush_chunk();
-      lose(next_line, line - next_line, "frame-id gap");
+      const int gap = line - next_line;
+      const int overflowed = static_cast<int>(std::min<uint64_t>(c->overflowed_before, static_cast<uint64_t>(gap / per_buffer))) * per_buffer;
+      lose(next_line, gap - overflowed, c->gap_cause.empty() ? "frame-id gap" : c->gap_cause);
+      lose(line - overflowed, overflowed, "queue full (the recorder fell behind the camera)");
       next_line = line;
       chunk_first = next_line;
     }
@@ -289,6 +302,7 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
     take_frames(std::chrono::milliseconds(0));
   }
   (void)line_camera.stop();
+  result.transport = line_camera.transport_stats();
   flush_chunk();
   take_frames(std::chrono::milliseconds(1000));  // the last frames are still on their way
   result.frames_missing += static_cast<int>(triggered.size() + pulses.size());

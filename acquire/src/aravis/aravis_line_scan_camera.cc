@@ -1,8 +1,18 @@
 #include "aravis/aravis_line_scan_camera.h"
 
 #include <arv.h>
+#include <pthread.h>
+#include <arpa/inet.h>
+#include <linux/if_ether.h>
+#include <sched.h>
+#include <sys/socket.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
+#include <fstream>
+#include <sstream>
 
 #include "image_pool.h"
 
@@ -100,6 +110,64 @@ void unpack_mono12_packed(const uint8_t* src, size_t line_bytes, cv::Mat& dst) {
   }
 }
 
+// How the calling thread is scheduled, read back from the kernel: "SCHED_RR 20", "SCHED_OTHER nice -10".
+std::string thread_scheduling() {
+  const int policy = sched_getscheduler(0) & ~SCHED_RESET_ON_FORK;
+  sched_param param{};
+  sched_getparam(0, &param);
+  if (policy == SCHED_RR || policy == SCHED_FIFO)
+    return std::string(policy == SCHED_RR ? "SCHED_RR " : "SCHED_FIFO ") + std::to_string(param.sched_priority);
+  return "SCHED_OTHER nice " + std::to_string(getpriority(PRIO_PROCESS, static_cast<id_t>(gettid())));
+}
+
+// Raises the calling thread as Aravis offers it: realtime (arv_make_thread_realtime: SCHED_RR by
+// sched_setscheduler, else through rtkit); if refused, nice -10 (arv_make_thread_high_priority goes
+// through rtkit only, so setpriority directly where the process may, e.g. with CAP_SYS_NICE).
+// Returns what the thread got, read back (Aravis reports success for some failures).
+std::string raise_thread_priority(int priority) {
+  constexpr int kNice = -10;
+  if (priority <= 0) return thread_scheduling();
+  (void)arv_make_thread_realtime(priority);
+  const int policy = sched_getscheduler(0) & ~SCHED_RESET_ON_FORK;
+  if (policy == SCHED_RR || policy == SCHED_FIFO) return thread_scheduling();
+  if (!arv_make_thread_high_priority(kNice)) (void)setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), kNice);
+  return thread_scheduling() + " (realtime refused)";
+}
+
+int64_t kernel_socket_buffer_limit() {
+  std::ifstream in("/proc/sys/net/core/rmem_max");
+  int64_t v = 0;
+  return in >> v ? v : 0;
+}
+
+// Packets the kernel dropped on the UDP socket bound to local `port` because its receive buffer was
+// full (/proc/net/udp, last column "drops"; this network namespace); 0 if not found.
+uint64_t socket_drops(unsigned port) {
+  std::ifstream in("/proc/net/udp");
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    std::string slot, local;
+    if (!(fields >> slot >> local)) continue;
+    const size_t colon = local.find(':');
+    if (colon == std::string::npos || std::stoul(local.substr(colon + 1), nullptr, 16) != port) continue;
+    std::string last, field;
+    while (fields >> field) last = field;
+    return last.empty() ? 0 : std::stoull(last);
+  }
+  return 0;
+}
+
+int info_id(ArvStream* stream, const char* name) {
+  const guint n = arv_stream_get_n_infos(stream);
+  for (guint i = 0; i < n; ++i) {
+    const char* info = arv_stream_get_info_name(stream, i);
+    if (info != nullptr && std::strcmp(info, name) == 0) return static_cast<int>(i);
+  }
+  return -1;
+}
+
 }  // namespace
 
 Expected<std::unique_ptr<LineScanCameraDevice>> AravisLineScanCamera::create(const BackendSpec& spec,
@@ -133,10 +201,12 @@ void AravisLineScanCamera::on_control_lost(void* /*device*/, void* self) {
 }
 
 void AravisLineScanCamera::on_stream_event(void* self, int type, ArvBuffer* /*buffer*/) {
-  // Runs on the Aravis stream thread: raise its priority there, once.
+  // Runs on the Aravis stream thread: raise its priority there, once, and record what it got.
   if (type != ARV_STREAM_CALLBACK_TYPE_INIT) return;
-  const int priority = static_cast<AravisLineScanCamera*>(self)->config_.stream_thread_priority;
-  if (priority > 0 && !arv_make_thread_realtime(priority)) arv_make_thread_high_priority(-10);
+  auto* cam = static_cast<AravisLineScanCamera*>(self);
+  std::string got = raise_thread_priority(cam->config_.stream_thread_priority);
+  std::lock_guard lock(cam->transport_mutex_);
+  cam->transport_.stream_thread = std::move(got);
 }
 
 Status AravisLineScanCamera::do_open() {
@@ -223,6 +293,16 @@ Status AravisLineScanCamera::do_configure(const LineScanConfig& c) {
 
 Status AravisLineScanCamera::do_start() {
   GError* e = nullptr;
+  // Aravis 0.8.26 receives through an AF_PACKET ring when it may open one (arvgvstream.c, the
+  // stream thread's own probe, repeated here to know which path the stream takes).
+  arv_camera_gv_set_stream_options(camera_, config_.packet_socket ? ARV_GV_STREAM_OPTION_NONE
+                                                                  : ARV_GV_STREAM_OPTION_PACKET_SOCKET_DISABLED);
+  bool ring = false;
+  if (config_.packet_socket) {
+    const int fd = ::socket(PF_PACKET, SOCK_RAW, htons(ETH_P_ALL));
+    ring = fd >= 0;
+    if (fd >= 0) ::close(fd);
+  }
   stream_ = arv_camera_create_stream(camera_, reinterpret_cast<ArvStreamCallback>(&AravisLineScanCamera::on_stream_event),
                                      this, &e);
   if (!stream_) return take(e, ErrorCode::kUnavailable, "cannot create the GVSP stream");
@@ -230,13 +310,38 @@ Status AravisLineScanCamera::do_start() {
     g_object_set(stream_, "socket-buffer", ARV_GV_STREAM_SOCKET_BUFFER_FIXED, "socket-buffer-size",
                  config_.socket_buffer_bytes, nullptr);
   }
+  g_object_set(stream_, "packet-resend",
+               config_.packet_resend ? ARV_GV_STREAM_PACKET_RESEND_ALWAYS : ARV_GV_STREAM_PACKET_RESEND_NEVER, nullptr);
+  info_missing_frames_ = info_id(stream_, "n_missing_frames");
+  info_missing_packets_ = info_id(stream_, "n_missing_packets");
+  info_resend_requests_ = info_id(stream_, "n_resend_requests");
+  info_resent_packets_ = info_id(stream_, "n_resent_packets");
+  info_received_packets_ = info_id(stream_, "n_received_packets");
+  have_sequence_ = false;
+  underruns_explained_ = 0;
+  // The UDP socket's drops mean something only when the driver reads it.
+  stream_port_ = !ring && ARV_IS_GV_STREAM(stream_) ? arv_gv_stream_get_port(ARV_GV_STREAM(stream_)) : 0;
+  socket_drops_explained_ = stream_port_ != 0 ? socket_drops(stream_port_) : 0;
+  socket_drops_at_start_ = socket_drops_explained_;
+  {
+    std::lock_guard lock(transport_mutex_);
+    const std::string stream_thread = transport_.stream_thread;  // the INIT callback may have run already
+    transport_ = {};
+    transport_.stream_thread = stream_thread;
+    transport_.socket_buffer_requested = config_.socket_buffer_bytes;
+    transport_.receive_path = ring ? "AF_PACKET ring" : "UDP socket";
+    transport_.socket_buffer_limit = kernel_socket_buffer_limit();
+  }
   for (int i = 0; i < config_.buffer_count; ++i) arv_stream_push_buffer(stream_, arv_buffer_new(payload_, nullptr));
   // As many capture images as stream buffers: enough while the consumer keeps up.
   images_ = std::make_unique<ImagePool>(config_.lines_per_capture, config_.width,
                                         bytes_per_pixel(config_.pixel_format) == 1 ? CV_8UC1 : CV_16UC1,
                                         static_cast<size_t>(config_.buffer_count));
   receiving_ = true;
-  receiver_ = std::thread([this] { receive_loop(); });
+  receiver_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "lscal-arv-rx");
+    receive_loop();
+  });
   arv_camera_start_acquisition(camera_, &e);
   if (e) {
     receiving_ = false;
@@ -253,6 +358,11 @@ Status AravisLineScanCamera::do_stop() {
   if (camera_ && !control_lost()) arv_camera_stop_acquisition(camera_, &e);
   receiving_ = false;
   if (receiver_.joinable()) receiver_.join();
+  if (stream_port_ != 0) {
+    const uint64_t drops = socket_drops(stream_port_);
+    std::lock_guard lock(transport_mutex_);
+    transport_.socket_drops = drops - socket_drops_at_start_;
+  }
   // Unreferencing the stream stops its thread and frees the pool.
   g_clear_object(&stream_);
   if (e) return take(e, ErrorCode::kUnavailable, "AcquisitionStop failed");
@@ -275,7 +385,38 @@ Status AravisLineScanCamera::do_software_trigger() {
   return Status::ok();
 }
 
-uint64_t AravisLineScanCamera::unwrap_frame_id(uint64_t id) {
+TransportStats AravisLineScanCamera::do_transport_stats() const {
+  std::lock_guard lock(transport_mutex_);
+  return transport_;
+}
+
+void AravisLineScanCamera::update_transport_stats() {
+  guint64 completed = 0, failures = 0, underruns = 0;
+  arv_stream_get_statistics(stream_, &completed, &failures, &underruns);
+  auto info = [&](int id) -> uint64_t { return id >= 0 ? arv_stream_get_info_uint64(stream_, static_cast<guint>(id)) : 0; };
+  const uint64_t missing_frames = info(info_missing_frames_), missing_packets = info(info_missing_packets_),
+                 resend_requests = info(info_resend_requests_), resent = info(info_resent_packets_),
+                 received = info(info_received_packets_);
+  std::lock_guard lock(transport_mutex_);
+  transport_.completed_buffers = completed;
+  transport_.failures = failures;
+  transport_.underruns = underruns;
+  transport_.missing_frames = missing_frames;
+  transport_.missing_packets = missing_packets;
+  transport_.resend_requests = resend_requests;
+  transport_.resent_packets = resent;
+  transport_.received_packets = received;
+}
+
+uint64_t AravisLineScanCamera::unwrap_frame_id(uint64_t id, bool failed) {
+  // A failed buffer whose leader packet was lost keeps the frame id of its previous use (0 for a
+  // buffer never filled, an id GigE Vision never sends): it is the frame after the last one seen
+  // (Aravis completes frames in order).
+  if (failed && have_frame_id_) {
+    const uint64_t step = (id - last_frame_id_) & 0xffff;
+    const bool ahead = id != 0 && ((id > 0xffff || last_frame_id_ > 0xffff) ? id > last_frame_id_ : step != 0 && step < 0x8000);
+    if (!ahead) id = last_frame_id_ == 0xffff ? 1 : last_frame_id_ + 1;
+  }
   // GigE Vision 1.x block ids are 16 bit and skip 0 (65535 is followed by 1): count the wraps so
   // that sequences keep growing by one per frame.
   if (have_frame_id_ && id < last_frame_id_ && last_frame_id_ - id > 0x8000 && last_frame_id_ <= 0xffff)
@@ -289,8 +430,8 @@ Capture AravisLineScanCamera::to_capture(ArvBuffer* buffer) {
   Capture c;
   c.host_timestamp_ns = monotonic_now_ns();
   c.device_timestamp_ns = static_cast<int64_t>(arv_buffer_get_timestamp(buffer));
-  c.sequence = unwrap_frame_id(arv_buffer_get_frame_id(buffer));
   const ArvBufferStatus status = arv_buffer_get_status(buffer);
+  c.sequence = unwrap_frame_id(arv_buffer_get_frame_id(buffer), status != ARV_BUFFER_STATUS_SUCCESS);
   c.status = map_status(status);
   if (!c.ok()) {
     c.detail = std::string("Aravis buffer status ") + arv_status_name(status);
@@ -321,6 +462,13 @@ void AravisLineScanCamera::receive_loop() {
   // Aravis's own heartbeat needs 6-14 s to declare control lost; when no buffer has come for
   // watchdog_ms, read a bootstrap register ourselves (GVCP, unicast) and report a failure at once.
   constexpr guint64 kHeartbeatTimeoutRegister = 0x0938;  // GigE Vision bootstrap register
+  // One below the stream thread: it copies buffers out so that Aravis never runs out of them.
+  const int own_priority = config_.stream_thread_priority > 0 ? std::max(1, config_.stream_thread_priority - 1) : 0;
+  const std::string scheduling = raise_thread_priority(own_priority);
+  {
+    std::lock_guard lock(transport_mutex_);
+    transport_.receive_thread = scheduling;
+  }
   int64_t last_activity = monotonic_now_ns();
   while (receiving_) {
     ArvBuffer* buffer = arv_stream_timeout_pop_buffer(stream_, 100000);  // us; re-checks receiving_
@@ -339,6 +487,28 @@ void AravisLineScanCamera::receive_loop() {
     last_activity = monotonic_now_ns();
     Capture c = to_capture(buffer);
     arv_stream_push_buffer(stream_, buffer);
+    // A gap in the frame ids: Aravis had no free buffer for those frames (an underrun: this
+    // thread fell behind), or none of their packets arrived. The underruns are counted when the
+    // frames arrive, while buffers from before the gap may still wait in the stream's output
+    // queue: underruns not yet explained by a gap or a failed buffer explain the next one.
+    update_transport_stats();
+    const uint64_t underruns = do_transport_stats().underruns;
+    // Counters cannot apportion a burst exactly: an underrun or a kernel drop since the previous
+    // gap explains this one (a failed buffer of the same burst is credited to it as well). Else no
+    // packet of the frames arrived at the socket: lost on the wire, or not sent.
+    const bool gap = have_sequence_ && c.sequence > last_sequence_ + 1;
+    if (gap) {
+      const uint64_t drops = stream_port_ != 0 ? socket_drops(stream_port_) : 0;
+      if (underruns > underruns_explained_) c.gap_cause = "buffer underrun (Aravis had no free buffer)";
+      else if (drops > socket_drops_explained_) c.gap_cause = "socket buffer overflow (the kernel dropped packets)";
+      else c.gap_cause = "frame-id gap";
+      underruns_explained_ = underruns;
+      socket_drops_explained_ = drops;
+      std::lock_guard lock(transport_mutex_);
+      transport_.socket_drops = drops - socket_drops_at_start_;
+    }
+    if (!have_sequence_ || c.sequence > last_sequence_) last_sequence_ = c.sequence;
+    have_sequence_ = true;
     deliver(std::move(c));
   }
 }

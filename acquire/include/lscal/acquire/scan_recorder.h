@@ -7,8 +7,13 @@
 // Line numbering: line i of the scan is line i since the stream started, counted from the
 // buffers' sequence numbers (GigE frame id / the simulator's), so a lost buffer leaves a gap at
 // the right place. Every loss is recorded with its line range and cause: "missing packets" (a
-// buffer that failed), "frame-id gap" (buffers the camera sent and the host never saw), "ring
-// full" (the disk fell behind the stream: chunks dropped rather than memory grown).
+// buffer that failed), "frame-id gap" (buffers the camera sent and the host never saw), "buffer
+// underrun (Aravis had no free buffer)" (the driver dropped them: the receive side fell behind),
+// "queue full (the recorder fell behind the camera)" (the camera device's queue dropped them:
+// this thread fell behind), "ring full" (the disk fell behind the stream: chunks dropped rather
+// than memory grown). The threads: the driver's stream thread receives packets only; the
+// backend's receive thread copies each buffer out; the caller's thread assembles chunks and sends
+// the trigger pulses; a disk thread of its own encodes and writes.
 //
 // Frame tags: the trigger pulse for line L is sent when the stream has delivered line L, and the
 // frame is tagged L. On the simulated rig the frame shows the target at exactly line L; on a real
@@ -43,6 +48,10 @@ struct ScanRecordOptions {
   int first_trigger = 100;   // the first frame's line
   int chunk_lines = 256;     // lines per chunk on disk
   size_t ring_chunks = 8;    // chunks waiting for the disk (memory: ring_chunks x chunk bytes)
+  // zlib level of the chunks' PNGs (ScanWriter::set_chunk_compression): 1 compresses; 0 stores
+  // them (~2 us of CPU per 2048-pixel line instead of 13-60: for line rates the encoder cannot keep
+  // up with, at the cost of disk space and bandwidth). docs/acquire.md, "Measured figures".
+  int chunk_compression = 1;
   std::chrono::milliseconds buffer_timeout{3000};  // no line buffer for this long: the scan fails
   // A continuously streaming frame camera: the largest |frame time - pulse time| paired (0: one
   // frame period of its negotiated frame rate).
@@ -63,6 +72,7 @@ struct ScanRecordResult {
   double seconds = 0;             // from the first to the last line buffer
   std::string status;             // the end line's: "complete", or "failed: <why>"
   std::vector<std::string> notes; // e.g. a frame that failed, the disk error that ended the scan
+  TransportStats transport;       // the line camera's at the end (underruns, missing packets, threads)
   int lost_lines() const;
 };
 

@@ -33,8 +33,10 @@ constexpr const char* kUsage =
     "  calibrate [--no-wait]   calibrate the current session now\n"
     "  scan [--lines N] [--no-wait]\n"
     "                          record a scan of the moving target into the session (N lines; default\n"
-    "                          the config's scan.lines); prints its lines, losses, frames, and whether\n"
-    "                          it was usable for the motion, with how to move the target\n"
+    "                          the config's scan.lines); prints its lines, losses by cause, frames\n"
+    "                          (triggered, or paired by timestamp with the largest skew), the line\n"
+    "                          camera's transport counters, and whether it was usable for the\n"
+    "                          motion, with how to move the target (a one-line summary on stderr)\n"
     "  verify [--no-wait]      test the session's poses against the rig file's calibration (pass:\n"
     "                          exit 0, recalibrate: 6, cannot test: 7)\n"
     "  result [SESSION]        the last calibration result\n"
@@ -137,6 +139,13 @@ int main(int argc, char** argv) {
   }
   if (command != "watch" || !(*reply).value("ok", false)) {
     std::cout << reply->dump(indent) << std::endl;
+    // A scan in one line (stderr, beside the JSON): lines and losses by cause, frames and how
+    // they were paired, the line camera's transport counters; then the guidance.
+    const auto& r = (*reply)["result"];
+    if (command == "scan" && !one_line && reply->value("ok", false) && r.is_object() && r.contains("summary")) {
+      std::cerr << r.value("summary", "") << std::endl;
+      if (r.contains("motion") && r["motion"].is_object()) std::cerr << r["motion"].value("advice", "") << std::endl;
+    }
     return exit_code(*reply);
   }
   for (int n = 0; watch_count < 0 || n < watch_count; ++n) {

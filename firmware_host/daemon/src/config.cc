@@ -252,7 +252,8 @@ Status parse_simulation(const Block& b, SimulationConfig& sim) {
 }
 
 Status parse_scan(const Block& b, ScanConfig& scan) {
-  LSCAL_TRY(b.check_known({"lines", "line_rate_hz", "trigger_every", "first_trigger", "chunk_lines", "ring_chunks", "board", "max_lines"}));
+  LSCAL_TRY(b.check_known({"lines", "line_rate_hz", "trigger_every", "first_trigger", "chunk_lines", "ring_chunks", "board", "max_lines",
+                           "chunk_compression", "max_frame_skew_ms"}));
   LSCAL_TRY(b.integer("max_lines", scan.max_lines, Limits::closed(2, 100000000)));
   LSCAL_TRY(b.integer("lines", scan.lines, Limits::closed(2, scan.max_lines)));
   LSCAL_TRY(b.number("line_rate_hz", scan.line_rate_hz, Limits::closed(1, 1e6)));
@@ -260,6 +261,8 @@ Status parse_scan(const Block& b, ScanConfig& scan) {
   LSCAL_TRY(b.integer("first_trigger", scan.first_trigger, Limits::closed(0, 1 << 30)));
   LSCAL_TRY(b.integer("chunk_lines", scan.chunk_lines, Limits::closed(1, 1 << 20)));
   LSCAL_TRY(b.integer("ring_chunks", scan.ring_chunks, Limits::closed(1, 4096)));
+  LSCAL_TRY(b.integer("chunk_compression", scan.chunk_compression, Limits::closed(0, 1)));
+  LSCAL_TRY(b.number("max_frame_skew_ms", scan.max_frame_skew_ms, Limits::closed(0, 10000)));
   if (b.has("board")) {
     auto board = b.child("board");
     if (!board) return board.error();

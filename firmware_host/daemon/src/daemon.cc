@@ -444,6 +444,7 @@ EventLoop::Task Daemon::scan_work(const ScanJob& job) {
   loop_->post(std::bind_front(&Daemon::set_state, this, DaemonState::kMeasuring, std::string("checking scan ") + job.scan_id));
   auto& scan = std::get<RecordedScan>(recorded);
   ScanOutcome out{job.scan_id, scan.directory, std::move(scan.record), check_scan(job.writer->directory(), job.scan_id, config_)};
+  add_receive_guidance(out.record, config_.scan.line_rate_hz, out.motion);
   return std::bind_front(&Daemon::on_scanned, this, job.reply, std::move(out));
 }
 
@@ -461,6 +462,7 @@ void Daemon::on_scan_failed(const Later& reply, const std::string& scan_id, cons
 
 void Daemon::on_scanned(const Later& reply, const ScanOutcome& outcome) {
   last_scan_ = outcome.to_json();
+  log("lscald: " + (*last_scan_)["summary"].get<std::string>() + (outcome.motion.usable ? "; usable" : "; not usable"));
   publish("scan", *last_scan_);
   reply_later(reply, *last_scan_);
   const bool complete = outcome.record.status == "complete";

@@ -143,9 +143,8 @@ Expected<acquire::StereoPair> RigDevices::capture() {
 Expected<acquire::ScanRecordResult> RigDevices::record_scan(ScanWriter& writer, const acquire::ScanRecordOptions& options,
                                                             double line_rate_hz, bool& restored) {
   restored = true;
-  if (!frame_config_.external_trigger)
-    return Error(ErrorCode::kInvalidArgument, frame_->name() + ": a scan triggers the frame camera every N lines, but it runs free "
-                                                               "(external_trigger: false); scans need a triggered frame camera");
+  // A frame camera that runs free (external_trigger: false, e.g. V4L2) streams through the scan:
+  // acquire's record_scan pairs each pulse with the frame nearest it in time (max_frame_skew).
   if (!(line_rate_hz > 0)) return Error(ErrorCode::kInvalidArgument, "scan: line_rate_hz must be > 0");
   acquire::LineScanConfig scan_config = line_config_;
   scan_config.trigger = acquire::TriggerSource::kFreeRunning;

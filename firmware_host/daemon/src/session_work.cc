@@ -16,6 +16,7 @@
 #include "lscal/acquire/replay.h"
 #include "lscal/acquire/scan_replay.h"
 #include "lscal/calib/core/file_io.h"
+#include "lscal/calib/core/fixed_decimals.h"
 #include "lscal/calib/estimate/calibrate.h"
 #include "lscal/calib/estimate/view_rejection.h"
 #include "lscal/calib/measure/image_io.h"
@@ -530,6 +531,8 @@ std::variant<RecordedScan, ScanFailure> record_session_scan(SessionWriter& write
   o.first_trigger = config.first_trigger;
   o.chunk_lines = config.chunk_lines;
   o.ring_chunks = static_cast<size_t>(config.ring_chunks);
+  o.chunk_compression = config.chunk_compression;
+  o.max_frame_skew = std::chrono::microseconds(static_cast<int64_t>(std::llround(config.max_frame_skew_ms * 1e3)));
   bool restored = true;
   auto recorded = devices.record_scan(*scan, o, config.line_rate_hz, restored);
   if (conveyor) conveyor->end_scan();
@@ -605,6 +608,100 @@ nlohmann::json scan_motion_json(const ScanMotion& m) {
   return j;
 }
 
+nlohmann::json transport_json(const acquire::TransportStats& t) {
+  return {{"completed_buffers", t.completed_buffers}, {"failures", t.failures},
+          {"underruns", t.underruns},                 {"missing_frames", t.missing_frames},
+          {"missing_packets", t.missing_packets},     {"resend_requests", t.resend_requests},
+          {"resent_packets", t.resent_packets},       {"received_packets", t.received_packets},
+          {"socket_drops", t.socket_drops},           {"receive_path", t.receive_path},
+          {"stream_thread", t.stream_thread},         {"receive_thread", t.receive_thread},
+          {"socket_buffer_requested", t.socket_buffer_requested}, {"socket_buffer_limit", t.socket_buffer_limit}};
+}
+
+namespace {
+
+// What the operator can do about lines lost to `cause` (record_scan's causes, scan_recorder.h).
+std::string loss_remedy(const std::string& cause) {
+  auto starts = [&](const char* p) { return cause.rfind(p, 0) == 0; };
+  if (starts("buffer underrun"))
+    return "the receive side fell behind (no free buffer): give the stream thread realtime priority (CAP_SYS_NICE), more "
+           "buffers or fewer lines per buffer, or a less loaded host";
+  if (starts("missing packets"))
+    return "packets never arrived: enable packet_resend, raise the socket buffer (net.core.rmem_max), check the link and "
+           "jumbo frames";
+  if (starts("frame-id gap")) return "buffers the camera sent never reached the host: check the link and the NIC's ring";
+  if (starts("queue full")) return "the recorder fell behind the camera: fewer lines per buffer or a less loaded host";
+  if (starts("ring full"))
+    return "the disk fell behind the stream: scan.chunk_compression 0 (stored chunks), more scan.ring_chunks or a faster disk";
+  return "see the journal";
+}
+
+}  // namespace
+
+std::vector<std::string> scan_loss_advice(const acquire::ScanRecordResult& r) {
+  std::vector<std::pair<std::string, int>> by_cause;  // in order of first appearance
+  std::map<std::string, std::string> ranges;
+  for (const ScanLoss& l : r.losses) {
+    auto it = std::find_if(by_cause.begin(), by_cause.end(), [&](const auto& c) { return c.first == l.cause; });
+    if (it == by_cause.end()) it = by_cause.insert(by_cause.end(), {l.cause, 0});
+    it->second += l.lines;
+    std::string& text = ranges[l.cause];
+    if (std::count(text.begin(), text.end(), ',') < 3) {
+      text += (text.empty() ? "" : ", ") + std::to_string(l.first_line) + ".." + std::to_string(l.first_line + l.lines - 1);
+    } else if (text.size() < 4 || text.compare(text.size() - 4, 4, ", ...") != 0) {
+      text += ", ...";
+    }
+  }
+  std::vector<std::string> out;
+  for (const auto& [cause, lines] : by_cause)
+    out.push_back(std::to_string(lines) + " line(s) lost to " + cause + " (lines " + ranges[cause] + "): " + loss_remedy(cause));
+  return out;
+}
+
+std::string scan_summary_text(const std::string& scan_id, const acquire::ScanRecordResult& r) {
+  std::ostringstream o;
+  o << "scan " << scan_id << ": " << r.status << ", " << r.recorded_lines << " of " << r.lines << " lines recorded";
+  if (r.lost_lines() > 0) {
+    std::map<std::string, int> by_cause;
+    for (const ScanLoss& l : r.losses) by_cause[l.cause] += l.lines;
+    o << " (" << r.lost_lines() << " lost:";
+    bool first = true;
+    for (const auto& [cause, lines] : by_cause) o << (first ? " " : "; ") << lines << " " << cause, first = false;
+    o << ")";
+  }
+  o << ", " << r.frames << " frame(s)";
+  if (r.frames_missing > 0) o << " (" << r.frames_missing << " missing)";
+  if (r.frames_by_timestamp) o << " paired by timestamp (largest skew " << fixed_decimals(r.max_frame_skew_ms, 2) << " ms)";
+  else o << " triggered";
+  const acquire::TransportStats& t = r.transport;
+  o << "; transport: " << t.completed_buffers << " buffers, " << t.failures << " failed, " << t.underruns << " underruns, "
+    << t.missing_frames << " missing frames, " << t.missing_packets << " missing packets, " << t.resend_requests << " resend requests ("
+    << t.resent_packets << " resent), " << t.socket_drops << " socket drops";
+  if (!t.receive_path.empty()) o << ", " << t.receive_path;
+  if (!t.stream_thread.empty()) o << ", stream thread " << t.stream_thread;
+  if (!t.receive_thread.empty()) o << ", receive thread " << t.receive_thread;
+  o << "; " << fixed_decimals(r.seconds, 2) << " s, ring peak " << r.peak_ring;
+  return o.str();
+}
+
+void add_receive_guidance(const acquire::ScanRecordResult& r, double line_rate_hz, ScanMotion& m) {
+  const std::vector<std::string> losses = scan_loss_advice(r);
+  for (const std::string& l : losses) m.notes.push_back(l);
+  auto append = [&](const std::string& text) { m.advice += (m.advice.empty() ? "" : "; ") + text; };
+  if (!losses.empty()) append(std::to_string(r.lost_lines()) + " line(s) of the scan were lost: " + losses.front() +
+                              (losses.size() > 1 ? " (and " + std::to_string(losses.size() - 1) + " other cause(s), in the notes)" : ""));
+  if (!r.frames_by_timestamp) return;
+  std::string paired = "the frame camera streams (no trigger input): its frames were paired with the pulses by timestamp, the "
+                       "farthest " + fixed_decimals(r.max_frame_skew_ms, 2) + " ms from its pulse";
+  if (m.outputs && std::isfinite(m.outputs->speed_mm_per_line.value) && line_rate_hz > 0) {
+    const double mm = r.max_frame_skew_ms * 1e-3 * line_rate_hz * m.outputs->speed_mm_per_line.value;
+    paired += " (" + fixed_decimals(mm, 2) + " mm of travel at this speed)";
+  }
+  m.notes.push_back(paired);
+  // A frame taken that far from its line moves the target's pose off the constant-velocity fit.
+  if (!m.usable && m.frames_used > 0) append(paired + ": slow the target down, or use a frame camera with a trigger input");
+}
+
 nlohmann::json ScanOutcome::to_json() const {
   nlohmann::json losses = nlohmann::json::array();
   for (const ScanLoss& l : record.losses)
@@ -617,10 +714,15 @@ nlohmann::json ScanOutcome::to_json() const {
           {"losses", losses},
           {"frames", record.frames},
           {"frames_missing", record.frames_missing},
+          {"frames_by_timestamp", record.frames_by_timestamp},
+          {"max_frame_skew_ms", record.max_frame_skew_ms},
           {"peak_ring", record.peak_ring},
           {"seconds", record.seconds},
           {"status", record.status},
           {"notes", record.notes},
+          {"transport", transport_json(record.transport)},
+          {"loss_advice", scan_loss_advice(record)},
+          {"summary", scan_summary_text(scan_id, record)},
           {"usable", motion.usable},
           {"motion", scan_motion_json(motion)}};
 }

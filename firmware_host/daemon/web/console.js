@@ -290,7 +290,12 @@ function showScan(d) {
   const row = (k, v) => dl.append(el('dt', {}, k), el('dd', {}, v));
   row('status', d.status);
   row('lines', `${d.recorded_lines} of ${d.lines} recorded, ${d.lost_lines} lost`);
-  row('frames', `${d.frames} (${d.frames_missing} missing), ${m.frames_used ?? 0} used`);
+  row('frames', `${d.frames} (${d.frames_missing} missing), ${m.frames_used ?? 0} used` +
+      (d.frames_by_timestamp ? `, paired by timestamp (largest skew ${fmt(d.max_frame_skew_ms, 2)} ms)` : ''));
+  for (const a of d.loss_advice || []) row('lost', a);
+  const t = d.transport;
+  if (t) row('transport', `${t.completed_buffers} buffers, ${t.failures} failed, ${t.underruns} underruns, ` +
+      `${t.missing_packets} missing packets, ${t.resend_requests} resend requests` + (t.stream_thread ? `, stream thread ${t.stream_thread}` : ''));
   if (m.velocity_mm_per_line) row('V', m.velocity_mm_per_line.map((q) => `${fmt(q.value, 5)} ± ${fmt(q.sigma, 5)}`).join(', ') + ' mm/line');
   if (m.along_track_mm_per_line) row('along-track pixel', `${fmt(m.along_track_mm_per_line.value, 5)} ± ${fmt(m.along_track_mm_per_line.sigma, 5)} mm`);
   if (m.square_pixel_line_rate_hz) row('line rate for square pixels', `${fmt(m.square_pixel_line_rate_hz.value, 1)} ± ${fmt(m.square_pixel_line_rate_hz.sigma, 1)} Hz`);

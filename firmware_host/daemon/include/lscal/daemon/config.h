@@ -80,7 +80,8 @@ struct SimulationConfig {
 };
 
 // `lscalctl scan` (acquire/scan_recorder.h): the line camera streams free running at line_rate_hz
-// while the frame camera is triggered every trigger_every lines; the target is a chessboard.
+// while the frame camera is triggered every trigger_every lines (a streaming frame camera: the frame
+// nearest each pulse in time, within max_frame_skew_ms); the target is a chessboard.
 struct ScanConfig {
   int lines = 600;                // lscalctl scan's default (--lines N)
   double line_rate_hz = 2000.0;   // lines per second (the camera's frame rate: line_rate_hz / lines_per_capture)
@@ -88,6 +89,12 @@ struct ScanConfig {
   int first_trigger = 50;         // the first frame's line
   int chunk_lines = 256;          // lines per chunk on disk
   int ring_chunks = 8;            // chunks waiting for the disk (bounded memory)
+  // zlib level of the chunks' PNGs: 1 compresses, 0 stores them (ScanRecordOptions::chunk_compression;
+  // docs/acquire.md "Measured figures": for line rates the encoder cannot keep up with).
+  int chunk_compression = 1;
+  // A frame camera that streams (external_trigger: false, e.g. V4L2): each pulse takes the frame
+  // nearest in time, at most this far from it (ms; 0: one frame period of its negotiated rate).
+  double max_frame_skew_ms = 0.0;
   ChessboardTarget board{9, 6, 0.02};  // the scanned target (square in metres; YAML: square_mm)
   int max_lines = 200000;         // --lines is refused above this
 };

@@ -182,13 +182,34 @@ ScanMotion check_scan(const std::filesystem::path& session_dir, const std::strin
 // across-track pixel sizes, the square-pixel line rate (each with sigma), shear, the rectified image.
 nlohmann::json scan_motion_json(const ScanMotion& motion);
 
+// The line camera's transport counters after a scan (acquire::TransportStats) as the protocol
+// shows them: buffers completed and failed, underruns, missing frames and packets, resends, socket
+// drops, the receive path, the stream and receive threads' scheduling, the socket buffer.
+nlohmann::json transport_json(const acquire::TransportStats& transport);
+
+// The scan's losses by cause, one line each with its lines, their ranges (the first few) and what
+// to do about it (e.g. an underrun: the receive side fell behind); empty when nothing was lost.
+std::vector<std::string> scan_loss_advice(const acquire::ScanRecordResult& record);
+
+// One line for the journal and lscalctl: status, lines recorded and lost by cause, frames (triggered,
+// or paired by timestamp with the largest skew), the transport counters and threads, seconds.
+std::string scan_summary_text(const std::string& scan_id, const acquire::ScanRecordResult& record);
+
+// The guidance "last scan usable?" about the receive side (after check_scan): the lines lost by
+// cause with what to do (notes, and the advice), and for a streaming frame camera that its frames
+// were paired by timestamp, the largest skew and the travel it is at the scan's speed (advice too
+// when the scan is not usable: slow down, or a triggered frame camera).
+void add_receive_guidance(const acquire::ScanRecordResult& record, double line_rate_hz, ScanMotion& motion);
+
 struct ScanOutcome {
   std::string scan_id;
   std::filesystem::path directory;
   acquire::ScanRecordResult record;
   ScanMotion motion;
 
-  nlohmann::json to_json() const;  // lines, recorded, losses (range, cause), frames, status, the motion check
+  // lines, recorded, losses (range, cause) and loss_advice, frames (frames_by_timestamp,
+  // max_frame_skew_ms), status, transport, summary (scan_summary_text), the motion check
+  nlohmann::json to_json() const;
 };
 
 // --- Verification (lscal verify) -------------------------------------------------------------

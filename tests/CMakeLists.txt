@@ -136,7 +136,7 @@ gtest_discover_tests(lscal_daemon_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT
 
 # In a private network namespace (netns_main.cc): the shipped config's line camera is Aravis on
 # the fake GigE camera.
-add_executable(lscal_daemon_integration_tests daemon/watchdog_test.cc daemon/lscald_test.cc daemon/fault_test.cc
+add_executable(lscal_daemon_integration_tests daemon/watchdog_test.cc daemon/lscald_test.cc daemon/lscald_scan_test.cc daemon/fault_test.cc
   daemon/security_test.cc $<TARGET_OBJECTS:lscal_netns_main>)
 target_link_libraries(lscal_daemon_integration_tests PRIVATE lscal::daemon yaml-cpp GTest::gtest lscal::compile_options)
 if(LSCAL_WITH_WEB)

@@ -116,6 +116,14 @@ std::optional<Error> CameraDevice::control_lost() const {
   return control_lost_;
 }
 
+std::optional<Capture> CameraDevice::try_next_capture() {
+  std::lock_guard lock(mutex_);
+  if (queue_.empty()) return std::nullopt;
+  Capture c = std::move(queue_.front());
+  queue_.pop_front();
+  return c;
+}
+
 void CameraDevice::deliver(Capture capture) {
   std::lock_guard lock(mutex_);
   switch (capture.status) {

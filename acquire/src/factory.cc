@@ -254,6 +254,7 @@ Expected<std::unique_ptr<FrameCameraDevice>> make_frame_camera(const BackendSpec
     if (!plan) return plan.error();
     sim::SimWiring wiring{context.gpio, s.string_or("trigger_line", "trigger")};
     sim::SimFrameCamera::FrameProducer produce;
+    sim::SimFrameCamera::StreamedProducer streamed;
     sim::Restamp restamp;
     if (spec.backend == "simulated") {
       Status ok = need(context.renderer && context.scene_operator, spec, "a renderer and a simulated operator");
@@ -262,6 +263,7 @@ Expected<std::unique_ptr<FrameCameraDevice>> make_frame_camera(const BackendSpec
         if (auto moving = r->moving_frame(seq)) return std::move(*moving);
         return r->render_frame(op->pose());
       };
+      streamed = [r = context.renderer](int64_t exposure_ns) { return r->streamed_frame_at(exposure_ns); };
     } else if (context.scan_replay) {
       produce = [scan = context.scan_replay](uint64_t pulse) { return scan->frame(pulse); };
       restamp = [scan = context.scan_replay](Capture& c) { scan->restamp_frame(c); };
@@ -276,7 +278,8 @@ Expected<std::unique_ptr<FrameCameraDevice>> make_frame_camera(const BackendSpec
       restamp = replay_restamp(context.replay, false);
     }
     return std::unique_ptr<FrameCameraDevice>(
-        new sim::SimFrameCamera(device_name(spec, ""), std::move(*plan), std::move(produce), wiring, std::move(restamp)));
+        new sim::SimFrameCamera(device_name(spec, ""), std::move(*plan), std::move(produce), wiring, std::move(restamp),
+                                std::move(streamed)));
   }
   return unknown_backend(spec);
 }

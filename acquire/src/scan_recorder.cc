@@ -221,13 +221,19 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
   };
   auto take_frames = [&](std::chrono::milliseconds wait) {
     if (by_time) {
-      // Everything queued now; at the end (wait > 0) until every pulse has a frame after it.
-      while (true) {
-        auto f = frame_camera.next_capture(wait.count() > 0 && !pulses.empty() ? wait : std::chrono::milliseconds(0));
+      // Everything queued now, without waiting (a camera that runs behind — next_capture waits
+      // for a frame it owes — must not hold the stream thread); at the end (wait > 0) until every
+      // pulse has a frame after it.
+      if (wait.count() == 0) {
+        while (auto f = frame_camera.try_next_capture()) pair_frame(std::move(*f));
+        return;
+      }
+      while (!pulses.empty()) {
+        auto f = frame_camera.next_capture(wait);
         if (!f) return;
         pair_frame(std::move(*f));
-        if (wait.count() > 0 && pulses.empty()) return;
       }
+      return;
     }
     while (!triggered.empty()) {
       auto f = frame_camera.next_capture(wait);

@@ -1,15 +1,50 @@
 #include "lscal/acquire/scan_scene_renderer.h"
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
+
+#include <opencv2/imgproc.hpp>
+
+#include "lscal/acquire/capture.h"
 
 namespace lscal::acquire {
 
 Expected<std::shared_ptr<ScanSceneRenderer>> ScanSceneRenderer::create(const ScanScene& scene, const ScanRenderOptions& options) {
   auto scan = render_scan(scene, options);
   if (!scan) return scan.error().with_context("simulated conveyor");
-  return std::shared_ptr<ScanSceneRenderer>(new ScanSceneRenderer(scene, std::move(*scan)));
+  return std::shared_ptr<ScanSceneRenderer>(new ScanSceneRenderer(scene, options, std::move(*scan)));
 }
+
+Expected<cv::Mat> ScanSceneRenderer::frame_at_line(double line) const {
+  if (scan_.frames.empty()) return Error(ErrorCode::kUnavailable, "simulated conveyor: the scene has no trigger frames");
+  const auto nearest = std::min_element(scan_.frames.begin(), scan_.frames.end(), [&](const RenderedTriggerFrame& a, const RenderedTriggerFrame& b) {
+    return std::abs(a.line - line) < std::abs(b.line - line);
+  });
+  // The target plane (z = 0 in target coordinates) seen at both poses: pixel = K [r1 r2 t] (x, y, 1),
+  // so the frame at `line` is the one at the trigger line through K [r1 r2 t_line] (K [r1 r2 t_trigger])^-1.
+  const Rigid3d frame_from_line = scene_.line_from_frame.inverse();
+  const Rigid3d at_trigger = frame_from_line * scene_.geometry.line_from_target_at(nearest->line);
+  const Rigid3d at_line = frame_from_line * scene_.geometry.line_from_target_at(line);
+  const FrameCamera& cam = scene_.frame_camera;
+  Eigen::Matrix3d k;
+  k << cam.fx(), 0, cam.cx(), 0, cam.fy(), cam.cy(), 0, 0, 1;
+  const auto plane = [&](const Rigid3d& frame_from_target) {
+    Eigen::Matrix3d m;
+    const Eigen::Matrix3d r = frame_from_target.rotation_matrix();
+    m << r.col(0), r.col(1), frame_from_target.translation;
+    return Eigen::Matrix3d(k * m);
+  };
+  const Eigen::Matrix3d h = plane(at_line) * plane(at_trigger).inverse();
+  cv::Mat hm(3, 3, CV_64F);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) hm.at<double>(i, j) = h(i, j);
+  cv::Mat out;
+  cv::warpPerspective(nearest->image, out, hm, nearest->image.size(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  return out;
+}
+
+cv::Mat ScanSceneRenderer::black_frame() const { return black_; }
 
 Expected<cv::Mat> ScanSceneRenderer::render_line(const Rigid3d&, int lines) {
   auto m = moving_lines(1, lines);
@@ -48,7 +83,32 @@ Status ConveyorRenderer::begin_scan() {
   }
   scanning_ = true;
   next_capture_ = next_frame_ = 1;
+  line_clock_.reset();
   return Status::ok();
+}
+
+void ConveyorRenderer::set_streamed_window_lines(double lines) {
+  std::lock_guard lock(mutex_);
+  streamed_window_lines_ = lines;
+}
+
+std::optional<Expected<cv::Mat>> ConveyorRenderer::streamed_frame_at(int64_t exposure_ns) {
+  std::shared_ptr<ScanSceneRenderer> c;
+  std::optional<std::pair<int64_t, int64_t>> clock;
+  double window = 0;
+  {
+    std::lock_guard lock(mutex_);
+    if (!scanning_) return std::nullopt;
+    c = conveyor_;
+    clock = line_clock_;
+    window = streamed_window_lines_ >= 0 ? streamed_window_lines_ : scene_.trigger_every / 4.0;
+  }
+  if (!clock) return Expected<cv::Mat>(c->black_frame());  // the line camera has not started
+  const double line = static_cast<double>(clock->first) + static_cast<double>(exposure_ns - clock->second) * 1e-9 * scene_.clock.line_rate_hz;
+  const std::vector<int> triggers = scene_.trigger_lines();
+  const bool near = std::any_of(triggers.begin(), triggers.end(), [&](int t) { return std::abs(line - t) <= window; });
+  if (!near) return Expected<cv::Mat>(c->black_frame());
+  return c->frame_at_line(line);
 }
 
 void ConveyorRenderer::end_scan() {
@@ -80,6 +140,9 @@ std::optional<Expected<cv::Mat>> ConveyorRenderer::moving_lines(uint64_t /*seque
     if (!scanning_) return std::nullopt;
     c = conveyor_;
     k = next_capture_++;
+    // The belt's clock for a streaming frame camera: this capture's last line is exposed now (as a
+    // camera delivers a buffer when its last line is read out).
+    line_clock_ = std::pair<int64_t, int64_t>(static_cast<int64_t>(k) * lines - 1, monotonic_now_ns());
   }
   return c->moving_lines(k, lines);
 }

@@ -357,10 +357,11 @@ Status SimLineScanCamera::do_software_trigger() {
 // --- SimFrameCamera --------------------------------------------------------------------------
 
 SimFrameCamera::SimFrameCamera(std::string name, FaultPlan plan, FrameProducer produce, SimWiring wiring,
-                               Restamp restamp)
+                               Restamp restamp, StreamedProducer streamed)
     : FrameCameraDevice(std::move(name)),
       produce_(std::move(produce)),
       restamp_(std::move(restamp)),
+      streamed_(std::move(streamed)),
       input_(std::move(plan), std::move(wiring)) {}
 
 SimFrameCamera::~SimFrameCamera() { (void)close(); }
@@ -378,7 +379,11 @@ Status SimFrameCamera::do_start() {
   const FrameCameraConfig c = config_;
   return input_.start(
       c.external_trigger ? SimTriggerInput::Mode::kLine : SimTriggerInput::Mode::kFree, period_of(c.frame_rate_hz),
-      [this](uint64_t seq, int64_t) { return produce_(seq); },
+      [this, c](uint64_t seq, int64_t exposure_ns) {
+        if (!c.external_trigger && streamed_)
+          if (auto frame = streamed_(exposure_ns)) return std::move(*frame);
+        return produce_(seq);
+      },
       [this, c](Capture raw) {
         if (!c.external_trigger) raw.trigger_sequence.reset();  // free running: no trigger
         if (!raw.ok()) return deliver(std::move(raw));

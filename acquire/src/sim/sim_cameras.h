@@ -173,7 +173,11 @@ class SimLineScanCamera final : public LineScanCameraDevice {
 class SimFrameCamera final : public FrameCameraDevice {
  public:
   using FrameProducer = std::function<Expected<cv::Mat>(uint64_t trigger_sequence)>;
-  SimFrameCamera(std::string name, FaultPlan plan, FrameProducer produce, SimWiring wiring, Restamp restamp = {});
+  // Free running (external_trigger false): the frame exposed at this instant, asked first; nullopt:
+  // produce() as triggered.
+  using StreamedProducer = std::function<std::optional<Expected<cv::Mat>>(int64_t exposure_ns)>;
+  SimFrameCamera(std::string name, FaultPlan plan, FrameProducer produce, SimWiring wiring, Restamp restamp = {},
+                 StreamedProducer streamed = {});
   ~SimFrameCamera() override;
 
  protected:
@@ -187,6 +191,7 @@ class SimFrameCamera final : public FrameCameraDevice {
  private:
   const FrameProducer produce_;
   const Restamp restamp_;
+  const StreamedProducer streamed_;
   SimTriggerInput input_;
   FrameCameraConfig config_;
 };

@@ -699,7 +699,7 @@ void add_receive_guidance(const acquire::ScanRecordResult& r, double line_rate_h
   }
   m.notes.push_back(paired);
   // A frame taken that far from its line moves the target's pose off the constant-velocity fit.
-  if (!m.usable && m.frames_used > 0) append(paired + ": slow the target down, or use a frame camera with a trigger input");
+  if (!m.usable) append(paired + ": slow the target down, or use a frame camera with a trigger input");
 }
 
 nlohmann::json ScanOutcome::to_json() const {

@@ -39,6 +39,8 @@ class CameraDevice {
   // is lost (after the buffers that completed before). A buffer the backend owes past its due
   // time (do_buffer_overdue()) is waited for beyond `timeout`.
   Expected<Capture> next_capture(std::chrono::milliseconds timeout);
+  // The oldest completed buffer if one is queued now, without waiting (not even for one owed).
+  std::optional<Capture> try_next_capture();
 
   // Drops completed buffers not yet taken (e.g. stale frames before a new trigger).
   size_t discard_pending();

@@ -24,11 +24,22 @@ class ScanSceneRenderer final : public SceneRenderer {
 
   const ScanScene& scene() const { return scene_; }
   const RenderedScan& scan() const { return scan_; }
+  // The frame camera's image of the target at scan line `line` (fractional): the nearest trigger
+  // frame warped by the homography of the target's plane between the two poses (the target only
+  // translates; exact for the pinhole frame camera of the simulated rigs, but for the resampling:
+  // a few ms for 1600 x 1200, where rendering takes ~0.2 s).
+  Expected<cv::Mat> frame_at_line(double line) const;
+  // A frame of the scene's size and depth with nothing on it (shared: not to be written).
+  cv::Mat black_frame() const;
 
  private:
-  ScanSceneRenderer(ScanScene scene, RenderedScan scan) : scene_(std::move(scene)), scan_(std::move(scan)) {}
+  ScanSceneRenderer(ScanScene scene, const ScanRenderOptions& options, RenderedScan scan)
+      : scene_(std::move(scene)),
+        scan_(std::move(scan)),
+        black_(cv::Mat::zeros(scene_.frame_camera.height, scene_.frame_camera.width, options.image.bit_depth == 8 ? CV_8UC1 : CV_16UC1)) {}
   const ScanScene scene_;
   const RenderedScan scan_;
+  const cv::Mat black_;
 };
 
 // The simulated rig with a conveyor (lscald's scan mode): the still scene of `still` (the
@@ -38,6 +49,15 @@ class ScanSceneRenderer final : public SceneRenderer {
 // belt moves on whether or not the host receives a buffer, so a lost buffer is a gap in the
 // recorded scan, as on a rig), and the k-th frame asked for is the scene's k-th trigger frame;
 // end_scan() returns to the still scene. Thread-safe (the cameras render on their own threads).
+//
+// A frame camera that streams (no trigger input, external_trigger false) sees the target where the
+// belt has carried it at each frame's exposure: at scan line u = L + (t - t_L) x line rate, timed by
+// the line camera's latest capture (asked for at t_L, the monotonic clock, its last line L exposed
+// then, as a camera delivers a buffer when its last line is read out). Such a
+// frame is rendered (streamed_frame_at) when u is within streamed_window_lines of a trigger line —
+// the frames a pulse can be paired with — and is black otherwise, so the stream stays cheap; before
+// the scan's first line it is black too. A frame paired with line L then shows the target at u, not
+// at L: the pairing's skew is in the recorded scan, as on a rig.
 class ConveyorRenderer final : public SceneRenderer {
  public:
   ConveyorRenderer(std::shared_ptr<SceneRenderer> still, ScanScene scene, ScanRenderOptions options)
@@ -54,6 +74,10 @@ class ConveyorRenderer final : public SceneRenderer {
   Expected<cv::Mat> render_frame(const Rigid3d& frame_from_pattern) override;
   std::optional<Expected<cv::Mat>> moving_lines(uint64_t sequence, int lines) override;
   std::optional<Expected<cv::Mat>> moving_frame(uint64_t trigger_sequence) override;
+  std::optional<Expected<cv::Mat>> streamed_frame_at(int64_t exposure_ns) override;
+  // Lines either side of a trigger line within which a streamed frame is rendered (default: a
+  // quarter of trigger_every).
+  void set_streamed_window_lines(double lines);
 
  private:
   const std::shared_ptr<SceneRenderer> still_;
@@ -63,6 +87,8 @@ class ConveyorRenderer final : public SceneRenderer {
   std::shared_ptr<ScanSceneRenderer> conveyor_;
   bool scanning_ = false;
   uint64_t next_capture_ = 1, next_frame_ = 1;
+  std::optional<std::pair<int64_t, int64_t>> line_clock_;  // (first line, monotonic ns) of the latest capture
+  double streamed_window_lines_ = -1;                      // < 0: trigger_every / 4
 };
 
 }  // namespace lscal::acquire

@@ -34,6 +34,10 @@ class SceneRenderer {
   // the lines the camera exposed at these instants (monotonic ns), one row each. Asked before
   // moving_lines(); none (nullopt) by default.
   virtual std::optional<Expected<cv::Mat>> lines_at(const std::vector<int64_t>& /*exposure_ns*/) { return std::nullopt; }
+  // A frame camera that streams (no trigger input: external_trigger false) past a moving target:
+  // the frame it exposed at this instant (monotonic ns). Asked before moving_frame(); none
+  // (nullopt) by default.
+  virtual std::optional<Expected<cv::Mat>> streamed_frame_at(int64_t /*exposure_ns*/) { return std::nullopt; }
 };
 
 // Thread-safe: cameras read the pose from their delivery threads while the test or the daemon's

@@ -93,7 +93,13 @@ min_free_mb: 256             # captures are refused below this free space
 # (the Aravis backend sets no divider: divide in the camera and give the travel per divided pulse).
 # lscald's scan still runs free at scan.line_rate_hz (issue 14: passing the encoder through is open).
 # lscalctl scan (docs/daemon.md, "Scans"): the line camera streams free running at line_rate_hz
-# while the frame camera is pulsed every trigger_every lines -- so it needs a frame camera triggered
-# by the trigger output (a V4L2 camera has no trigger input: scans are refused). The defaults:
+# while the frame camera is pulsed every trigger_every lines. A V4L2 camera has no trigger input: it
+# streams through the scan and each pulse takes the frame nearest it in time, at most
+# max_frame_skew_ms away (0: one frame period); the scan says so and gives the largest skew. Its
+# frames are then up to that skew (plus the stream's latency) off their lines: a few mm at 1 m/s,
+# so scan slowly, or use a frame camera with a trigger input for fast belts. chunk_compression:
+# 1 compresses the chunks' PNGs, 0 stores them (~2 us of CPU per 2048-px line instead of 13-60:
+# for line rates the encoder cannot keep up with; docs/acquire.md "Measured figures"). The defaults:
 # scan: { lines: 600, line_rate_hz: 2000, trigger_every: 100, first_trigger: 50, chunk_lines: 256,
-#         ring_chunks: 8, board: { inner_cols: 9, inner_rows: 6, square_mm: 20 } }
+#         ring_chunks: 8, chunk_compression: 1, max_frame_skew_ms: 0,
+#         board: { inner_cols: 9, inner_rows: 6, square_mm: 20 } }

@@ -33,6 +33,8 @@ TEST(DaemonConfig, ShippedSimulatedConfigLoads) {
   EXPECT_EQ(c->scan.lines, 600);
   EXPECT_EQ(c->scan.line_rate_hz, 2000.0);
   EXPECT_EQ(c->scan.board.inner_cols, 9);
+  EXPECT_EQ(c->scan.chunk_compression, 1);
+  EXPECT_EQ(c->scan.max_frame_skew_ms, 0.0);
   EXPECT_DOUBLE_EQ(c->scan.board.square, 0.02);
   EXPECT_EQ(c->simulation.conveyor_speed_mm_per_s, 800.0);
   EXPECT_NEAR(c->simulation.conveyor_direction[0], 0.995 / std::sqrt(0.995 * 0.995 + 0.05 * 0.05 + 0.087 * 0.087), 1e-12);
@@ -99,6 +101,9 @@ TEST(DaemonConfig, MistakesNameTheKey) {
       {"scan too short", [](YAML::Node& n) { n["scan"]["lines"] = 1; }, "scan.lines: must be in"},
       {"scan unknown key", [](YAML::Node& n) { n["scan"]["encoder"] = true; }, "scan.encoder: unknown key"},
       {"scan board", [](YAML::Node& n) { n["scan"]["board"]["square_mm"] = 0; }, "scan.board.square_mm: must be in"},
+      {"scan compression", [](YAML::Node& n) { n["scan"]["chunk_compression"] = 6; }, "scan.chunk_compression: must be in [0, 1]"},
+      {"scan skew", [](YAML::Node& n) { n["scan"]["max_frame_skew_ms"] = -1; }, "scan.max_frame_skew_ms: must be in"},
+      {"scan skew text", [](YAML::Node& n) { n["scan"]["max_frame_skew_ms"] = "soon"; }, "scan.max_frame_skew_ms: expected a number"},
       {"conveyor along the view plane", [](YAML::Node& n) { n["simulation"]["conveyor"]["direction"] = std::vector<double>{0, 1, 0}; },
        "simulation.conveyor.direction: must be 3 numbers"},
       {"conveyor speed", [](YAML::Node& n) { n["simulation"]["conveyor"]["speed_mm_per_s"] = 0; }, "simulation.conveyor.speed_mm_per_s: must be in"},

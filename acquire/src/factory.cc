@@ -203,11 +203,11 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
   }
 #endif
   if (spec.backend == "simulated" || spec.backend == "replay") {
-    Status known = s.check_known(keys({&kLineConfigKeys, &kFaultKeys}));
+    Status known = s.check_known(keys({&kLineConfigKeys, &kFaultKeys}, {"encoder_line"}));
     if (!known) return known.error();
     auto plan = sim::FaultPlan::from_settings(s);
     if (!plan) return plan.error();
-    sim::SimWiring wiring{context.gpio, s.string_or("trigger_line", "trigger")};
+    sim::SimWiring wiring{context.gpio, s.string_or("trigger_line", "trigger"), s.string_or("encoder_line", "")};
     sim::SimLineScanCamera::LineProducer produce;
     sim::Restamp restamp;
     if (spec.backend == "simulated") {
@@ -252,7 +252,7 @@ Expected<std::unique_ptr<FrameCameraDevice>> make_frame_camera(const BackendSpec
     if (!known) return known.error();
     auto plan = sim::FaultPlan::from_settings(s);
     if (!plan) return plan.error();
-    sim::SimWiring wiring{context.gpio, s.string_or("trigger_line", "trigger")};
+    sim::SimWiring wiring{context.gpio, s.string_or("trigger_line", "trigger"), ""};
     sim::SimFrameCamera::FrameProducer produce;
     sim::Restamp restamp;
     if (spec.backend == "simulated") {

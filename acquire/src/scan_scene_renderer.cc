@@ -1,7 +1,10 @@
 #include "lscal/acquire/scan_scene_renderer.h"
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
+
+#include "lscal/acquire/simulated_conveyor.h"
 
 namespace lscal::acquire {
 
@@ -46,14 +49,53 @@ Status ConveyorRenderer::begin_scan() {
     if (!c) return c.error();
     conveyor_ = std::move(*c);
   }
+  if (make_belt_) {
+    auto belt = make_belt_();
+    if (!belt) return belt.error().with_context("simulated conveyor");
+    belt_ = std::move(*belt);
+    belt_->start();
+  }
+  first_line_m_.reset();
   scanning_ = true;
   next_capture_ = next_frame_ = 1;
   return Status::ok();
 }
 
 void ConveyorRenderer::end_scan() {
+  std::shared_ptr<SimulatedConveyor> belt;
+  {
+    std::lock_guard lock(mutex_);
+    scanning_ = false;
+    belt = belt_;
+  }
+  if (belt) belt->stop();  // joins the encoder's thread: outside the lock
+}
+
+std::shared_ptr<const SimulatedConveyor> ConveyorRenderer::belt() const {
   std::lock_guard lock(mutex_);
-  scanning_ = false;
+  return belt_;
+}
+
+std::optional<Expected<cv::Mat>> ConveyorRenderer::lines_at(const std::vector<int64_t>& exposure_ns) {
+  std::shared_ptr<ScanSceneRenderer> c;
+  std::shared_ptr<SimulatedConveyor> belt;
+  double origin = 0;
+  {
+    std::lock_guard lock(mutex_);
+    if (!scanning_ || !belt_ || exposure_ns.empty()) return std::nullopt;
+    c = conveyor_;
+    belt = belt_;
+    if (!first_line_m_) first_line_m_ = belt->position_m(exposure_ns.front());
+    origin = *first_line_m_;
+  }
+  const cv::Mat& image = c->scan().image;
+  const double metres_per_row = scene_.geometry.velocity.norm();
+  cv::Mat out(static_cast<int>(exposure_ns.size()), image.cols, image.type());
+  for (size_t i = 0; i < exposure_ns.size(); ++i) {
+    const double row = std::round((belt->position_m(exposure_ns[i]) - origin) / metres_per_row);
+    image.row(static_cast<int>(std::clamp(row, 0.0, static_cast<double>(image.rows - 1)))).copyTo(out.row(static_cast<int>(i)));
+  }
+  return Expected<cv::Mat>(std::move(out));
 }
 
 bool ConveyorRenderer::scanning() const {

@@ -317,7 +317,7 @@ Status SimLineScanCamera::do_start() {
         deliver(std::move(raw));
       });
   if (!started || !line_start) return started;
-  line_edges_ = std::make_unique<RisingEdgeSubscription>(input_.wiring().gpio->line(input_.wiring().trigger_line),
+  line_edges_ = std::make_unique<RisingEdgeSubscription>(input_.wiring().gpio->line(input_.wiring().line_start_line()),
                                                          [this](int64_t t) { line_edge(t); });
   return Status::ok();
 }

@@ -77,6 +77,11 @@ class TriggerScheduler {
 struct SimWiring {
   std::shared_ptr<InMemoryGpioChip> gpio;  // for hardware triggers
   std::string trigger_line = "trigger";    // in-memory line the cameras' Line0 input listens to
+  // In-memory line a LineStart line camera counts (an encoder's wire; empty: trigger_line). A rig
+  // whose static captures are triggered on trigger_line scans on another line, as a real camera's
+  // encoder is wired to another input than its capture trigger.
+  std::string encoder_line;
+  const std::string& line_start_line() const { return encoder_line.empty() ? trigger_line : encoder_line; }
 };
 
 // Calls `tick(scheduled_ns)` every `period` on its own thread until destroyed. A tick the loaded
@@ -136,7 +141,7 @@ class SimTriggerInput {
 
 // Triggers: FrameStart, one capture per trigger (software, an edge of wiring.trigger_line, the
 // free-running timer at frame_rate_hz); LineStart, one line per encoder_divider rising edges of
-// wiring.trigger_line (the first edge, then every encoder_divider-th: an encoder's pulses), a
+// wiring.line_start_line() (the first edge, then every encoder_divider-th: an encoder's pulses), a
 // capture after lines_per_capture lines. Each line's exposure time goes to the producer: free
 // running, the capture's tick + i / (frame_rate_hz x lines_per_capture); LineStart, its edge's time.
 class SimLineScanCamera final : public LineScanCameraDevice {

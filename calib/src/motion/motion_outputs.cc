@@ -112,7 +112,10 @@ Expected<MotionOutputs> motion_outputs(const MotionCalibration& calibration, con
   out.shear_deg = q(kShear, "deg");
   out.square_pixel_line_rate_hz = q(kRate, "Hz");
   out.square_pixel_encoder_divider = q(kDivider, "ticks/line");
+  out.along_track_mm_per_tick = {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::quiet_NaN(), "mm/tick"};
   if (options.clock.kind == LineClock::Kind::kEncoder) {
+    const double ticks = std::max(options.clock.encoder_divider, 1);
+    out.along_track_mm_per_tick = {(*value)[kAlong] / ticks, sigma[kAlong] / ticks, "mm/tick"};
     out.encoder_divider = std::max(1, static_cast<int>(std::lround((*value)[kDivider])));
     out.encoder_aspect = (*value)[kAlong] / (*value)[kAcross] * out.encoder_divider /
                          (g.velocity.norm() / options.clock.metres_per_tick);
@@ -147,6 +150,9 @@ std::string motion_summary_text(const MotionCalibration& c, const MotionOutputs&
   t += "  |V| = " + pm(o.speed_mm_per_line, 6) + ", shear from the view-plane normal " + pm(o.shear_deg, 4) + "\n";
   t += "  along-track pixel size on the target " + pm(o.along_track_mm_per_line, 6) + ", across-track " +
        pm(o.across_track_mm_per_px, 6) + "\n";
+  if (std::isfinite(o.along_track_mm_per_tick.value))
+    t += strprintf("  encoder clock (%d pulses per line): along-track ", options.clock.encoder_divider) + pm(o.along_track_mm_per_tick, 6) +
+         " per encoder pulse\n";
   if (std::isfinite(o.across_track_at_distance_mm_per_px.value))
     t += strprintf("  across-track at %.3f m: ", options.working_distance_m) + pm(o.across_track_at_distance_mm_per_px, 6) + "\n";
   if (std::isfinite(o.square_pixel_line_rate_hz.value))

@@ -327,6 +327,9 @@ std::string motion_section_html(const ReportMotion& r) {
     o << motion_row("line_rate", "line rate for square pixels at " + num(r.outputs.speed_m_per_s, 5) + " m/s",
                     jo->square_pixel_line_rate_hz, f ? &f->square_pixel_line_rate_hz : nullptr, 1, "Hz", 1);
   } else {
+    o << motion_row("along_track_per_tick", "along-track travel per encoder pulse (" + std::to_string(r.outputs.clock.encoder_divider) +
+                                                " per line)",
+                    jo->along_track_mm_per_tick, f ? &f->along_track_mm_per_tick : nullptr, 1, "mm/pulse", 7);
     o << motion_row("encoder_divider", "encoder divider for square pixels", jo->square_pixel_encoder_divider,
                     f ? &f->square_pixel_encoder_divider : nullptr, 1, "ticks/line", 3);
   }

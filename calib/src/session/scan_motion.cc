@@ -25,9 +25,15 @@ ScanMotion scan_motion(const ScanDirectory& scan, const CalibrationState& rig, c
   m.lines = scan.lines;
   m.lost_lines = scan.lost_lines();
   m.triggers = static_cast<int>(scan.triggers.size());
-  constexpr const char* kHowToMove =
-      "pass the whole target through the line camera's view plane during the scan, at one constant speed, without "
-      "turning it, and inside the frame camera's view at every trigger";
+  // An encoder triggers each line at equal travel, so the belt's speed may vary; a free-running
+  // camera's lines are equally spaced in time, so the speed must not.
+  const bool encoder = scan.clock.kind == LineClock::Kind::kEncoder;
+  const char* kHowToMove =
+      encoder ? "pass the whole target through the line camera's view plane during the scan on the belt whose encoder triggers the "
+                "lines (its speed may vary: the lines stay equally spaced in travel), without turning it or letting it slip on the belt, "
+                "and inside the frame camera's view at every trigger"
+              : "pass the whole target through the line camera's view plane during the scan, at one constant speed, without "
+                "turning it, and inside the frame camera's view at every trigger";
   if (Status s = options.check(); !s) {
     m.problems.push_back(s.error().message);
     return m;
@@ -88,9 +94,13 @@ ScanMotion scan_motion(const ScanDirectory& scan, const CalibrationState& rig, c
   m.summary = motion_summary_text(rm.joint, *out, rm.outputs);
   if (rm.frames_only) m.frame_rms_px = rm.frames_only->residuals.frame_rms;
   // A rotation above MotionOptions::max_rotation_deg was refused by the estimators already.
-  if (m.frame_rms_px > options.max_frame_rms_px)
-    m.problems.push_back("the speed was not constant: the trigger frames are " + fixed_decimals(m.frame_rms_px, 2) +
-                         " px RMS off one constant-velocity motion (at most " + fixed_decimals(options.max_frame_rms_px, 2) + ")");
+  if (m.frame_rms_px > options.max_frame_rms_px) {
+    const std::string off = fixed_decimals(m.frame_rms_px, 2) + " px RMS off one constant-velocity motion (at most " +
+                            fixed_decimals(options.max_frame_rms_px, 2) + ")";
+    m.problems.push_back(encoder ? "the travel per encoder line was not constant: the trigger frames are " + off +
+                                       "; the target slipped on the belt, or the encoder does not follow the belt"
+                                 : "the speed was not constant: the trigger frames are " + off);
+  }
 
   if (!options.rectified_image.empty()) {
     ScanGeometry g = rm.joint.geometry;
@@ -108,7 +118,14 @@ ScanMotion scan_motion(const ScanDirectory& scan, const CalibrationState& rig, c
   const double along = out->along_track_mm_per_line.value, across = out->across_track_mm_per_px.value;
   if (m.problems.empty()) {
     m.usable = true;
-    m.advice = "usable: " + fixed_decimals(along, 4) + " mm per line along the track, " + fixed_decimals(across, 4) + " mm per pixel across";
+    m.advice = "usable: " + fixed_decimals(along, 4) + " mm per line along the track";
+    if (encoder && std::isfinite(out->along_track_mm_per_tick.value))
+      m.advice += " (" + fixed_decimals(out->along_track_mm_per_tick.value, 5) + " mm per encoder pulse, " +
+                  std::to_string(scan.clock.encoder_divider) + " pulses per line, whatever the belt's speed)";
+    m.advice += ", " + fixed_decimals(across, 4) + " mm per pixel across";
+    if (encoder && out->encoder_divider > 0)
+      m.advice += "; square pixels with encoder divider " + std::to_string(out->encoder_divider) + " (along/across " +
+                  fixed_decimals(out->encoder_aspect, 3) + " with it)";
     if (scan.clock.kind == LineClock::Kind::kTime && along > 0 && std::isfinite(out->square_pixel_line_rate_hz.value))
       m.advice += "; square pixels at " + fixed_decimals(out->square_pixel_line_rate_hz.value, 0) + " lines/s at this speed (" +
                   fixed_decimals(rm.outputs.speed_m_per_s, 3) + " m/s), or at " + fixed_decimals(rm.outputs.speed_m_per_s * across / along, 3) +

@@ -231,8 +231,11 @@ Status parse_simulation(const Block& b, SimulationConfig& sim) {
   if (b.has("conveyor")) {
     auto conveyor = b.child("conveyor");
     if (!conveyor) return conveyor.error();
-    LSCAL_TRY(conveyor->check_known({"speed_mm_per_s", "direction"}));
+    LSCAL_TRY(conveyor->check_known({"speed_mm_per_s", "direction", "speed_variation", "variation_period_s"}));
     LSCAL_TRY(conveyor->number("speed_mm_per_s", sim.conveyor_speed_mm_per_s, Limits::closed(1, 1e5)));
+    // acquire::BeltMotion::check()'s ranges: the belt never stops.
+    LSCAL_TRY(conveyor->number("speed_variation", sim.conveyor_speed_variation, Limits::closed(0, 0.9)));
+    LSCAL_TRY(conveyor->number("variation_period_s", sim.conveyor_variation_period_s, Limits::closed(1e-3, 1e4)));
     std::vector<double> d;
     LSCAL_TRY(conveyor->read("direction", d, "a list of 3 numbers (x, y, z in the line camera's frame)"));
     if (conveyor->has("direction")) {
@@ -251,8 +254,74 @@ Status parse_simulation(const Block& b, SimulationConfig& sim) {
   return Status::ok();
 }
 
+// The limits of one of the line camera's numeric settings (LineScanConfig::numeric_settings()).
+Limits line_camera_limits(const std::string& key) {
+  for (const auto& setting : acquire::LineScanConfig::numeric_settings())
+    if (key == setting.key) return setting.limits;
+  return Limits::closed(-1e300, 1e300);
+}
+
+// The scan's encoder: read here, checked by the line camera's own rules (LineScanConfig::check()
+// and scan_line_clock()) on the camera configuration a scan would apply; their refusals are put
+// in the words of this block (scan.encoder.<field>) with what to do.
+Status parse_scan_encoder(const Block& scan_block, const Block& b, ScanConfig& scan) {
+  LSCAL_TRY(b.check_known({"trigger", "divider", "um_per_tick"}));
+  if (b.has("trigger")) {
+    std::string text;
+    LSCAL_TRY(b.read("trigger", text, "a camera input line such as Line1"));
+    auto t = acquire::parse_trigger_source(text);
+    if (!t) return b.error("trigger", t.error().message + "; name the camera input the encoder is wired to");
+    scan.encoder.trigger = *t;
+  }
+  LSCAL_TRY(b.integer("divider", scan.encoder.divider, line_camera_limits("encoder_divider")));
+  LSCAL_TRY(b.number("um_per_tick", scan.encoder.um_per_tick, line_camera_limits("encoder_um_per_tick")));
+  const acquire::LineScanConfig camera = scan.line_camera(acquire::LineScanConfig{});
+  Status checked = camera.check();
+  if (checked) {
+    auto clock = camera.scan_line_clock();
+    if (!clock) checked = clock.error();
+  }
+  if (checked) return Status::ok();
+  // "setting 'encoder_um_per_tick': why" -> "scan.encoder.um_per_tick: why (what to do)".
+  struct Field {
+    const char* setting;
+    const char* key;
+    const char* fix;
+  };
+  static constexpr Field kFields[] = {
+      {"'trigger_selector'", "trigger", "set trigger to the input (Line0, Line1 or Line2) the encoder is wired to"},
+      {"'trigger'", "trigger", "set trigger to the input (Line0, Line1 or Line2) the encoder is wired to"},
+      {"'encoder_divider'", "divider", "set divider to the encoder pulses per line"},
+      {"'encoder_um_per_tick'", "um_per_tick",
+       "set um_per_tick to the belt travel per encoder pulse, e.g. measured as the travel over 1000 pulses / 1000"},
+  };
+  const std::string& why = checked.error().message;
+  for (const Field& f : kFields) {
+    const std::string prefix = std::string("setting ") + f.setting + ": ";
+    if (why.rfind(prefix, 0) == 0) return b.error(f.key, why.substr(prefix.size()) + " (" + f.fix + ")");
+  }
+  return scan_block.checked(checked);
+}
+
 Status parse_scan(const Block& b, ScanConfig& scan) {
-  LSCAL_TRY(b.check_known({"lines", "line_rate_hz", "trigger_every", "first_trigger", "chunk_lines", "ring_chunks", "board", "max_lines"}));
+  LSCAL_TRY(b.check_known({"line_clock", "encoder", "lines", "line_rate_hz", "trigger_every", "first_trigger", "chunk_lines",
+                           "ring_chunks", "board", "max_lines"}));
+  if (b.has("line_clock")) {
+    std::string clock;
+    LSCAL_TRY(b.read("line_clock", clock, "free_running or encoder"));
+    if (clock == "free_running") scan.line_clock = ScanConfig::LineClock::kFreeRunning;
+    else if (clock == "encoder") scan.line_clock = ScanConfig::LineClock::kEncoder;
+    else return b.error("line_clock", "'" + clock + "': expected free_running (lines at line_rate_hz) or encoder (an encoder triggers each line; then give encoder: {trigger, divider, um_per_tick})");
+  }
+  if (b.has("encoder") && scan.line_clock != ScanConfig::LineClock::kEncoder)
+    return b.error("encoder", "given, but line_clock is free_running (set line_clock: encoder to scan with it, or remove the block)");
+  if (scan.line_clock == ScanConfig::LineClock::kEncoder) {
+    if (!b.has("encoder"))
+      return b.error("encoder", "missing: line_clock encoder needs encoder: {trigger: Line1, divider: 1, um_per_tick: ...} (the input it is wired to, pulses per line, belt travel per pulse)");
+    auto encoder = b.child("encoder");
+    if (!encoder) return encoder.error();
+    LSCAL_TRY(parse_scan_encoder(b, *encoder, scan));
+  }
   LSCAL_TRY(b.integer("max_lines", scan.max_lines, Limits::closed(2, 100000000)));
   LSCAL_TRY(b.integer("lines", scan.lines, Limits::closed(2, scan.max_lines)));
   LSCAL_TRY(b.number("line_rate_hz", scan.line_rate_hz, Limits::closed(1, 1e6)));
@@ -273,7 +342,42 @@ Status parse_scan(const Block& b, ScanConfig& scan) {
   return Status::ok();
 }
 
+// An encoder scan on the simulated rig: the simulated line camera (the simulated GigE camera has
+// no LineStart), its encoder input an in-memory line of its own, driven by the simulated belt.
+Status check_simulated_encoder(const Block& top, const DaemonConfig& c) {
+  if (c.scan.line_clock != ScanConfig::LineClock::kEncoder) return Status::ok();
+  const acquire::BackendSpec& line = c.devices.line_camera;
+  auto on_fake = line.settings.boolean_or("simulated_camera", false);
+  if (line.backend == "aravis" && on_fake && *on_fake)
+    return top.error("scan.line_clock", "encoder: the simulated GigE camera (devices.line_camera simulated_camera: true) has no LineStart; "
+                                        "use the simulated line camera (backend: simulated) for encoder scans");
+  if (line.backend != "simulated") return Status::ok();
+  const std::string trigger_line = line.settings.string_or("trigger_line", "trigger");
+  const std::string encoder_line = line.settings.string_or("encoder_line", "");
+  if (encoder_line.empty() || encoder_line == trigger_line)
+    return top.error("devices.line_camera.encoder_line", (encoder_line.empty() ? std::string("missing") : "'" + encoder_line + "' is the trigger_line") +
+                                                          ": an encoder scan on the simulated rig needs the in-memory line the simulated "
+                                                          "belt's encoder drives, other than trigger_line (e.g. encoder_line: encoder)");
+  return Status::ok();
+}
+
 }  // namespace
+
+acquire::LineScanConfig ScanConfig::line_camera(const acquire::LineScanConfig& capture) const {
+  acquire::LineScanConfig c = capture;
+  if (line_clock == LineClock::kEncoder) {
+    c.trigger = encoder.trigger;
+    c.trigger_selector = acquire::TriggerSelector::kLineStart;
+    c.encoder_divider = encoder.divider;
+    c.encoder_um_per_tick = encoder.um_per_tick;
+  } else {
+    c.trigger = acquire::TriggerSource::kFreeRunning;
+    c.trigger_selector = acquire::TriggerSelector::kFrameStart;
+    c.frame_rate_hz = line_rate_hz / capture.lines_per_capture;
+    if (capture.line_rate_hz) c.line_rate_hz = line_rate_hz;
+  }
+  return c;
+}
 
 Expected<DaemonConfig> parse_daemon_config(const std::string& yaml_text, const std::string& source_name,
                                            const std::filesystem::path& directory) {
@@ -363,6 +467,7 @@ Expected<DaemonConfig> parse_daemon_config(const std::string& yaml_text, const s
     if (!sim) return sim.error();
     LSCAL_TRY(parse_simulation(*sim, c.simulation));
   }
+  LSCAL_TRY(check_simulated_encoder(top, c));
   const bool simulated_devices = c.devices.line_camera.backend == "simulated" || c.devices.frame_camera.backend == "simulated";
   if (simulated_devices && !c.simulation.enabled)
     return top.error("simulation", "missing: the simulated cameras need a simulation block (poses, truth)");

@@ -108,13 +108,10 @@ Status Daemon::open_devices() {
     if (truth_) {
       // The calibration poses the operator holds, and the conveyor that carries the chessboard
       // past the rig during a scan (rendered at the first scan).
-      const ScanScene scene = conveyor_scene(*truth_, config_.simulation, config_.scan);
-      ScanRenderOptions scan_render;
-      scan_render.image = config_.simulation.render;
-      conveyor_ = std::make_shared<acquire::ConveyorRenderer>(
-          std::make_shared<acquire::CalibSceneRenderer>(*truth_, config_.simulation.render), scene, scan_render);
+      conveyor_ = simulated_conveyor(config_, *truth_, std::make_shared<acquire::CalibSceneRenderer>(*truth_, config_.simulation.render),
+                                     context_.gpio);
       context_.renderer = conveyor_;
-      conveyor_truth_ = conveyor_truth_json(scene);
+      conveyor_truth_ = conveyor_truth_json(conveyor_->scene(), config_.simulation);
       operator_ = std::make_shared<GuidedOperator>(config_.simulation, pattern_);
       context_.scene_operator = operator_->hands();
     }

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "lscal/acquire/in_memory_gpio.h"
+#include "lscal/acquire/simulated_conveyor.h"
 #include "lscal/acquire/trigger_output.h"
 
 namespace lscal::daemon {
@@ -49,16 +50,43 @@ SimulatedRig simulated_truth(const SimulationConfig& simulation, const Pattern& 
 
 ScanScene conveyor_scene(const SimulatedRig& truth, const SimulationConfig& simulation, const ScanConfig& scan) {
   const Eigen::Vector3d direction(simulation.conveyor_direction[0], simulation.conveyor_direction[1], simulation.conveyor_direction[2]);
-  const double metres_per_line = simulation.conveyor_speed_mm_per_s * 1e-3 / scan.line_rate_hz;
+  const bool encoder = scan.line_clock == ScanConfig::LineClock::kEncoder;
+  const double metres_per_line = encoder ? scan.encoder.um_per_tick * 1e-6 * scan.encoder.divider
+                                         : simulation.conveyor_speed_mm_per_s * 1e-3 / scan.line_rate_hz;
   ScanScene s = paper_scan_scene(ScanTargetKind::kChessboard, scan.lines, metres_per_line * direction.normalized(), 1);
   s.geometry.intrinsics = truth.line_camera.intrinsics;
   s.frame_camera = truth.frame_camera;
   s.line_from_frame = truth.line_camera.line_from_frame;
-  s.clock.kind = LineClock::Kind::kTime;
-  s.clock.line_rate_hz = scan.line_rate_hz;
+  if (encoder) {
+    s.clock.kind = LineClock::Kind::kEncoder;
+    s.clock.metres_per_tick = scan.encoder.um_per_tick * 1e-6;
+    s.clock.encoder_divider = scan.encoder.divider;
+  } else {
+    s.clock.kind = LineClock::Kind::kTime;
+    s.clock.line_rate_hz = scan.line_rate_hz;
+  }
   s.trigger_every = scan.trigger_every;
   s.first_trigger = scan.first_trigger;
   return s;
+}
+
+std::shared_ptr<acquire::ConveyorRenderer> simulated_conveyor(const DaemonConfig& config, const SimulatedRig& truth,
+                                                              std::shared_ptr<acquire::SceneRenderer> still,
+                                                              const std::shared_ptr<acquire::InMemoryGpioChip>& gpio) {
+  const ScanScene scene = conveyor_scene(truth, config.simulation, config.scan);
+  ScanRenderOptions scan_render;
+  scan_render.image = config.simulation.render;
+  acquire::ConveyorRenderer::BeltFactory belt;
+  const acquire::BackendSpec& line = config.devices.line_camera;
+  if (config.scan.line_clock == ScanConfig::LineClock::kEncoder && line.backend == "simulated" && gpio) {
+    acquire::BeltMotion motion;
+    motion.speed_m_per_s = config.simulation.conveyor_speed_mm_per_s * 1e-3;
+    motion.variation = config.simulation.conveyor_speed_variation;
+    motion.period_s = config.simulation.conveyor_variation_period_s;
+    belt = [motion, encoder = gpio->line(line.settings.string_or("encoder_line", "encoder")),
+            metres_per_tick = scene.clock.metres_per_tick]() { return acquire::SimulatedConveyor::create(motion, encoder, metres_per_tick); };
+  }
+  return std::make_shared<acquire::ConveyorRenderer>(std::move(still), scene, scan_render, std::move(belt));
 }
 
 RigFile simulated_rig_file(const SimulatedRig& truth, const std::string& rig_id) {
@@ -141,16 +169,15 @@ Expected<acquire::StereoPair> RigDevices::capture() {
 }
 
 Expected<acquire::ScanRecordResult> RigDevices::record_scan(ScanWriter& writer, const acquire::ScanRecordOptions& options,
-                                                            double line_rate_hz, bool& restored) {
+                                                            const ScanConfig& scan, bool& restored) {
   restored = true;
   if (!frame_config_.external_trigger)
     return Error(ErrorCode::kInvalidArgument, frame_->name() + ": a scan triggers the frame camera every N lines, but it runs free "
                                                                "(external_trigger: false); scans need a triggered frame camera");
-  if (!(line_rate_hz > 0)) return Error(ErrorCode::kInvalidArgument, "scan: line_rate_hz must be > 0");
-  acquire::LineScanConfig scan_config = line_config_;
-  scan_config.trigger = acquire::TriggerSource::kFreeRunning;
-  scan_config.frame_rate_hz = line_rate_hz / line_config_.lines_per_capture;
-  if (line_config_.line_rate_hz) scan_config.line_rate_hz = line_rate_hz;
+  if (scan.line_clock == ScanConfig::LineClock::kFreeRunning && !(scan.line_rate_hz > 0))
+    return Error(ErrorCode::kInvalidArgument, "scan: line_rate_hz must be > 0");
+  // Free running at the line rate, or LineStart on the encoder's input (ScanConfig::line_camera).
+  const acquire::LineScanConfig scan_config = scan_line_camera(scan);
   stereo_.reset();  // it holds the cameras' sequence state
   restored = false;
   (void)line_->stop();

@@ -498,15 +498,16 @@ std::string next_scan_id(const std::filesystem::path& session_dir) {
   return id;
 }
 
-ScanDirectory scan_description(const RigDevices& devices, double line_rate_hz, const ChessboardTarget& board) {
-  const acquire::LineScanConfig& lc = devices.line_config();
+Expected<ScanDirectory> scan_description(const RigDevices& devices, const ScanConfig& scan, const ChessboardTarget& board) {
+  const acquire::LineScanConfig lc = devices.scan_line_camera(scan);
+  auto clock = lc.scan_line_clock();
+  if (!clock) return clock.error().with_context(devices.line_camera_name() + " during a scan");
   ScanDirectory d;
   d.sensor_pixels = lc.width;
   d.significant_bits = lc.pixel_format == acquire::LinePixelFormat::kMono8                                                  ? 8
                        : lc.pixel_format == acquire::LinePixelFormat::kMono12 || lc.pixel_format == acquire::LinePixelFormat::kMono12Packed ? 12
                                                                                                                             : 16;
-  d.clock.kind = LineClock::Kind::kTime;
-  d.clock.line_rate_hz = line_rate_hz;
+  d.clock = *clock;
   d.target = ScanTargetKind::kChessboard;
   d.board = board;
   return d;
@@ -515,11 +516,13 @@ ScanDirectory scan_description(const RigDevices& devices, double line_rate_hz, c
 std::variant<RecordedScan, ScanFailure> record_session_scan(SessionWriter& writer, RigDevices& devices,
                                                            acquire::ConveyorRenderer* conveyor, const std::string& scan_id,
                                                            int lines, const ScanConfig& config) {
+  const ChessboardTarget board = conveyor ? conveyor->scene().board : config.board;
+  auto description = scan_description(devices, config, board);
+  if (!description) return ScanFailure{description.error().with_context("scan " + scan_id)};
   // The simulated conveyor renders its scene at the first scan (seconds), then serves it.
   if (conveyor)
     if (Status s = conveyor->begin_scan(); !s) return ScanFailure{s.error().with_context("the simulated conveyor")};
-  const ChessboardTarget board = conveyor ? conveyor->scene().board : config.board;
-  auto scan = writer.begin_scan(scan_id, scan_description(devices, config.line_rate_hz, board));
+  auto scan = writer.begin_scan(scan_id, *description);
   if (!scan) {
     if (conveyor) conveyor->end_scan();
     return ScanFailure{scan.error().with_context("scan " + scan_id)};
@@ -531,28 +534,39 @@ std::variant<RecordedScan, ScanFailure> record_session_scan(SessionWriter& write
   o.chunk_lines = config.chunk_lines;
   o.ring_chunks = static_cast<size_t>(config.ring_chunks);
   bool restored = true;
-  auto recorded = devices.record_scan(*scan, o, config.line_rate_hz, restored);
+  auto recorded = devices.record_scan(*scan, o, config, restored);
   if (conveyor) conveyor->end_scan();
   if (!recorded) return ScanFailure{recorded.error(), !restored || recorded.error().code == ErrorCode::kUnavailable};
   if (!restored) return ScanFailure{Error(ErrorCode::kUnavailable, "the cameras did not come back from the scan"), true};
   return RecordedScan{scan->directory(), std::move(*recorded)};
 }
 
-std::optional<nlohmann::json> conveyor_truth_json(const ScanScene& scene) {
+std::optional<nlohmann::json> conveyor_truth_json(const ScanScene& scene, const SimulationConfig& simulation) {
   MotionCalibration truth;
   truth.geometry = scene.geometry;
   MotionOutputsOptions oo;
   oo.clock = scene.clock;
-  oo.speed_m_per_s = scene.geometry.velocity.norm() * scene.clock.line_rate_hz;
+  const bool encoder = scene.clock.kind == LineClock::Kind::kEncoder;
+  // An encoder scan's belt runs at the conveyor's mean speed (its lines are the encoder's, whatever the speed).
+  oo.speed_m_per_s = encoder ? simulation.conveyor_speed_mm_per_s * 1e-3 : scene.geometry.velocity.norm() * scene.clock.line_rate_hz;
   auto out = motion_outputs(truth, oo);
   if (!out) return std::nullopt;
   const Eigen::Vector3d v = scene.geometry.velocity * 1e3;
-  return nlohmann::json{{"velocity_mm_per_line", {v.x(), v.y(), v.z()}},
-                        {"speed_m_per_s", oo.speed_m_per_s},
-                        {"along_track_mm_per_line", out->along_track_mm_per_line.value},
-                        {"across_track_mm_per_px", out->across_track_mm_per_px.value},
-                        {"square_pixel_line_rate_hz", out->square_pixel_line_rate_hz.value},
-                        {"line_rate_hz", scene.clock.line_rate_hz}};
+  nlohmann::json j{{"velocity_mm_per_line", {v.x(), v.y(), v.z()}},
+                   {"speed_m_per_s", oo.speed_m_per_s},
+                   {"along_track_mm_per_line", out->along_track_mm_per_line.value},
+                   {"across_track_mm_per_px", out->across_track_mm_per_px.value}};
+  if (encoder) {
+    j["along_track_mm_per_tick"] = out->along_track_mm_per_tick.value;
+    j["encoder_divider"] = scene.clock.encoder_divider;
+    j["um_per_tick"] = scene.clock.metres_per_tick * 1e6;
+    j["square_pixel_encoder_divider"] = out->square_pixel_encoder_divider.value;
+    j["speed_variation"] = simulation.conveyor_speed_variation;
+  } else {
+    j["square_pixel_line_rate_hz"] = out->square_pixel_line_rate_hz.value;
+    j["line_rate_hz"] = scene.clock.line_rate_hz;
+  }
+  return j;
 }
 
 ScanMotion check_scan(const std::filesystem::path& session_dir, const std::string& scan_id, const DaemonConfig& config) {
@@ -594,8 +608,19 @@ nlohmann::json scan_motion_json(const ScanMotion& m) {
     j["along_track_mm_per_line"] = quantity(o.along_track_mm_per_line);
     j["across_track_mm_per_px"] = quantity(o.across_track_mm_per_px);
     j["shear_deg"] = quantity(o.shear_deg);
-    j["square_pixel_line_rate_hz"] = quantity(o.square_pixel_line_rate_hz);
-    j["speed_m_per_s"] = num(m.report->outputs.speed_m_per_s);
+    const LineClock& clock = m.report->outputs.clock;
+    if (clock.kind == LineClock::Kind::kEncoder) {
+      // Lines are the encoder's: the travel per pulse, and the divider that gives square pixels.
+      j["line_clock"] = {{"kind", "encoder"}, {"um_per_tick", clock.metres_per_tick * 1e6}, {"encoder_divider", clock.encoder_divider}};
+      j["along_track_mm_per_tick"] = quantity(o.along_track_mm_per_tick);
+      j["square_pixel_encoder_divider"] = quantity(o.square_pixel_encoder_divider);
+      j["encoder_divider_for_square_pixels"] = o.encoder_divider;
+      j["encoder_aspect"] = num(o.encoder_aspect);
+    } else {
+      j["line_clock"] = {{"kind", "time"}, {"line_rate_hz", clock.line_rate_hz}};
+      j["square_pixel_line_rate_hz"] = quantity(o.square_pixel_line_rate_hz);
+      j["speed_m_per_s"] = num(m.report->outputs.speed_m_per_s);
+    }
     j["rotation_deg"] = m.report->joint.scan_rotation_deg;
     j["frame_rms_px"] = m.frame_rms_px;
     j["static_uncertainty_included"] = m.static_uncertainty_included;
@@ -712,10 +737,12 @@ Status replay_scan(const Session& session, const ScanDirectory& scan, SessionWri
   o.first_trigger = (*source)->first_trigger();
   o.chunk_lines = (*source)->chunk_lines();
   o.ring_chunks = static_cast<size_t>(config.scan.ring_chunks);
-  const double line_rate_hz = scan.clock.kind == LineClock::Kind::kTime && scan.clock.line_rate_hz > 0 ? scan.clock.line_rate_hz
-                                                                                                       : config.scan.line_rate_hz;
+  // The replay cameras stream free running at the recorded line rate.
+  ScanConfig replay_config = config.scan;
+  replay_config.line_clock = ScanConfig::LineClock::kFreeRunning;
+  if (scan.clock.kind == LineClock::Kind::kTime && scan.clock.line_rate_hz > 0) replay_config.line_rate_hz = scan.clock.line_rate_hz;
   bool restored = true;
-  auto recorded = (*devices)->record_scan(*w, o, line_rate_hz, restored);
+  auto recorded = (*devices)->record_scan(*w, o, replay_config, restored);
   if (!recorded) return recorded.error();
   const auto ranges = [](const std::vector<ScanLoss>& losses) {
     std::vector<std::pair<int, int>> r;

@@ -44,6 +44,7 @@ struct MotionOutputs {
   Quantity speed_mm_per_line;           // |V|
   Quantity velocity_mm_per_line[3];     // V_x, V_y, V_z
   Quantity along_track_mm_per_line;     // on the target plane at v
+  Quantity along_track_mm_per_tick;     // kEncoder: along_track_mm_per_line / the clock's encoder_divider (NaN for kTime)
   Quantity across_track_mm_per_px;      // on the target plane at v
   Quantity across_track_at_distance_mm_per_px;  // at working_distance_m (NaN when not given)
   Quantity shear_deg;

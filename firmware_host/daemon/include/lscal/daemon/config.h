@@ -77,19 +77,43 @@ struct SimulationConfig {
   // speed / scan.line_rate_hz.
   double conveyor_speed_mm_per_s = 800.0;
   std::array<double, 3> conveyor_direction = {0.995, 0.05, 0.087};
+  // The belt's speed varies by +-speed_variation (relative) around conveyor_speed_mm_per_s with
+  // this period (acquire/simulated_conveyor.h BeltMotion; 0: constant). It moves an encoder scan's
+  // target, whose lines its encoder triggers (a free-running scan's lines stay at the mean speed).
+  double conveyor_speed_variation = 0.0;
+  double conveyor_variation_period_s = 1.0;
 };
 
-// `lscalctl scan` (acquire/scan_recorder.h): the line camera streams free running at line_rate_hz
-// while the frame camera is triggered every trigger_every lines; the target is a chessboard.
+// A scan's encoder (`scan: { line_clock: encoder, encoder: {...} }`): the camera input its pulses
+// reach and what one pulse is.
+struct ScanEncoderConfig {
+  acquire::TriggerSource trigger = acquire::TriggerSource::kLine1;  // Line0..2: the input the encoder is wired to
+  int divider = 1;            // a line every `divider` encoder pulses
+  double um_per_tick = 0.0;   // belt travel per encoder pulse (micrometres); required
+};
+
+// `lscalctl scan` (acquire/scan_recorder.h): the line camera streams -- free running at
+// line_rate_hz, or line-triggered by an encoder (TriggerSelector LineStart) -- while the frame
+// camera is triggered every trigger_every lines; the target is a chessboard.
 struct ScanConfig {
+  enum class LineClock { kFreeRunning, kEncoder };
+  LineClock line_clock = LineClock::kFreeRunning;  // YAML: free_running | encoder
+  ScanEncoderConfig encoder;      // line_clock encoder
   int lines = 600;                // lscalctl scan's default (--lines N)
-  double line_rate_hz = 2000.0;   // lines per second (the camera's frame rate: line_rate_hz / lines_per_capture)
+  double line_rate_hz = 2000.0;   // free running: lines per second (the camera's frame rate: line_rate_hz / lines_per_capture)
   int trigger_every = 100;        // a frame every N lines
   int first_trigger = 50;         // the first frame's line
   int chunk_lines = 256;          // lines per chunk on disk
   int ring_chunks = 8;            // chunks waiting for the disk (bounded memory)
   ChessboardTarget board{9, 6, 0.02};  // the scanned target (square in metres; YAML: square_mm)
   int max_lines = 200000;         // --lines is refused above this
+
+  // The line camera's configuration during a scan, from its capture configuration (static poses
+  // keep that one): free running at line_rate_hz (frame rate line_rate_hz / lines_per_capture,
+  // AcquisitionLineRate too when the capture configuration sets one), or LineStart on
+  // encoder.trigger with the encoder's divider and travel per pulse. Its scan_line_clock() is
+  // the clock the scan records.
+  acquire::LineScanConfig line_camera(const acquire::LineScanConfig& capture) const;
 };
 
 struct DaemonConfig {

@@ -7,7 +7,9 @@
 #include <string>
 
 #include "lscal/acquire/factory.h"
+#include "lscal/acquire/in_memory_gpio.h"
 #include "lscal/acquire/scan_recorder.h"
+#include "lscal/acquire/scan_scene_renderer.h"
 #include "lscal/acquire/scene_renderer.h"
 #include "lscal/acquire/stereo_capture.h"
 #include "lscal/calib/model/pattern.h"
@@ -28,6 +30,15 @@ SimulatedRig simulated_truth(const SimulationConfig& simulation, const Pattern& 
 // along conveyor_direction, its lines at scan.line_rate_hz and its frames at scan's trigger lines.
 ScanScene conveyor_scene(const SimulatedRig& truth, const SimulationConfig& simulation, const ScanConfig& scan);
 
+// The simulated rig's moving target (acquire's ConveyorRenderer): conveyor_scene() over `still`
+// (the calibration poses' scene); for an encoder scan (scan.line_clock encoder) on the simulated
+// line camera, each scan runs a new belt (acquire/simulated_conveyor.h) at
+// simulation.conveyor_speed_mm_per_s +- conveyor_speed_variation whose encoder, one pulse per
+// scan.encoder.um_per_tick of travel, drives the in-memory line devices.line_camera.encoder_line.
+std::shared_ptr<acquire::ConveyorRenderer> simulated_conveyor(const DaemonConfig& config, const SimulatedRig& truth,
+                                                              std::shared_ptr<acquire::SceneRenderer> still,
+                                                              const std::shared_ptr<acquire::InMemoryGpioChip>& gpio);
+
 // The rig file a simulated rig starts from: the truth's frame camera (calibrated beforehand in a
 // real rig too), the line camera's sensor size and nominal f, v0 -- no line-scan calibration yet.
 RigFile simulated_rig_file(const SimulatedRig& truth, const std::string& rig_id);
@@ -47,15 +58,18 @@ class RigDevices {
   Expected<acquire::StereoPair> capture();
 
   // One scan (acquire/scan_recorder.h) into `writer`: both cameras stopped, the line camera
-  // reconfigured to stream free running at `line_rate_hz` (its frame rate line_rate_hz /
-  // lines_per_capture; AcquisitionLineRate too when the capture configuration sets one), the
-  // frame camera triggered by the trigger output every options.trigger_every lines; then the
+  // reconfigured to stream as `scan` says (ScanConfig::line_camera: free running at
+  // scan.line_rate_hz, or LineStart on the encoder's input; the writer's clock must be its
+  // scan_line_clock()), the frame camera triggered by the trigger output every
+  // options.trigger_every lines; then the
   // capture configuration restored and both streaming again (a new stereo capture: frame ids
   // restart). Errors: a frame camera that is not externally triggered, a device that refuses
   // (kUnavailable: lost), no line buffer within the timeout. `restored` says whether the
   // capture configuration is back (else the devices need reopening).
   Expected<acquire::ScanRecordResult> record_scan(ScanWriter& writer, const acquire::ScanRecordOptions& options,
-                                                  double line_rate_hz, bool& restored);
+                                                  const ScanConfig& scan, bool& restored);
+  // The line camera's configuration during such a scan (from the capture configuration).
+  acquire::LineScanConfig scan_line_camera(const ScanConfig& scan) const { return scan.line_camera(line_config_); }
 
   const acquire::StereoStats& stats() const { return stereo_->stats(); }
   acquire::StatusLed& led() { return *led_; }

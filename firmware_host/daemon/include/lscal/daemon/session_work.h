@@ -145,14 +145,15 @@ Expected<CalibrationOutcome> calibrate_session(const std::filesystem::path& sess
 // The next scan id of the session: s001, s002, ... (after the highest in SESSION/scans).
 std::string next_scan_id(const std::filesystem::path& session_dir);
 
-// What the scan's record says it is: the line camera's width and significant bits, the time clock
-// at line_rate_hz, the chessboard.
-ScanDirectory scan_description(const RigDevices& devices, double line_rate_hz, const ChessboardTarget& board);
+// What the scan's record says it is: the line camera's width and significant bits, the line clock
+// of its scan configuration (RigDevices::scan_line_camera(scan).scan_line_clock(): a time clock
+// at line_rate_hz, or the encoder's), the chessboard. Errors: a configuration without a clock.
+Expected<ScanDirectory> scan_description(const RigDevices& devices, const ScanConfig& scan, const ChessboardTarget& board);
 
 // One scan's recording (Scanning): the simulated conveyor (`conveyor`, the simulated rig only;
 // nullptr on a real rig) carries its chessboard past the rig meanwhile; the scan's record says what
-// it is (scan_description(): the conveyor's board, else config.board); the line camera streams at
-// config.line_rate_hz with a frame every config.trigger_every lines from config.first_trigger, in
+// it is (scan_description(): the conveyor's board, else config.board); the line camera streams
+// free running at config.line_rate_hz or line-triggered by the encoder, with a frame every config.trigger_every lines from config.first_trigger, in
 // chunks of config.chunk_lines through a ring of config.ring_chunks. A failure says whether the
 // devices were lost (the cameras refused or did not come back from the scan: reopen them).
 struct RecordedScan {
@@ -168,9 +169,11 @@ std::variant<RecordedScan, ScanFailure> record_session_scan(SessionWriter& write
                                                            int lines, const ScanConfig& config);
 
 // The simulated conveyor's truth as status shows it (status "truth"."conveyor"): V (mm per line),
-// the speed, the along- and across-track pixel sizes, the line rate for square pixels and the line
-// rate. Unset when the scene gives no motion outputs.
-std::optional<nlohmann::json> conveyor_truth_json(const ScanScene& scene);
+// the speed, the along- and across-track pixel sizes; for a time clock the line rate for square
+// pixels and the line rate; for an encoder clock the along-track travel per encoder pulse, the
+// divider, the travel per pulse and the divider for square pixels (the speed: the belt's mean).
+// Unset when the scene gives no motion outputs.
+std::optional<nlohmann::json> conveyor_truth_json(const ScanScene& scene, const SimulationConfig& simulation);
 
 // The scan's motion checked right after the recording, through the rig file's calibration (with
 // its covariance, so V's sigma covers the static calibration): whether it was usable and how to move

@@ -97,7 +97,7 @@ TEST(DaemonConfig, MistakesNameTheKey) {
       {"web unknown key", [](YAML::Node& n) { n["web"]["tls"] = true; }, "web.tls: unknown key"},
       {"web rate out of range", [](YAML::Node& n) { n["web"]["max_requests_per_s"] = 0; }, "web.max_requests_per_s: must be in"},
       {"scan too short", [](YAML::Node& n) { n["scan"]["lines"] = 1; }, "scan.lines: must be in"},
-      {"scan unknown key", [](YAML::Node& n) { n["scan"]["encoder"] = true; }, "scan.encoder: unknown key"},
+      {"scan unknown key", [](YAML::Node& n) { n["scan"]["encoders"] = true; }, "scan.encoders: unknown key"},
       {"scan board", [](YAML::Node& n) { n["scan"]["board"]["square_mm"] = 0; }, "scan.board.square_mm: must be in"},
       {"conveyor along the view plane", [](YAML::Node& n) { n["simulation"]["conveyor"]["direction"] = std::vector<double>{0, 1, 0}; },
        "simulation.conveyor.direction: must be 3 numbers"},
@@ -167,6 +167,106 @@ TEST(DaemonConfig, ReaderAndTheOptionsCheckAgreeOnEveryRange) {
       EXPECT_NE(checked.error().message.find(range), std::string::npos) << checked.error().message;
     }
   }
+}
+
+// --- Encoder scans (scan: { line_clock: encoder, encoder: {...} }) ----------------------------
+//
+// The base: the simulated rig with its simulated line camera (the fake GigE camera has no
+// LineStart), the encoder's in-memory line, and an encoder on Line1, 2 pulses per line of 200 um.
+// Each mistake below is one edit of it; the error names the file, the field and what to do, as the
+// line camera's own rules (LineScanConfig::check(), scan_line_clock()) refuse it.
+class EncoderScanConfig : public ::testing::Test {
+ protected:
+  static void encoder_rig(YAML::Node& n) {
+    testing::use_simulated_line_camera(n);
+    n["devices"]["line_camera"]["encoder_line"] = "encoder";
+    n["scan"]["line_clock"] = "encoder";
+    n["scan"]["encoder"]["trigger"] = "Line1";
+    n["scan"]["encoder"]["divider"] = 2;
+    n["scan"]["encoder"]["um_per_tick"] = 200;
+  }
+  Expected<DaemonConfig> load(const std::function<void(YAML::Node&)>& edit = {}) {
+    path_ = write_simulated_config(dir_.path(), [&](YAML::Node& n) {
+      encoder_rig(n);
+      if (edit) edit(n);
+    });
+    return load_daemon_config(path_);
+  }
+  void expect_error(const std::function<void(YAML::Node&)>& edit, const std::vector<std::string>& needles) {
+    auto c = load(edit);
+    ASSERT_FALSE(c) << "a wrong encoder scan configuration loaded";
+    EXPECT_NE(c.error().message.find(path_.string() + ": "), std::string::npos) << c.error().message << "\n lacks the file";
+    for (const auto& n : needles) EXPECT_NE(c.error().message.find(n), std::string::npos) << c.error().message << "\n lacks: " << n;
+  }
+  ScratchDir dir_{"encoder"};
+  std::filesystem::path path_;
+};
+
+TEST_F(EncoderScanConfig, AScanSwitchesTheLineCameraToLineStartOnTheEncodersInput) {
+  auto c = load();
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_EQ(c->scan.line_clock, ScanConfig::LineClock::kEncoder);
+  auto capture = acquire::LineScanConfig::from_settings(c->devices.line_camera.settings);
+  ASSERT_TRUE(capture) << capture.error().message;
+  // Static poses keep the capture trigger (Line0, FrameStart); a scan is LineStart on Line1.
+  EXPECT_EQ(capture->trigger, acquire::TriggerSource::kLine0);
+  EXPECT_FALSE(capture->encoder_triggered());
+  const acquire::LineScanConfig scan = c->scan.line_camera(*capture);
+  EXPECT_TRUE(scan.encoder_triggered());
+  EXPECT_EQ(scan.trigger, acquire::TriggerSource::kLine1);
+  EXPECT_EQ(scan.lines_per_capture, capture->lines_per_capture);
+  auto clock = scan.scan_line_clock();
+  ASSERT_TRUE(clock) << clock.error().message;
+  EXPECT_EQ(clock->kind, LineClock::Kind::kEncoder);
+  EXPECT_EQ(clock->encoder_divider, 2);
+  EXPECT_DOUBLE_EQ(clock->metres_per_tick, 200e-6);
+  // The default stays free running at line_rate_hz (frame rate line_rate_hz / lines_per_capture).
+  ScanConfig free_running;
+  const acquire::LineScanConfig f = free_running.line_camera(*capture);
+  EXPECT_EQ(f.trigger, acquire::TriggerSource::kFreeRunning);
+  auto time_clock = f.scan_line_clock();
+  ASSERT_TRUE(time_clock) << time_clock.error().message;
+  EXPECT_EQ(time_clock->kind, LineClock::Kind::kTime);
+  EXPECT_DOUBLE_EQ(time_clock->line_rate_hz, free_running.line_rate_hz);
+}
+
+TEST_F(EncoderScanConfig, WithoutTheTravelPerPulse) {
+  expect_error([](YAML::Node& n) { n["scan"]["encoder"].remove("um_per_tick"); },
+               {"scan.encoder.um_per_tick: ", "belt travel per encoder edge", "set um_per_tick to the belt travel per encoder pulse"});
+}
+TEST_F(EncoderScanConfig, OnAnInputTheCameraHasNot) {
+  expect_error([](YAML::Node& n) { n["scan"]["encoder"]["trigger"] = "Line7"; },
+               {"scan.encoder.trigger: ", "'Line7'", "Line0, Line1 or Line2", "the camera input the encoder is wired to"});
+}
+TEST_F(EncoderScanConfig, OnTheSoftwareTrigger) {
+  expect_error([](YAML::Node& n) { n["scan"]["encoder"]["trigger"] = "Software"; },
+               {"scan.encoder.trigger: ", "LineStart", "not Software", "set trigger to the input (Line0, Line1 or Line2) the encoder is wired to"});
+}
+TEST_F(EncoderScanConfig, DividerOutOfRange) {
+  expect_error([](YAML::Node& n) { n["scan"]["encoder"]["divider"] = 0; }, {"scan.encoder.divider: must be in [1, 65535]"});
+}
+TEST_F(EncoderScanConfig, LineClockEncoderWithoutTheEncoder) {
+  expect_error([](YAML::Node& n) { n["scan"].remove("encoder"); }, {"scan.encoder: missing", "trigger", "divider", "um_per_tick"});
+}
+TEST_F(EncoderScanConfig, AnEncoderBlockOnAFreeRunningScan) {
+  expect_error([](YAML::Node& n) { n["scan"]["line_clock"] = "free_running"; }, {"scan.encoder: ", "line_clock is free_running", "set line_clock: encoder"});
+}
+TEST_F(EncoderScanConfig, UnknownLineClock) {
+  expect_error([](YAML::Node& n) { n["scan"]["line_clock"] = "belt"; }, {"scan.line_clock: 'belt'", "free_running", "encoder"});
+}
+TEST_F(EncoderScanConfig, SimulatedRigWithoutTheEncodersLine) {
+  expect_error([](YAML::Node& n) { n["devices"]["line_camera"].remove("encoder_line"); },
+               {"devices.line_camera.encoder_line: missing", "encoder_line: encoder"});
+  expect_error([](YAML::Node& n) { n["devices"]["line_camera"]["encoder_line"] = "trigger"; },
+               {"devices.line_camera.encoder_line: 'trigger' is the trigger_line"});
+}
+TEST_F(EncoderScanConfig, OnTheSimulatedGigeCamera) {
+  expect_error(
+      [](YAML::Node& n) {
+        YAML::Node shipped = YAML::LoadFile((testing::source_dir() / "config/simulated.yaml").string());
+        n["devices"]["line_camera"] = shipped["devices"]["line_camera"];
+      },
+      {"scan.line_clock: encoder", "has no LineStart", "backend: simulated"});
 }
 
 TEST(DaemonConfig, UnreadableYamlIsAParseError) {

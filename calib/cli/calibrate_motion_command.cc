@@ -83,6 +83,7 @@ void print_result(const MotionCalibration& m, const MotionOutputsOptions& oo, co
   if (clock.kind == LineClock::Kind::kTime) {
     print_quantity("line rate for square pixels", out->square_pixel_line_rate_hz, 1, "Hz", 1);
   } else {
+    print_quantity("along-track per encoder pulse", out->along_track_mm_per_tick, 1, "mm/pulse", 7);
     print_quantity("encoder divider for square pixels", out->square_pixel_encoder_divider, 1, "ticks/line", 3);
     std::printf("  %-34s %d (along/across %.4f)\n", "set the encoder divider to", out->encoder_divider, out->encoder_aspect);
   }

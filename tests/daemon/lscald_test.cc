@@ -21,8 +21,11 @@
 #include <gtest/gtest.h>
 
 #include "daemon_fixture.h"
+#include "lscal/calib/session/rig_file.h"
 #include "lscal/calib/session/scan_directory.h"
+#include "lscal/daemon/config.h"
 #include "lscal/daemon/control_client.h"
+#include "lscal/daemon/rig_devices.h"
 #include "process_fixture.h"
 #include "scan_compare.h"
 
@@ -184,6 +187,108 @@ TEST(Lscald, LostTriggerFailsOneCaptureAndTheDaemonStaysArmed) {
   r = run(ctl(socket) + "capture");
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_EQ(reply_of(r)["result"]["quality"]["pose"], "p1");  // the failed pair was not stored
+  EXPECT_EQ(d.stop(), 0);
+}
+
+// An encoder scan (scan.line_clock encoder) on the simulated rig: the simulated line camera set to
+// LineStart on Line1 for the scan, its encoder input driven by the simulated belt under the
+// conveyor, whose speed varies by +-20 % over the scan (0.8 m/s mean, period 0.3 s: one period in
+// the 600 lines); 2 pulses of 200 um per line. The rig file holds the simulated truth as its
+// calibration (no static poses: the scan alone is under test), so lscald's check after the scan
+// computes the motion at once. The scan records an encoder clock, loses no line, tags its frames
+// at their lines, and its along-track travel per encoder pulse is within 3 sigma of the belt's
+// truth while its frames' times show the speed vary; lscal calibrate-motion's summary and report
+// give the same per-pulse figure.
+TEST(Lscald, EncoderScanOnAVaryingBeltRecordsTheEncoderClockAndItsTravelPerPulse) {
+  ScratchDir dir("encoder");
+  const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) {
+    testing::use_simulated_line_camera(n);
+    n["devices"]["line_camera"]["encoder_line"] = "encoder";
+    n["scan"]["line_clock"] = "encoder";
+    n["scan"]["encoder"]["trigger"] = "Line1";
+    n["scan"]["encoder"]["divider"] = 2;
+    n["scan"]["encoder"]["um_per_tick"] = 200;
+    n["simulation"]["conveyor"]["speed_variation"] = 0.2;
+    n["simulation"]["conveyor"]["variation_period_s"] = 0.3;
+    n["calibration"]["auto"] = false;
+  });
+  {
+    auto c = load_daemon_config(config);
+    ASSERT_TRUE(c) << c.error().message;
+    auto pattern = load_pattern(c->pattern_file.string());
+    ASSERT_TRUE(pattern) << pattern.error().message;
+    const SimulatedRig truth = simulated_truth(c->simulation, *pattern);
+    RigFile rig = simulated_rig_file(truth, c->rig_id);
+    rig.calibration = RigCalibration{};
+    rig.calibration->camera = truth.line_camera;
+    rig.calibration->session = "simulated-truth";
+    std::ofstream(c->rig_file) << rig_to_yaml(rig);
+  }
+  DaemonProcess d(config, dir.path() / "d.log");
+  const auto socket = dir.path() / "lscald.sock";
+  ASSERT_TRUE(d.wait_ready(socket)) << testing::read_text(dir.path() / "d.log");
+  ASSERT_EQ(run(ctl(socket) + "new-session enc1").exit_code, 0);
+  ProcessRun r = run(ctl(socket) + "scan");
+  ASSERT_EQ(r.exit_code, 0) << r.output << testing::read_text(dir.path() / "d.log");
+  const auto scan = reply_of(r)["result"];
+  EXPECT_EQ(scan["status"], "complete") << scan.dump();
+  EXPECT_EQ(scan["lines"], 600);
+  EXPECT_EQ(scan["lost_lines"], 0) << scan["losses"].dump();
+  EXPECT_EQ(scan["frames"], 6);
+  EXPECT_EQ(scan["frames_missing"], 0);
+
+  // scan.json: the encoder's clock, not a line rate; the frames at their trigger lines.
+  auto recorded = load_scan_directory((dir.path() / "sessions/enc1/scans/s001").string());
+  ASSERT_TRUE(recorded) << recorded.error().message;
+  EXPECT_EQ(recorded->clock.kind, LineClock::Kind::kEncoder);
+  EXPECT_EQ(recorded->clock.encoder_divider, 2);
+  EXPECT_DOUBLE_EQ(recorded->clock.metres_per_tick, 200e-6);
+  EXPECT_EQ(recorded->lost_lines(), 0);
+  ASSERT_EQ(recorded->triggers.size(), 6u);
+  for (size_t k = 0; k < recorded->triggers.size(); ++k) EXPECT_EQ(recorded->triggers[k].line, 50 + 100 * static_cast<int>(k));
+  // Every 100 lines took a varying time: the belt's speed varied, the lines followed its travel.
+  double shortest = 1e300, longest = 0;
+  for (size_t k = 1; k < recorded->triggers.size(); ++k) {
+    const double dt = (recorded->triggers[k].timestamp_ns - recorded->triggers[k - 1].timestamp_ns) * 1e-9;
+    shortest = std::min(shortest, dt);
+    longest = std::max(longest, dt);
+  }
+  EXPECT_GT(longest / shortest, 1.15) << "100 lines took " << shortest << " .. " << longest << " s";
+
+  // The motion, through the rig file's calibration: usable, the encoder's outputs, within 3 sigma.
+  const auto motion = scan["motion"];
+  ASSERT_TRUE(motion["usable"].get<bool>()) << motion.dump();
+  EXPECT_EQ(motion["line_clock"]["kind"], "encoder");
+  EXPECT_FALSE(motion.contains("square_pixel_line_rate_hz")) << "an encoder scan has no line rate to recommend";
+  const auto truth = reply_of(run(ctl(socket) + "status"))["result"]["truth"]["conveyor"];
+  ASSERT_TRUE(truth.contains("along_track_mm_per_tick")) << truth.dump();
+  const double per_tick = motion["along_track_mm_per_tick"]["value"], sigma = motion["along_track_mm_per_tick"]["sigma"];
+  const double true_per_tick = truth["along_track_mm_per_tick"];
+  EXPECT_GT(sigma, 0.0);
+  EXPECT_LT(std::abs(per_tick - true_per_tick), 3 * sigma) << per_tick << " +- " << sigma << " mm per pulse, truth " << true_per_tick;
+  EXPECT_NEAR(motion["along_track_mm_per_line"]["value"].get<double>(), 2 * per_tick, 1e-12);
+  for (int i = 0; i < 3; ++i) {
+    const double v = motion["velocity_mm_per_line"][i]["value"], sigma_v = motion["velocity_mm_per_line"][i]["sigma"];
+    EXPECT_LT(std::abs(v - truth["velocity_mm_per_line"][i].get<double>()), 3 * sigma_v) << "V[" << i << "]";
+  }
+  EXPECT_EQ(motion["encoder_divider_for_square_pixels"], std::lround(truth["square_pixel_encoder_divider"].get<double>()));
+  const std::string advice = motion["advice"];
+  EXPECT_NE(advice.find("mm per encoder pulse"), std::string::npos) << advice;
+  EXPECT_NE(advice.find("encoder divider"), std::string::npos) << advice;
+  EXPECT_EQ(advice.find("lines/s"), std::string::npos) << advice;
+  std::printf("encoder scan: along-track %.6f +- %.6f mm per pulse (truth %.6f, %.2f sigma); 100 lines in %.4f .. %.4f s\n", per_tick,
+              sigma, true_per_tick, std::abs(per_tick - true_per_tick) / sigma, shortest, longest);
+
+  // Headless: lscal calibrate-motion on the session prints the same per-pulse travel and writes it
+  // in the report's motion section.
+  const auto html = dir.path() / "motion.html";
+  const ProcessRun headless = run(std::string(LSCAL_PATH) + " calibrate-motion " + (dir.path() / "sessions/enc1").string() + " --rig " +
+                                  (dir.path() / "rig.yaml").string() + " --report " + html.string());
+  EXPECT_EQ(headless.exit_code, 0) << headless.output;
+  EXPECT_NE(headless.output.find("along-track per encoder pulse"), std::string::npos) << headless.output;
+  const std::string report = testing::read_text(html);
+  EXPECT_NE(report.find("along-track travel per encoder pulse (2 per line)"), std::string::npos);
+  EXPECT_NE(report.find("Set the encoder divider to"), std::string::npos);
   EXPECT_EQ(d.stop(), 0);
 }
 

@@ -308,8 +308,11 @@ Daemon::Reply Daemon::on_scan(const Request& request, const PendingReply& from) 
   const Later reply = request.wait ? Later(from) : std::nullopt;
   ScanJob job{reply, writer_, devices_.get(), conveyor_, next_scan_id(writer_->directory()), lines};
   set_state(DaemonState::kScanning, "scan " + job.scan_id);
-  publish("scan_started", {{"scan", job.scan_id}, {"lines", lines}, {"line_rate_hz", config_.scan.line_rate_hz},
-                           {"trigger_every", config_.scan.trigger_every}});
+  const bool encoder = config_.scan.line_clock == ScanConfig::LineClock::kEncoder;
+  nlohmann::json started = {{"scan", job.scan_id}, {"lines", lines}, {"line_clock", encoder ? "encoder" : "free_running"},
+                            {"trigger_every", config_.scan.trigger_every}};
+  if (!encoder) started["line_rate_hz"] = config_.scan.line_rate_hz;
+  publish("scan_started", started);
   worker_->submit(std::bind_front(&Daemon::scan_work, this, job));
   if (request.wait) return kReplyLater;
   return nlohmann::json{{"started", true}, {"scan", job.scan_id}};

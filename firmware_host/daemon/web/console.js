@@ -293,6 +293,8 @@ function showScan(d) {
   row('frames', `${d.frames} (${d.frames_missing} missing), ${m.frames_used ?? 0} used`);
   if (m.velocity_mm_per_line) row('V', m.velocity_mm_per_line.map((q) => `${fmt(q.value, 5)} ± ${fmt(q.sigma, 5)}`).join(', ') + ' mm/line');
   if (m.along_track_mm_per_line) row('along-track pixel', `${fmt(m.along_track_mm_per_line.value, 5)} ± ${fmt(m.along_track_mm_per_line.sigma, 5)} mm`);
+  if (m.along_track_mm_per_tick) row('along-track per encoder pulse', `${fmt(m.along_track_mm_per_tick.value, 6)} ± ${fmt(m.along_track_mm_per_tick.sigma, 6)} mm`);
+  if (m.encoder_divider_for_square_pixels) row('encoder divider for square pixels', `${m.encoder_divider_for_square_pixels}`);
   if (m.square_pixel_line_rate_hz) row('line rate for square pixels', `${fmt(m.square_pixel_line_rate_hz.value, 1)} ± ${fmt(m.square_pixel_line_rate_hz.sigma, 1)} Hz`);
   for (const p of m.problems || []) row('problem', p);
   $('scan-result').replaceChildren(dl);
@@ -357,7 +359,7 @@ const handlers = {
     say(d.quality_passed ? 'Calibrated: quality checks passed' : 'Calibrated, but the quality checks failed', !d.quality_passed);
   },
   capture_failed: (d) => say(`Capture failed: ${d.message}`, true),
-  scan_started: (d) => say(`Scanning ${d.scan}: ${d.lines} lines at ${d.line_rate_hz} lines/s, a frame every ${d.trigger_every} lines: move the target through the view now`),
+  scan_started: (d) => say(`Scanning ${d.scan}: ${d.lines} lines ${d.line_clock === 'encoder' ? 'triggered by the encoder' : `at ${d.line_rate_hz} lines/s`}, a frame every ${d.trigger_every} lines: move the target through the view now`),
   scan: (d) => {
     showScan(d);
     const advice = (d.motion && d.motion.advice) || '';

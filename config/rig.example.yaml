@@ -85,15 +85,17 @@ calibration:
 
 min_free_mb: 256             # captures are refused below this free space
 
-# A scan's line clock is the line camera's trigger (docs/acquire.md, "Configuration"): free running
-# (trigger: FreeRunning; lines at frame_rate_hz x lines_per_capture, or line_rate_hz), or an encoder
-# on an input line triggering each line, which keeps lines equally spaced in distance whatever the
-# belt speed, recorded as {kind: encoder, metres_per_tick, encoder_divider} instead of a line rate:
-#   line_camera: { ..., trigger: Line0, trigger_selector: LineStart, encoder_divider: 1, encoder_um_per_tick: 50 }
-# (the Aravis backend sets no divider: divide in the camera and give the travel per divided pulse).
-# lscald's scan still runs free at scan.line_rate_hz (issue 14: passing the encoder through is open).
-# lscalctl scan (docs/daemon.md, "Scans"): the line camera streams free running at line_rate_hz
-# while the frame camera is pulsed every trigger_every lines -- so it needs a frame camera triggered
-# by the trigger output (a V4L2 camera has no trigger input: scans are refused). The defaults:
-# scan: { lines: 600, line_rate_hz: 2000, trigger_every: 100, first_trigger: 50, chunk_lines: 256,
-#         ring_chunks: 8, board: { inner_cols: 9, inner_rows: 6, square_mm: 20 } }
+# lscalctl scan (docs/daemon.md, "Scans"): the line camera streams -- free running at line_rate_hz,
+# or line-triggered by an encoder -- while the frame camera is pulsed every trigger_every lines --
+# so it needs a frame camera triggered by the trigger output (a V4L2 camera has no trigger input:
+# scans are refused). The defaults:
+# scan: { line_clock: free_running, lines: 600, line_rate_hz: 2000, trigger_every: 100, first_trigger: 50,
+#         chunk_lines: 256, ring_chunks: 8, board: { inner_cols: 9, inner_rows: 6, square_mm: 20 } }
+# An encoder keeps the lines equally spaced in travel whatever the belt's speed; the scan records
+# {kind: encoder, metres_per_tick, encoder_divider} instead of a line rate, and the calibration
+# gives the along-track travel per pulse and the divider for square pixels. Static poses keep the
+# line camera's own trigger above; a scan switches it to LineStart on the encoder's input:
+# scan: { line_clock: encoder, encoder: { trigger: Line1, divider: 1, um_per_tick: 50 } }
+# (trigger: the camera input the encoder is wired to; divider: pulses per line; um_per_tick: belt
+# travel per pulse. The Aravis backend sets no divider: divide in the camera, give the travel per
+# divided pulse and divider 1.)

@@ -91,9 +91,13 @@ min_free_mb: 64
 # lscalctl scan [--lines N]: the line camera streams free running at line_rate_hz (here 250 frames
 # of 8 lines a second from the fake GigE camera) while the frame camera is triggered every
 # trigger_every lines; the scan goes to SESSION/scans/sNNN in chunks (docs/session-format.md).
-# (An encoder instead of the line rate -- trigger: Line0, trigger_selector: LineStart, encoder_divider,
-# encoder_um_per_tick in the line camera's block -- needs the simulated line camera, backend:
-# simulated: the fake GigE camera has no LineStart; see config/rig.example.yaml.)
+# An encoder instead of the line rate (docs/daemon.md, "Encoder scans"):
+#   line_clock: encoder
+#   encoder: { trigger: Line1, divider: 2, um_per_tick: 200 }   # input, pulses per line, travel per pulse
+# switches the line camera to LineStart on that input for the scan (static poses keep Line0). It
+# needs the simulated line camera -- devices.line_camera: { backend: simulated, ...,
+# encoder_line: encoder } (the fake GigE camera has no LineStart) -- whose encoder input the
+# simulated belt drives at simulation.conveyor's speed, varying by speed_variation.
 scan:
   lines: 600
   line_rate_hz: 2000
@@ -117,4 +121,6 @@ simulation:
   truth: { f_px: 5000, v0_px: 1024, k1: 0.001 }
   # The conveyor that carries the chessboard past the rig during a scan: 0.8 m/s at 2000 lines/s is
   # 0.4 mm per line; the direction is in the line camera's frame (x crosses the view plane).
+  # speed_variation (relative, default 0) and variation_period_s vary the belt's speed under an
+  # encoder scan: its lines stay equally spaced in travel whatever the speed.
   conveyor: { speed_mm_per_s: 800, direction: [0.995, 0.05, 0.087] }

@@ -38,10 +38,14 @@ TEST(MotionOutputs, PixelSizesShearAndSquarePixelSettings) {
   // Square pixels at 1 m/s: 0.2 mm per line, 5000 lines per second.
   EXPECT_NEAR(out->square_pixel_line_rate_hz.value, 5000, 1e-6);
   EXPECT_TRUE(std::isnan(out->along_track_mm_per_line.sigma));  // no covariance given
+  EXPECT_TRUE(std::isnan(out->along_track_mm_per_tick.value));   // a time clock has no encoder pulse
   o.clock.kind = LineClock::Kind::kEncoder;
   o.clock.metres_per_tick = 2.5e-5;
+  o.clock.encoder_divider = 4;  // the scan's: 4 pulses of 25 um per 0.1 mm line
   out = motion_outputs(m, o);
   ASSERT_TRUE(out) << out.error().message;
+  EXPECT_NEAR(out->along_track_mm_per_tick.value, 0.025, 1e-12);
+  EXPECT_EQ(out->along_track_mm_per_tick.unit, std::string("mm/tick"));
   EXPECT_NEAR(out->square_pixel_encoder_divider.value, 8.0, 1e-9);
   EXPECT_EQ(out->encoder_divider, 8);
   EXPECT_NEAR(out->encoder_aspect, 1.0, 1e-9);
@@ -66,6 +70,12 @@ TEST(MotionOutputs, ShearOfAnObliqueMotionAndSigmaFromTheCovariance) {
   EXPECT_NEAR(out->velocity_mm_per_line[1].sigma, 0.0, 1e-12);
   o.clock.kind = LineClock::Kind::kEncoder;
   EXPECT_FALSE(motion_outputs(m, o));  // no metres_per_tick
+  o.clock.metres_per_tick = 5e-5;
+  o.clock.encoder_divider = 2;
+  out = motion_outputs(m, o);
+  ASSERT_TRUE(out) << out.error().message;
+  EXPECT_NEAR(out->along_track_mm_per_tick.value, out->along_track_mm_per_line.value / 2, 1e-15);
+  EXPECT_NEAR(out->along_track_mm_per_tick.sigma, out->along_track_mm_per_line.sigma / 2, 1e-15);
 }
 
 TEST(MotionOutputs, TargetPositionCovarianceFollowsTheCalibration) {

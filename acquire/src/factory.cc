@@ -210,6 +210,7 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
     sim::SimWiring wiring{context.gpio, s.string_or("trigger_line", "trigger")};
     sim::SimLineScanCamera::LineProducer produce;
     sim::Restamp restamp;
+    std::optional<sim::RecordedLines> recorded;
     if (spec.backend == "simulated") {
       Status ok = need(context.renderer && context.scene_operator, spec, "a renderer and a simulated operator");
       if (!ok) return ok.error();
@@ -222,6 +223,8 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
     } else if (context.scan_replay) {
       produce = [scan = context.scan_replay](uint64_t seq, const std::vector<int64_t>&) { return scan->buffer_lines(seq); };
       restamp = [scan = context.scan_replay](Capture& c) { scan->restamp_line(c); };
+      recorded = sim::RecordedLines{[scan = context.scan_replay](const LineScanConfig& c) { return scan->check_line_config(c); },
+                                    [scan = context.scan_replay](uint64_t k) { return scan->buffer_offset_ns(k); }};
     } else {
       Status ok = need(context.replay != nullptr, spec, "a replay source");
       if (!ok) return ok.error();
@@ -233,7 +236,7 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
       restamp = replay_restamp(context.replay, true);
     }
     return std::unique_ptr<LineScanCameraDevice>(
-        new sim::SimLineScanCamera(device_name(spec, ""), std::move(*plan), std::move(produce), wiring, std::move(restamp)));
+        new sim::SimLineScanCamera(device_name(spec, ""), std::move(*plan), std::move(produce), wiring, std::move(restamp), std::move(recorded)));
   }
   return unknown_backend(spec);
 }

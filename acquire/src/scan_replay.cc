@@ -1,7 +1,9 @@
 #include "lscal/acquire/scan_replay.h"
 
 #include <algorithm>
+#include <cmath>
 #include <numeric>
+#include <sstream>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -24,6 +26,38 @@ Expected<cv::Mat> read_unchanged(const std::string& path) {
   cv::Mat image = cv::imread(path, cv::IMREAD_UNCHANGED);
   if (image.empty()) return Error(ErrorCode::kIo, "scan replay: cannot read image '" + path + "'");
   return image;
+}
+
+// Each buffer's time after the first's: recorded where known, else interpolated by its first
+// line between the nearest known ones (extrapolated at the mean recorded pace at the ends; a
+// scan without two known times keeps 1 ms per buffer). Never decreasing.
+std::vector<int64_t> offsets_of(const std::vector<int64_t>& times_ns, const std::vector<int>& lines) {
+  std::vector<size_t> known;
+  for (size_t i = 0; i < times_ns.size(); ++i)
+    if (times_ns[i] != 0) known.push_back(i);
+  double ns_per_line = 0;
+  if (known.size() >= 2 && lines[known.back()] > lines[known.front()])
+    ns_per_line = static_cast<double>(times_ns[known.back()] - times_ns[known.front()]) / (lines[known.back()] - lines[known.front()]);
+  if (!(ns_per_line > 0)) ns_per_line = 1e6 / std::max(1, lines.size() > 1 ? lines[1] - lines[0] : 1);
+  std::vector<double> t(times_ns.size());
+  size_t next = 0;  // the first known buffer at or after i
+  for (size_t i = 0; i < t.size(); ++i) {
+    while (next < known.size() && known[next] < i) ++next;
+    if (next < known.size() && known[next] == i) {
+      t[i] = static_cast<double>(times_ns[i]);
+    } else if (known.empty()) {
+      t[i] = lines[i] * ns_per_line;
+    } else if (next < known.size() && next > 0) {
+      const size_t p = known[next - 1], n = known[next];
+      t[i] = static_cast<double>(times_ns[p]) + static_cast<double>(times_ns[n] - times_ns[p]) * (lines[i] - lines[p]) / (lines[n] - lines[p]);
+    } else {
+      const size_t k = next < known.size() ? known[next] : known[next - 1];
+      t[i] = static_cast<double>(times_ns[k]) + (lines[i] - lines[k]) * ns_per_line;
+    }
+  }
+  std::vector<int64_t> out(t.size());
+  for (size_t i = 0; i < t.size(); ++i) out[i] = std::max<int64_t>(i ? out[i - 1] : 0, std::llround(t[i] - t[0]));
+  return out;
 }
 
 }  // namespace
@@ -66,6 +100,12 @@ Expected<std::shared_ptr<ScanReplaySource>> ScanReplaySource::from_scan(ScanDire
     }
     s->buffers_.push_back(std::move(b));
   }
+  {
+    std::vector<int64_t> times;
+    std::vector<int> lines;
+    for (const Buffer& b : s->buffers_) times.push_back(b.chunk >= 0 ? b.timestamp_ns : 0), lines.push_back(b.first_line);
+    s->offsets_ns_ = offsets_of(times, lines);
+  }
 
   // Triggers: the recording's when the frames fit them.
   const std::vector<ScanTrigger>& t = scan.triggers;
@@ -88,6 +128,52 @@ Expected<std::shared_ptr<ScanReplaySource>> ScanReplaySource::from_scan(ScanDire
   }
   s->scan_ = std::move(scan);
   return s;
+}
+
+Status ScanReplaySource::check_line_config(const LineScanConfig& c) const {
+  const std::string name = scan_.dir.empty() ? std::string("the scan") : scan_.dir;
+  const LineClock& rec = scan_.clock;
+  const auto setting = [&](const char* key, const std::string& what) {
+    return Error(ErrorCode::kInvalidArgument, std::string("setting '") + key + "': replaying " + name + ": " + what);
+  };
+  if (c.lines_per_capture != per_buffer_)
+    return setting("lines_per_capture", std::to_string(c.lines_per_capture) + " lines per buffer, but the replay streams the recording in buffers of " +
+                                            std::to_string(per_buffer_) + ": set lines_per_capture " + std::to_string(per_buffer_));
+  if (rec.kind == LineClock::Kind::kEncoder) {
+    std::ostringstream um;
+    um.precision(12);
+    um << rec.metres_per_tick * 1e6;
+    const std::string how = "trigger_selector LineStart, trigger Line0, encoder_divider " + std::to_string(rec.encoder_divider) +
+                            " and encoder_um_per_tick " + um.str();
+    if (!c.encoder_triggered())
+      return setting("trigger_selector", std::string("it was recorded with an encoder clock (a line every ") + std::to_string(rec.encoder_divider) +
+                                             " pulses of " + um.str() + " um), but the camera is configured " + to_string(c.trigger_selector) + " " +
+                                             to_string(c.trigger) + ": replay it with " + how +
+                                             " (the recorded line times stand in for the encoder's pulses)");
+    if (c.encoder_divider != rec.encoder_divider)
+      return setting("encoder_divider", "the camera takes a line every " + std::to_string(c.encoder_divider) + " encoder pulses, the recording every " +
+                                            std::to_string(rec.encoder_divider) + ": set encoder_divider " + std::to_string(rec.encoder_divider));
+    if (std::abs(c.encoder_um_per_tick * 1e-6 - rec.metres_per_tick) > 1e-9 * std::max(rec.metres_per_tick, 1e-12)) {
+      std::ostringstream got;
+      got.precision(12);
+      got << c.encoder_um_per_tick;
+      return setting("encoder_um_per_tick", got.str() + " um per encoder pulse, the recording's is " + um.str() + ": set encoder_um_per_tick " +
+                                                um.str() + " (the scan's line clock must be the recorded one)");
+    }
+    return Status::ok();
+  }
+  if (c.encoder_triggered()) {
+    std::ostringstream rate;
+    rate << rec.line_rate_hz;
+    return setting("trigger_selector", "it was recorded with a time clock (" + rate.str() +
+                                           " lines/s), not an encoder: replay it with trigger_selector FrameStart (trigger FreeRunning)");
+  }
+  return Status::ok();
+}
+
+std::optional<int64_t> ScanReplaySource::buffer_offset_ns(uint64_t k) const {
+  if (k < 1 || k > offsets_ns_.size()) return std::nullopt;
+  return offsets_ns_[k - 1];
 }
 
 const ScanReplaySource::Buffer* ScanReplaySource::buffer(uint64_t k) const {

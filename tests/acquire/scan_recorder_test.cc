@@ -17,10 +17,12 @@
 
 #include "acquire/line_index_renderer.h"
 #include "core/file_syscalls.h"
+#include "daemon/scan_compare.h"
 
 #include "lscal/acquire/factory.h"
 #include "lscal/acquire/in_memory_gpio.h"
 #include "lscal/acquire/scan_recorder.h"
+#include "lscal/acquire/scan_replay.h"
 #include "lscal/acquire/scan_scene_renderer.h"
 #include "lscal/acquire/simulated_conveyor.h"
 #include "lscal/calib/motion/motion_outputs.h"
@@ -255,7 +257,7 @@ struct BeltRecorded {
   int64_t camera_start_ns = 0;  // when the line camera was seen streaming
 };
 
-BeltRecorded record_on_belt(const fs::path& dir, bool encoder) {
+BeltRecorded record_on_belt(const fs::path& dir, bool encoder, std::map<std::string, std::string> line_faults = {}) {
   BeltRecorded out;
   auto gpio = std::make_shared<InMemoryGpioChip>();
   auto belt = SimulatedConveyor::create(belt_motion(), gpio->line("encoder"), metres_per_row() / kDivider);
@@ -266,7 +268,8 @@ BeltRecorded record_on_belt(const fs::path& dir, bool encoder) {
   context.renderer = std::make_shared<BeltScanRenderer>(conveyor(), out.belt, metres_per_row());
   context.scene_operator = std::make_shared<SimulatedOperator>(std::vector<Rigid3d>{Rigid3d()});
   context.gpio = gpio;
-  auto line = make_line_scan_camera(spec("line_camera", "simulated", {{"trigger_line", "encoder"}}), context);
+  line_faults["trigger_line"] = "encoder";
+  auto line = make_line_scan_camera(spec("line_camera", "simulated", line_faults), context);
   auto frame = make_frame_camera(spec("frame_camera", "simulated"), context);
   auto trigger = make_trigger_output(spec("trigger", "in_memory", {{"pulse_width_us", "50"}}), context);
   EXPECT_TRUE(line && frame && trigger);
@@ -458,6 +461,152 @@ TEST(ScanRecorder, FreeRunningLinesFollowTheBeltSpeed) {
               "camera's first line; lines within %.2f rows of the belt's position)\n",
               low, high, best_delta * 1e3, worst);
   fs::remove_all(dir);
+}
+
+// --- Replay of an encoder scan (scan_replay.h) ---------------------------------------------------
+//
+// The belt's encoder scan (above), recorded once with a buffer that never came (trigger 20: lines
+// 152..159, a frame-id gap) and one that failed (trigger 40: lines 312..319, missing packets),
+// replayed through the replay cameras and record_scan with the line camera configured LineStart
+// as recorded: no encoder drives it, the recorded line times do. The replay must be the recording
+// byte for byte (chunks, frames at their lines, lost ranges, the encoder clock) at the recorded
+// pace, and a configuration that is not the recording's is refused by its setting.
+
+const BeltRecorded& encoder_recording() {
+  static const BeltRecorded r = record_on_belt(temp("lscal_scan_encoder_replay"), true, {{"drop_triggers", "20"}, {"fail_triggers", "40"}});
+  return r;
+}
+
+// The line camera's configuration as the encoder scan was recorded (record_on_belt).
+LineScanConfig recorded_encoder_config(const ScanDirectory& scan) {
+  LineScanConfig lc;
+  lc.width = scan.sensor_pixels;
+  lc.lines_per_capture = kLinesPerBuffer;
+  lc.trigger = TriggerSource::kLine0;
+  lc.trigger_selector = TriggerSelector::kLineStart;
+  lc.encoder_divider = scan.clock.encoder_divider;
+  lc.encoder_um_per_tick = scan.clock.metres_per_tick * 1e6;
+  return lc;
+}
+
+struct ReplayRig {
+  std::unique_ptr<LineScanCameraDevice> line;
+  std::unique_ptr<FrameCameraDevice> frame;
+  std::unique_ptr<TriggerOutput> trigger;
+};
+
+ReplayRig replay_rig(const ScanDirectory& scan) {
+  auto source = ScanReplaySource::from_scan(scan, kLinesPerBuffer, scene().first_trigger, scene().trigger_every);
+  EXPECT_TRUE(source.has_value()) << source.error().message;
+  if (!source) return {};
+  BackendContext context;
+  context.gpio = std::make_shared<InMemoryGpioChip>();
+  context.scan_replay = *source;
+  auto line = make_line_scan_camera(spec("line_camera", "replay"), context);
+  auto frame = make_frame_camera(spec("frame_camera", "replay"), context);
+  auto trigger = make_trigger_output(spec("trigger", "in_memory", {{"pulse_width_us", "50"}}), context);
+  EXPECT_TRUE(line && frame && trigger);
+  if (!line || !frame || !trigger) return {};
+  FrameCameraConfig fc;
+  fc.width = (*source)->frame_size().width;
+  fc.height = (*source)->frame_size().height;
+  fc.external_trigger = true;
+  EXPECT_TRUE((*line)->open() && (*frame)->open() && (*frame)->configure(fc) && (*trigger)->open());
+  return {std::move(*line), std::move(*frame), std::move(*trigger)};
+}
+
+TEST(ScanReplay, AnEncoderScanReplaysThroughLineStartByteForByteAtTheRecordedPace) {
+  ASSERT_TRUE(conveyor());
+  const ScanDirectory& a = encoder_recording().recorded.scan;
+  ASSERT_EQ(a.clock.kind, LineClock::Kind::kEncoder);
+  ASSERT_EQ(a.lost.size(), 2u);
+  EXPECT_EQ(a.lost[0].cause, "frame-id gap");
+  EXPECT_EQ(a.lost[1].cause, "missing packets");
+  ASSERT_EQ(a.triggers.size(), 6u);
+  ReplayRig rig = replay_rig(a);
+  ASSERT_TRUE(rig.line);
+  const LineScanConfig lc = recorded_encoder_config(a);
+  Status configured = rig.line->configure(lc);
+  ASSERT_TRUE(configured) << configured.error().message;
+  auto clock = lc.scan_line_clock();
+  ASSERT_TRUE(clock.has_value()) << clock.error().message;
+  EXPECT_EQ(clock->kind, LineClock::Kind::kEncoder);
+  EXPECT_EQ(clock->encoder_divider, a.clock.encoder_divider);
+  EXPECT_NEAR(clock->metres_per_tick, a.clock.metres_per_tick, 1e-9 * a.clock.metres_per_tick);
+  const fs::path dir = temp("lscal_scan_encoder_replayed");
+  auto writer = ScanWriter::create(dir, a);  // the recorded description: record_scan checks its clock against the camera's
+  ASSERT_TRUE(writer.has_value()) << writer.error().message;
+  ScanRecordOptions o;
+  o.lines = a.lines;
+  o.first_trigger = scene().first_trigger;
+  o.trigger_every = scene().trigger_every;
+  o.chunk_lines = a.chunk_lines;
+  o.ring_chunks = 8;
+  const int64_t t0 = monotonic_now_ns();
+  auto r = record_scan(*rig.line, *rig.frame, *rig.trigger, *writer, o);
+  const int64_t took_ns = monotonic_now_ns() - t0;
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  EXPECT_EQ(r->status, "complete");
+  EXPECT_EQ(r->frames, 6);
+  auto b = load_scan_directory(dir.string());
+  ASSERT_TRUE(b.has_value()) << b.error().message;
+  lscal::testing::expect_same_scan(a, *b);
+  EXPECT_EQ(b->clock.kind, LineClock::Kind::kEncoder);
+  EXPECT_EQ(b->clock.encoder_divider, a.clock.encoder_divider);
+  EXPECT_EQ(b->clock.metres_per_tick, a.clock.metres_per_tick);
+  EXPECT_EQ(b->end_status, "complete");
+  auto ia = read_scan_image(a), ib = read_scan_image(*b);
+  ASSERT_TRUE(ia && ib);
+  EXPECT_EQ(cv::norm(*ia, *ib, cv::NORM_INF), 0.0);
+  // The recorded times paced it: no faster than the recording's first to last line (a loaded
+  // host only makes it slower).
+  const int64_t recorded_ns = a.chunks.back().last_ns - a.chunks.front().first_ns;
+  EXPECT_GE(took_ns, recorded_ns * 9 / 10) << "the replay took " << took_ns * 1e-6 << " ms, the recording " << recorded_ns * 1e-6 << " ms";
+  std::printf("encoder scan replayed in %.1f ms (recorded over %.1f ms)\n", took_ns * 1e-6, recorded_ns * 1e-6);
+  fs::remove_all(dir);
+}
+
+TEST(ScanReplay, AConfigurationThatIsNotTheRecordingsIsRefusedByItsSetting) {
+  ASSERT_TRUE(conveyor());
+  const ScanDirectory& scan = encoder_recording().recorded.scan;
+  ASSERT_EQ(scan.clock.kind, LineClock::Kind::kEncoder);
+  ReplayRig rig = replay_rig(scan);
+  ASSERT_TRUE(rig.line);
+  const auto refused = [&](const LineScanConfig& lc, std::vector<std::string> words) {
+    Status s = rig.line->configure(lc);
+    ASSERT_FALSE(s) << "accepted: " << words.front();
+    for (const std::string& w : words) EXPECT_NE(s.error().message.find(w), std::string::npos) << "'" << w << "' not in: " << s.error().message;
+  };
+  const LineScanConfig ok = recorded_encoder_config(scan);
+  LineScanConfig free = ok;
+  free.trigger_selector = TriggerSelector::kFrameStart;
+  free.trigger = TriggerSource::kFreeRunning;
+  refused(free, {"setting 'trigger_selector'", "encoder clock", "LineStart", "encoder_divider 2"});
+  LineScanConfig divider = ok;
+  divider.encoder_divider = 1;
+  refused(divider, {"setting 'encoder_divider'", "every 1 encoder pulses", "the recording every 2", "set encoder_divider 2"});
+  LineScanConfig travel = ok;
+  travel.encoder_um_per_tick *= 2;
+  refused(travel, {"setting 'encoder_um_per_tick'", "set encoder_um_per_tick"});
+  LineScanConfig buffers = ok;
+  buffers.lines_per_capture = 16;
+  refused(buffers, {"setting 'lines_per_capture'", "set lines_per_capture 8"});
+  EXPECT_TRUE(rig.line->configure(ok));
+  // The same scan as if recorded free running (a time clock): LineStart is refused, free running taken.
+  ScanDirectory timed = scan;
+  timed.clock = LineClock{};
+  timed.clock.kind = LineClock::Kind::kTime;
+  timed.clock.line_rate_hz = 4000;
+  ReplayRig time_rig = replay_rig(timed);
+  ASSERT_TRUE(time_rig.line);
+  Status s = time_rig.line->configure(ok);
+  ASSERT_FALSE(s);
+  for (const char* w : {"setting 'trigger_selector'", "time clock", "4000 lines/s", "FreeRunning"})
+    EXPECT_NE(s.error().message.find(w), std::string::npos) << "'" << w << "' not in: " << s.error().message;
+  LineScanConfig running = ok;
+  running.trigger_selector = TriggerSelector::kFrameStart;
+  running.trigger = TriggerSource::kFreeRunning;
+  EXPECT_TRUE(time_rig.line->configure(running));
 }
 
 TEST(ScanRecorder, AStreamingFrameCameraIsPairedWithEachPulseByTimestamp) {

@@ -21,7 +21,10 @@ inline void expect_same_scan(const ScanDirectory& a, const ScanDirectory& b) {
   EXPECT_EQ(a.lines, b.lines);
   EXPECT_EQ(a.sensor_pixels, b.sensor_pixels);
   EXPECT_EQ(a.significant_bits, b.significant_bits);
+  EXPECT_EQ(a.clock.kind, b.clock.kind);
   EXPECT_EQ(a.clock.line_rate_hz, b.clock.line_rate_hz);
+  EXPECT_EQ(a.clock.metres_per_tick, b.clock.metres_per_tick);
+  EXPECT_EQ(a.clock.encoder_divider, b.clock.encoder_divider);
   ASSERT_EQ(a.chunks.size(), b.chunks.size());
   for (size_t i = 0; i < a.chunks.size(); ++i) {
     SCOPED_TRACE("chunk " + std::to_string(i));

@@ -266,16 +266,21 @@ std::chrono::nanoseconds period_of(double rate_hz) {
 // --- SimLineScanCamera -----------------------------------------------------------------------
 
 SimLineScanCamera::SimLineScanCamera(std::string name, FaultPlan plan, LineProducer produce, SimWiring wiring,
-                                     Restamp restamp)
+                                     Restamp restamp, std::optional<RecordedLines> recorded)
     : LineScanCameraDevice(std::move(name)),
       produce_(std::move(produce)),
       restamp_(std::move(restamp)),
+      recorded_(std::move(recorded)),
       input_(std::move(plan), std::move(wiring)) {}
 
 SimLineScanCamera::~SimLineScanCamera() { (void)close(); }
 
 Status SimLineScanCamera::do_configure(const LineScanConfig& config) {
-  Status wired = input_.check_wiring(mode_of(config.trigger), "trigger");
+  if (recorded_ && recorded_->check)
+    if (Status s = recorded_->check(config); !s) return s;
+  // A recorded scan's LineStart needs no trigger line: the recorded times stand in for the edges.
+  const bool paced = recorded_ && recorded_->capture_offset_ns && config.encoder_triggered();
+  Status wired = paced ? Status::ok() : input_.check_wiring(mode_of(config.trigger), "trigger");
   if (!wired) return wired;
   config_ = config;
   return Status::ok();
@@ -317,6 +322,14 @@ Status SimLineScanCamera::do_start() {
         deliver(std::move(raw));
       });
   if (!started || !line_start) return started;
+  if (recorded_ && recorded_->capture_offset_ns) {
+    {
+      std::lock_guard lock(pacer_mutex_);
+      pacer_stop_ = false;
+    }
+    pacer_ = std::thread([this] { replay_edges(); });
+    return Status::ok();
+  }
   line_edges_ = std::make_unique<RisingEdgeSubscription>(input_.wiring().gpio->line(input_.wiring().trigger_line),
                                                          [this](int64_t t) { line_edge(t); });
   return Status::ok();
@@ -343,7 +356,41 @@ void SimLineScanCamera::line_edge(int64_t time_ns) {
   }
 }
 
+// The encoder of a recorded scan: capture k's lines at the recorded pace, from the previous
+// capture's time to its own (encoder_divider edges per line, as line_edge() counts them), the
+// last of them at the start + capture_offset_ns(k). It stops after the recording's last capture.
+void SimLineScanCamera::replay_edges() {
+  const int lines = config_.lines_per_capture, divider = config_.encoder_divider;
+  const int64_t start_ns = monotonic_now_ns();
+  std::optional<int64_t> previous;
+  for (uint64_t k = 1;; ++k) {
+    const std::optional<int64_t> offset = recorded_->capture_offset_ns(k);
+    if (!offset) return;
+    if (!previous) {  // before the first capture: as long as the second took
+      const std::optional<int64_t> second = recorded_->capture_offset_ns(2);
+      previous = *offset - (second ? *second - *offset : 0);
+    }
+    const int64_t due_ns = start_ns + *offset;
+    {
+      std::unique_lock lock(pacer_mutex_);
+      const auto due = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(due_ns));
+      if (pacer_wake_.wait_until(lock, due, [this] { return pacer_stop_; })) return;
+    }
+    for (int i = 1; i <= lines; ++i) {
+      const int64_t t = start_ns + *previous + (*offset - *previous) * i / lines;
+      for (int e = 0; e < divider; ++e) line_edge(t);
+    }
+    previous = offset;
+  }
+}
+
 Status SimLineScanCamera::do_stop() {
+  {
+    std::lock_guard lock(pacer_mutex_);
+    pacer_stop_ = true;
+  }
+  pacer_wake_.notify_all();
+  if (pacer_.joinable()) pacer_.join();
   line_edges_.reset();  // no more lines before the scheduler stops
   input_.stop();
   return Status::ok();

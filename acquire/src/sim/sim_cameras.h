@@ -13,6 +13,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <thread>
 #include <vector>
@@ -134,6 +135,15 @@ class SimTriggerInput {
   std::unique_ptr<PeriodicTimer> timer_;
 };
 
+// The replay of a recorded scan (factory.cc, scan_replay.h) as the line camera sees it.
+struct RecordedLines {
+  // Refuses a configuration that does not replay the recording, naming the setting.
+  std::function<Status(const LineScanConfig&)> check;
+  // LineStart: when capture k (1-based) is exposed after capture 1; nullopt past the recording.
+  // These times stand in for the encoder's edges (no trigger line is needed).
+  std::function<std::optional<int64_t>(uint64_t capture)> capture_offset_ns;
+};
+
 // Triggers: FrameStart, one capture per trigger (software, an edge of wiring.trigger_line, the
 // free-running timer at frame_rate_hz); LineStart, one line per encoder_divider rising edges of
 // wiring.trigger_line (the first edge, then every encoder_divider-th: an encoder's pulses), a
@@ -143,7 +153,9 @@ class SimLineScanCamera final : public LineScanCameraDevice {
  public:
   // `produce(sequence, line_times_ns)` returns the capture for the current scene, one row per line time.
   using LineProducer = std::function<Expected<cv::Mat>(uint64_t trigger_sequence, const std::vector<int64_t>& line_times_ns)>;
-  SimLineScanCamera(std::string name, FaultPlan plan, LineProducer produce, SimWiring wiring, Restamp restamp = {});
+  // `recorded`: a scan replay's camera (its configuration checked, LineStart paced by the recording).
+  SimLineScanCamera(std::string name, FaultPlan plan, LineProducer produce, SimWiring wiring, Restamp restamp = {},
+                    std::optional<RecordedLines> recorded = std::nullopt);
   ~SimLineScanCamera() override;
 
  protected:
@@ -157,9 +169,15 @@ class SimLineScanCamera final : public LineScanCameraDevice {
 
  private:
   void line_edge(int64_t time_ns);  // LineStart
+  void replay_edges();             // LineStart of a recorded scan: the pacer thread
 
   const LineProducer produce_;
   const Restamp restamp_;
+  const std::optional<RecordedLines> recorded_;
+  std::thread pacer_;                 // LineStart of a recorded scan: edges at the recorded times
+  std::mutex pacer_mutex_;
+  std::condition_variable pacer_wake_;
+  bool pacer_stop_ = false;
   SimTriggerInput input_;
   LineScanConfig config_;
   std::unique_ptr<RisingEdgeSubscription> line_edges_;  // LineStart

@@ -10,6 +10,13 @@
 //   "timeout", "aborted", ...) come as buffers failed with that status; any other loss ("frame-id
 //   gap", the host's "ring full") as sequence numbers the stream skips. So record_scan finds
 //   every loss where it was.
+//   An encoder scan (scan.json's clock kind "encoder") replays with the line camera configured
+//   as it was recorded: trigger_selector LineStart on Line0..2 with the recording's
+//   encoder_divider and encoder_um_per_tick (so its scan_line_clock() is the recorded clock and
+//   record_scan takes it). No encoder drives it: the recording's buffer times stand in for the
+//   encoder's edges (buffer k is exposed buffer_offset_ns(k) after the first), so the replay
+//   keeps the recording's pace, speed changes included. check_line_config() refuses any other
+//   configuration, naming the setting and the recorded value to give it.
 // - the frame camera, triggered, answers the k-th pulse with the frame recorded at trigger line
 //   first_trigger() + (k - 1) * trigger_every(), stamped with its recorded time, or with a failed
 //   buffer when no frame was recorded at that line.
@@ -31,6 +38,7 @@
 #include <opencv2/core/mat.hpp>
 
 #include "lscal/acquire/capture.h"
+#include "lscal/acquire/line_scan_camera_device.h"
 #include "lscal/calib/core/expected.h"
 #include "lscal/calib/session/scan_directory.h"
 
@@ -58,6 +66,15 @@ class ScanReplaySource {
   // The recorded frames' size and depth (CV_8U or CV_16U); 0 x 0 without frames.
   cv::Size frame_size() const { return frame_size_; }
   int frame_depth() const { return frame_depth_; }
+
+  // The line camera's configuration that replays this scan: an encoder scan needs LineStart with
+  // the recorded encoder_divider and encoder_um_per_tick, a time scan a camera that is not
+  // encoder-triggered, both lines_per_capture = lines_per_buffer(). Errors name the setting, its
+  // value and the recording's.
+  Status check_line_config(const LineScanConfig& config) const;
+  // When the line camera's k-th buffer (1-based) was exposed, after its first: the recorded
+  // times (a failed buffer's interpolated from its neighbours'); nullopt past the scan's end.
+  std::optional<int64_t> buffer_offset_ns(uint64_t k) const;
 
   // The line camera's k-th buffer (1-based): its lines, and the rest of it through
   // restamp_line(). Errors: past the scan's end, an unreadable chunk.
@@ -88,6 +105,7 @@ class ScanReplaySource {
   cv::Size frame_size_;
   int frame_depth_ = 0;
   std::vector<Buffer> buffers_;  // the buffers the host received, in stream order
+  std::vector<int64_t> offsets_ns_;  // buffer_offset_ns() of each of buffers_
   mutable std::mutex mutex_;     // the decoded chunk below (the cameras' threads)
   mutable int decoded_chunk_ = -1;
   mutable cv::Mat decoded_;

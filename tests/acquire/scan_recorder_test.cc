@@ -515,7 +515,7 @@ ReplayRig replay_rig(const ScanDirectory& scan) {
   return {std::move(*line), std::move(*frame), std::move(*trigger)};
 }
 
-TEST(ScanReplay, AnEncoderScanReplaysThroughLineStartByteForByteAtTheRecordedPace) {
+TEST(ScanReplay, AnEncoderScanReplaysThroughLineStartByteForByte) {
   ASSERT_TRUE(conveyor());
   const ScanDirectory& a = encoder_recording().recorded.scan;
   ASSERT_EQ(a.clock.kind, LineClock::Kind::kEncoder);
@@ -542,9 +542,7 @@ TEST(ScanReplay, AnEncoderScanReplaysThroughLineStartByteForByteAtTheRecordedPac
   o.trigger_every = scene().trigger_every;
   o.chunk_lines = a.chunk_lines;
   o.ring_chunks = 8;
-  const int64_t t0 = monotonic_now_ns();
   auto r = record_scan(*rig.line, *rig.frame, *rig.trigger, *writer, o);
-  const int64_t took_ns = monotonic_now_ns() - t0;
   ASSERT_TRUE(r.has_value()) << r.error().message;
   EXPECT_EQ(r->status, "complete");
   EXPECT_EQ(r->frames, 6);
@@ -558,12 +556,45 @@ TEST(ScanReplay, AnEncoderScanReplaysThroughLineStartByteForByteAtTheRecordedPac
   auto ia = read_scan_image(a), ib = read_scan_image(*b);
   ASSERT_TRUE(ia && ib);
   EXPECT_EQ(cv::norm(*ia, *ib, cv::NORM_INF), 0.0);
-  // The recorded times paced it: no faster than the recording's first to last line (a loaded
-  // host only makes it slower).
-  const int64_t recorded_ns = a.chunks.back().last_ns - a.chunks.front().first_ns;
-  EXPECT_GE(took_ns, recorded_ns * 9 / 10) << "the replay took " << took_ns * 1e-6 << " ms, the recording " << recorded_ns * 1e-6 << " ms";
-  std::printf("encoder scan replayed in %.1f ms (recorded over %.1f ms)\n", took_ns * 1e-6, recorded_ns * 1e-6);
   fs::remove_all(dir);
+}
+
+// The recorded line times stand in for the encoder: no buffer of the replayed stream comes before
+// its recorded time after the first buffer's (measured here from before the camera started; a
+// loaded host only delays them). The recording's belt speed varied by +-20 %, so a pace of its own
+// (a timer, or all at once) would bring buffers early.
+TEST(ScanReplay, TheRecordedLineTimesPaceTheReplayedEncoder) {
+  ASSERT_TRUE(conveyor());
+  const ScanDirectory& a = encoder_recording().recorded.scan;
+  ASSERT_FALSE(a.chunks.empty());
+  ReplayRig rig = replay_rig(a);
+  ASSERT_TRUE(rig.line);
+  ASSERT_TRUE(rig.line->configure(recorded_encoder_config(a)));
+  const int64_t t0 = monotonic_now_ns();
+  ASSERT_TRUE(rig.line->start());
+  int ok = 0, failed = 0, early = 0;
+  uint64_t last_sequence = 0;
+  double worst_ms = 1e9;
+  while (last_sequence < static_cast<uint64_t>(a.lines / kLinesPerBuffer)) {
+    auto c = rig.line->next_capture(std::chrono::milliseconds(2000));
+    ASSERT_TRUE(c.has_value()) << "after buffer " << last_sequence << ": " << c.error().message;
+    const int64_t arrived_ns = monotonic_now_ns() - t0;
+    last_sequence = c->sequence;
+    if (!c->ok()) {
+      ++failed;
+      continue;
+    }
+    ++ok;
+    const int64_t recorded_ns = c->host_timestamp_ns - a.chunks.front().first_ns;  // restamped: the recorded time
+    early += arrived_ns < recorded_ns;
+    worst_ms = std::min(worst_ms, (arrived_ns - recorded_ns) * 1e-6);
+  }
+  EXPECT_TRUE(rig.line->stop());
+  EXPECT_EQ(ok, 600 / kLinesPerBuffer - 2);  // one buffer never came (a gap), one failed
+  EXPECT_EQ(failed, 1);
+  EXPECT_EQ(early, 0) << "a buffer came " << -worst_ms << " ms before its recorded time";
+  std::printf("replayed encoder: %d buffers over the recorded %.1f ms, none early (closest %.2f ms after its recorded time)\n", ok,
+              (a.chunks.back().last_ns - a.chunks.front().first_ns) * 1e-6, worst_ms);
 }
 
 TEST(ScanReplay, AConfigurationThatIsNotTheRecordingsIsRefusedByItsSetting) {

@@ -34,7 +34,24 @@ Status set_feature(ArvCamera* cam, const char* feature, const std::string& value
     return take(e, ErrorCode::kUnavailable,
                 "setting '" + setting + "': the camera refused " + feature + "=" + value);
   }
+  // Read back: a camera may take the write and keep another value.
+  const char* got = arv_camera_get_string(cam, feature, &e);
+  if (e) return take(e, ErrorCode::kUnavailable, std::string("reading back ") + feature);
+  if (got == nullptr || value != got)
+    return Error(ErrorCode::kUnavailable, "setting '" + setting + "': the camera set " + feature + "=" + (got ? got : "?") + " instead of " + value);
   return Status::ok();
+}
+
+// True if the enumeration `feature` offers `entry`.
+bool offers(ArvCamera* cam, const char* feature, const char* entry) {
+  GError* e = nullptr;
+  guint n = 0;
+  const char** entries = arv_camera_dup_available_enumerations_as_strings(cam, feature, &n, &e);
+  if (e) g_error_free(e);
+  bool found = false;
+  for (guint i = 0; entries != nullptr && i < n && !found; ++i) found = std::strcmp(entries[i], entry) == 0;
+  g_free(entries);
+  return found;
 }
 
 Status set_integer(ArvCamera* cam, const char* feature, int64_t value, const std::string& setting) {
@@ -262,8 +279,21 @@ Status AravisLineScanCamera::do_configure(const LineScanConfig& c) {
   if (c.encoder_triggered() && c.encoder_divider != 1)
     return Error(ErrorCode::kInvalidArgument, "setting 'encoder_divider': the Aravis backend sets no divider (it is a vendor feature): "
                                               "set the camera's own divider, give encoder_um_per_tick per divided pulse and encoder_divider 1");
-  s = c.encoder_triggered() ? set_feature(camera_, "TriggerSelector", "LineStart", "trigger_selector")
-                            : set_feature(camera_, "TriggerSelector", "FrameStart", "trigger");
+  // The other trigger off first: frames of an encoder scan are not triggered (FrameStart Off: the
+  // camera sends a buffer every lines_per_capture lines), and a capture after a scan must not wait
+  // for encoder lines (LineStart Off, where the camera has it).
+  if (c.encoder_triggered()) {
+    s = set_feature(camera_, "TriggerSelector", "FrameStart", "trigger_selector");
+    if (s) s = set_feature(camera_, "TriggerMode", "Off", "trigger_selector");
+    if (s) s = set_feature(camera_, "TriggerSelector", "LineStart", "trigger_selector");
+  } else {
+    if (offers(camera_, "TriggerSelector", "LineStart")) {
+      s = set_feature(camera_, "TriggerSelector", "LineStart", "trigger");
+      if (s) s = set_feature(camera_, "TriggerMode", "Off", "trigger");
+      if (!s) return s;
+    }
+    s = set_feature(camera_, "TriggerSelector", "FrameStart", "trigger");
+  }
   if (!s) return s;
   if (c.trigger == TriggerSource::kFreeRunning) {
     s = set_feature(camera_, "TriggerMode", "Off", "trigger");

@@ -10,8 +10,11 @@
 #include <condition_variable>
 #include <algorithm>
 #include <cstring>
+#include <deque>
 #include <mutex>
+#include <optional>
 #include <thread>
+#include <vector>
 
 #include "lscal/acquire/in_memory_gpio.h"
 #include "lscal/acquire/scene_renderer.h"
@@ -63,6 +66,13 @@ Status check_private_loopback_network(const std::string& who) {
 
 #ifdef LSCAL_WITH_ARAVIS
 
+namespace {
+// tests/data/genicam/lscal-fake-line-scan.xml keeps TriggerSelector in this register of the fake
+// (plain memory the fake does not act on; Aravis's own file never writes it: FrameStart).
+constexpr guint32 kTriggerSelectorRegister = 0x310;
+constexpr guint32 kLineStart = 2;
+}  // namespace
+
 struct SimulatedGigeCamera::Impl {
   SimulatedGigeCameraOptions options;
   std::shared_ptr<SceneRenderer> renderer;
@@ -79,12 +89,21 @@ struct SimulatedGigeCamera::Impl {
   mutable std::mutex error_mutex;
   std::optional<Error> render_error;
 
-  // Line0 edges are handed from the GPIO listener (the trigger output's thread) to a worker.
+  // Line0 edges (their times) are handed from the GPIO listener (the trigger output's thread) to a worker.
   std::mutex edge_mutex;
   std::condition_variable edge_wake;
-  uint64_t pending_edges = 0;
+  std::deque<int64_t> pending_edges;
   bool stopping = false;
   std::thread worker;
+
+  // LineStart (a GenICam file whose TriggerSelector register is kTriggerSelectorRegister, e.g.
+  // tests/data/genicam/lscal-fake-line-scan.xml): the worker's lines of the buffer being exposed,
+  // one per Line0 edge; the line times of the buffers triggered and not yet filled, in order, for
+  // the fill callback (the fake fills after acknowledging the trigger: the next may be queued).
+  std::vector<int64_t> exposing_lines;  // worker thread only
+  std::mutex line_times_mutex;
+  std::deque<std::vector<int64_t>> sending_line_times;
+  std::atomic<uint64_t> lines_exposed{0};
 
   // Aravis's built-in GenICam file offers Mono8 and Mono16 only; the simulated camera serves it
   // with Mono12 and Mono12Packed added to PixelFormat (the fake's register takes any value, and
@@ -171,7 +190,14 @@ struct SimulatedGigeCamera::Impl {
     out.setTo(0);
     // A moving target (a conveyor: SceneRenderer::moving_lines) first, in the order the fake sends
     // its frames; else the pose the operator holds.
-    auto moving = renderer->moving_lines(rendered + 1, h);
+    std::optional<std::vector<int64_t>> times;
+    {
+      std::lock_guard lock(line_times_mutex);
+      if (!sending_line_times.empty()) times = std::move(sending_line_times.front()), sending_line_times.pop_front();
+    }
+    // LineStart: each line at its encoder edge's time (SceneRenderer::lines_at).
+    std::optional<Expected<cv::Mat>> at = times && static_cast<int>(times->size()) == h ? renderer->lines_at(*times) : std::nullopt;
+    auto moving = at ? std::move(at) : renderer->moving_lines(rendered + 1, h);
     auto img = moving ? std::move(*moving) : renderer->render_line(scene_operator->pose(), h);
     if (!img) {
       set_error(img.error().with_context("simulated GigE camera"));
@@ -215,10 +241,10 @@ struct SimulatedGigeCamera::Impl {
     render_error = std::move(e);
   }
 
-  void on_edge() {
+  void on_edge(int64_t time_ns) {
     {
       std::lock_guard lock(edge_mutex);
-      ++pending_edges;
+      pending_edges.push_back(time_ns);
     }
     edge_wake.notify_one();
   }
@@ -226,28 +252,44 @@ struct SimulatedGigeCamera::Impl {
   void edge_loop() {
     std::unique_lock edge_lock(edge_mutex);
     while (true) {
-      edge_wake.wait(edge_lock, [this] { return stopping || pending_edges > 0; });
+      edge_wake.wait(edge_lock, [this] { return stopping || !pending_edges.empty(); });
       if (stopping) return;
-      --pending_edges;
+      const int64_t time_ns = pending_edges.front();
+      pending_edges.pop_front();
       edge_lock.unlock();
-      fire_line0();
+      fire_line0(time_ns);
       edge_lock.lock();
     }
   }
 
-  // The electrical Line0 input the fake lacks: when the camera is set to TriggerMode=On,
-  // TriggerSource=Line0, one frame through the fake's software-trigger register (its source
-  // register is switched to Software for that frame and back: the host reads neither while
-  // streaming).
-  void fire_line0() {
+  // The electrical Line0 input the fake lacks, when the camera is set to TriggerMode=On,
+  // TriggerSource=Line0 and acquiring. FrameStart: each edge sends one frame through the fake's
+  // software-trigger register (its source register is switched to Software for that frame and
+  // back: the host reads neither while streaming). LineStart (selected in the GenICam file's
+  // TriggerSelector register): each edge is one line, and the frame goes once Height lines are in,
+  // its lines rendered at their edges' times.
+  void fire_line0(int64_t time_ns) {
     std::lock_guard lock(mutex);
     ArvFakeCamera* regs = fake != nullptr ? arv_gv_fake_camera_get_fake_camera(fake) : nullptr;
-    guint32 mode = 0, source = 0;
+    guint32 mode = 0, source = 0, selector = 0, height = 0;
     if (regs == nullptr || !arv_fake_camera_read_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_MODE, &mode) ||
         !arv_fake_camera_read_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOURCE, &source) || mode != 1 ||
         source != 0 || arv_fake_camera_get_acquisition_status(regs) == 0) {
+      exposing_lines.clear();  // a stopped or reconfigured camera starts its next buffer afresh
       ++ignored;
       return;
+    }
+    (void)arv_fake_camera_read_register(regs, kTriggerSelectorRegister, &selector);
+    if (selector == kLineStart) {
+      (void)arv_fake_camera_read_register(regs, ARV_FAKE_CAMERA_REGISTER_HEIGHT, &height);
+      exposing_lines.push_back(time_ns);
+      ++lines_exposed;
+      if (exposing_lines.size() < std::max<guint32>(height, 1)) return;
+      std::lock_guard times_lock(line_times_mutex);
+      sending_line_times.push_back(std::move(exposing_lines));
+      exposing_lines.clear();
+    } else {
+      exposing_lines.clear();
     }
     arv_fake_camera_write_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOURCE, 1);
     arv_fake_camera_write_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, 1);
@@ -262,6 +304,10 @@ struct SimulatedGigeCamera::Impl {
     } else {
       arv_fake_camera_write_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, 0);
       ++ignored;  // the fake did not take it (acquisition stopped meanwhile)
+      if (selector == kLineStart) {
+        std::lock_guard times_lock(line_times_mutex);
+        if (!sending_line_times.empty()) sending_line_times.pop_back();
+      }
     }
   }
 
@@ -290,7 +336,7 @@ Expected<std::shared_ptr<SimulatedGigeCamera>> SimulatedGigeCamera::start(const 
   if (gpio) {
     impl->trigger_line = gpio->line(options.trigger_line);
     impl->listener_id = impl->trigger_line->add_listener([raw](const GpioEdge& e) {
-      if (e.level) raw->on_edge();
+      if (e.level) raw->on_edge(e.timestamp_ns);
     });
   }
   return std::shared_ptr<SimulatedGigeCamera>(new SimulatedGigeCamera(std::move(impl)));
@@ -327,6 +373,15 @@ bool SimulatedGigeCamera::plugged() const {
 
 uint64_t SimulatedGigeCamera::frames_rendered() const { return impl_->rendered; }
 uint64_t SimulatedGigeCamera::line_triggers_fired() const { return impl_->fired; }
+uint64_t SimulatedGigeCamera::lines_exposed() const { return impl_->lines_exposed; }
+
+std::optional<uint32_t> SimulatedGigeCamera::read_register(uint32_t address) const {
+  std::lock_guard lock(impl_->mutex);
+  guint32 value = 0;
+  if (impl_->fake == nullptr || !arv_fake_camera_read_register(arv_gv_fake_camera_get_fake_camera(impl_->fake), address, &value))
+    return std::nullopt;
+  return value;
+}
 uint64_t SimulatedGigeCamera::line_triggers_ignored() const { return impl_->ignored; }
 
 std::optional<Error> SimulatedGigeCamera::last_render_error() const {
@@ -355,6 +410,8 @@ Status SimulatedGigeCamera::replug() { return start({}, nullptr, nullptr, nullpt
 bool SimulatedGigeCamera::plugged() const { return false; }
 uint64_t SimulatedGigeCamera::frames_rendered() const { return 0; }
 uint64_t SimulatedGigeCamera::line_triggers_fired() const { return 0; }
+uint64_t SimulatedGigeCamera::lines_exposed() const { return 0; }
+std::optional<uint32_t> SimulatedGigeCamera::read_register(uint32_t) const { return std::nullopt; }
 uint64_t SimulatedGigeCamera::line_triggers_ignored() const { return 0; }
 std::optional<Error> SimulatedGigeCamera::last_render_error() const { return std::nullopt; }
 

@@ -33,7 +33,8 @@ struct SimulatedGigeCameraOptions {
   // edge while TriggerSource=Line0 fires one frame through the fake's trigger register).
   std::string trigger_line = "trigger";
   // Alternative GenICam file for the fake (empty: Aravis's built-in one with Mono12 and
-  // Mono12Packed added to PixelFormat).
+  // Mono12Packed added to PixelFormat). tests/data/genicam/lscal-fake-line-scan.xml adds
+  // TriggerSelector LineStart (an encoder on Line0: one line per rising edge of trigger_line).
   std::string genicam_file;
 
   Status check() const;  // the address must be 127.x.x.x
@@ -67,6 +68,12 @@ class SimulatedGigeCamera {
   // that frame goes out black).
   uint64_t frames_rendered() const;
   uint64_t line_triggers_fired() const;
+  // LineStart (a GenICam file with TriggerSelector LineStart, tests/data/genicam/): Line0 edges
+  // taken as lines; a frame goes once Height of them are in.
+  uint64_t lines_exposed() const;
+  // One of the fake's 32-bit registers as the camera holds it (tests read back what the backend
+  // set); nullopt when unplugged or outside its memory.
+  std::optional<uint32_t> read_register(uint32_t address) const;
   uint64_t line_triggers_ignored() const;
   std::optional<Error> last_render_error() const;
 

@@ -465,19 +465,14 @@ TEST(ScanRecorder, FreeRunningLinesFollowTheBeltSpeed) {
 
 // --- Replay of an encoder scan (scan_replay.h) ---------------------------------------------------
 //
-// The belt's encoder scan (above), recorded once with a buffer that never came (trigger 20: lines
+// The belt's encoder scan (above), recorded with a buffer that never came (trigger 20: lines
 // 152..159, a frame-id gap) and one that failed (trigger 40: lines 312..319, missing packets),
 // replayed through the replay cameras and record_scan with the line camera configured LineStart
 // as recorded: no encoder drives it, the recorded line times do. The replay must be the recording
 // byte for byte (chunks, frames at their lines, lost ranges, the encoder clock) at the recorded
 // pace, and a configuration that is not the recording's is refused by its setting.
 
-const BeltRecorded& encoder_recording() {
-  static const BeltRecorded r = record_on_belt(temp("lscal_scan_encoder_replay"), true, {{"drop_triggers", "20"}, {"fail_triggers", "40"}});
-  return r;
-}
-
-// The line camera's configuration as the encoder scan was recorded (record_on_belt).
+// The line camera's configuration as an encoder scan was recorded (record_on_belt).
 LineScanConfig recorded_encoder_config(const ScanDirectory& scan) {
   LineScanConfig lc;
   lc.width = scan.sensor_pixels;
@@ -495,8 +490,9 @@ struct ReplayRig {
   std::unique_ptr<TriggerOutput> trigger;
 };
 
-ReplayRig replay_rig(const ScanDirectory& scan) {
-  auto source = ScanReplaySource::from_scan(scan, kLinesPerBuffer, scene().first_trigger, scene().trigger_every);
+// The replay cameras of `scan` (buffers of kLinesPerBuffer), the line camera open, the frame camera configured.
+ReplayRig replay_rig(const ScanDirectory& scan, int first_trigger, int trigger_every) {
+  auto source = ScanReplaySource::from_scan(scan, kLinesPerBuffer, first_trigger, trigger_every);
   EXPECT_TRUE(source.has_value()) << source.error().message;
   if (!source) return {};
   BackendContext context;
@@ -515,24 +511,62 @@ ReplayRig replay_rig(const ScanDirectory& scan) {
   return {std::move(*line), std::move(*frame), std::move(*trigger)};
 }
 
-TEST(ScanReplay, AnEncoderScanReplaysThroughLineStartByteForByte) {
+TEST(ScanReplay, AnEncoderScanReplaysThroughLineStartByteForByteAtTheRecordedPace) {
   ASSERT_TRUE(conveyor());
-  const ScanDirectory& a = encoder_recording().recorded.scan;
+  const fs::path recorded = temp("lscal_scan_encoder_replay");
+  const BeltRecorded rec = record_on_belt(recorded, true, {{"drop_triggers", "20"}, {"fail_triggers", "40"}});
+  const ScanDirectory& a = rec.recorded.scan;
   ASSERT_EQ(a.clock.kind, LineClock::Kind::kEncoder);
   ASSERT_EQ(a.lost.size(), 2u);
   EXPECT_EQ(a.lost[0].cause, "frame-id gap");
   EXPECT_EQ(a.lost[1].cause, "missing packets");
   ASSERT_EQ(a.triggers.size(), 6u);
-  ReplayRig rig = replay_rig(a);
-  ASSERT_TRUE(rig.line);
   const LineScanConfig lc = recorded_encoder_config(a);
-  Status configured = rig.line->configure(lc);
-  ASSERT_TRUE(configured) << configured.error().message;
   auto clock = lc.scan_line_clock();
   ASSERT_TRUE(clock.has_value()) << clock.error().message;
   EXPECT_EQ(clock->kind, LineClock::Kind::kEncoder);
   EXPECT_EQ(clock->encoder_divider, a.clock.encoder_divider);
   EXPECT_NEAR(clock->metres_per_tick, a.clock.metres_per_tick, 1e-9 * a.clock.metres_per_tick);
+
+  // The pace: streamed on its own, no buffer comes before its recorded time after the first
+  // (measured from before the camera started; a loaded host only delays them). The belt's speed
+  // varied by +-20 %, so a pace of the replay's own (a timer, or all at once) would bring some early.
+  {
+    ReplayRig rig = replay_rig(a, scene().first_trigger, scene().trigger_every);
+    ASSERT_TRUE(rig.line);
+    Status configured = rig.line->configure(lc);
+    ASSERT_TRUE(configured) << configured.error().message;
+    const int64_t t0 = monotonic_now_ns();
+    ASSERT_TRUE(rig.line->start());
+    int ok = 0, failed = 0, early = 0;
+    uint64_t last_sequence = 0;
+    double closest_ms = 1e9;
+    while (last_sequence < static_cast<uint64_t>(a.lines / kLinesPerBuffer)) {
+      auto c = rig.line->next_capture(std::chrono::milliseconds(2000));
+      ASSERT_TRUE(c.has_value()) << "after buffer " << last_sequence << ": " << c.error().message;
+      const int64_t arrived_ns = monotonic_now_ns() - t0;
+      last_sequence = c->sequence;
+      if (!c->ok()) {
+        ++failed;
+        continue;
+      }
+      ++ok;
+      const int64_t recorded_ns = c->host_timestamp_ns - a.chunks.front().first_ns;  // restamped: the recorded time
+      early += arrived_ns < recorded_ns;
+      closest_ms = std::min(closest_ms, (arrived_ns - recorded_ns) * 1e-6);
+    }
+    EXPECT_TRUE(rig.line->stop());
+    EXPECT_EQ(ok, 600 / kLinesPerBuffer - 2);  // one buffer never came (a gap), one failed
+    EXPECT_EQ(failed, 1);
+    EXPECT_EQ(early, 0) << "a buffer came " << -closest_ms << " ms before its recorded time";
+    std::printf("replayed encoder: %d buffers over the recorded %.1f ms, none early (closest %.2f ms after its recorded time)\n", ok,
+                (a.chunks.back().last_ns - a.chunks.front().first_ns) * 1e-6, closest_ms);
+  }
+
+  // Through record_scan: the recording again, byte for byte.
+  ReplayRig rig = replay_rig(a, scene().first_trigger, scene().trigger_every);
+  ASSERT_TRUE(rig.line);
+  ASSERT_TRUE(rig.line->configure(lc));
   const fs::path dir = temp("lscal_scan_encoder_replayed");
   auto writer = ScanWriter::create(dir, a);  // the recorded description: record_scan checks its clock against the camera's
   ASSERT_TRUE(writer.has_value()) << writer.error().message;
@@ -557,78 +591,61 @@ TEST(ScanReplay, AnEncoderScanReplaysThroughLineStartByteForByte) {
   ASSERT_TRUE(ia && ib);
   EXPECT_EQ(cv::norm(*ia, *ib, cv::NORM_INF), 0.0);
   fs::remove_all(dir);
+  fs::remove_all(recorded);
 }
 
-// The recorded line times stand in for the encoder: no buffer of the replayed stream comes before
-// its recorded time after the first buffer's (measured here from before the camera started; a
-// loaded host only delays them). The recording's belt speed varied by +-20 %, so a pace of its own
-// (a timer, or all at once) would bring buffers early.
-TEST(ScanReplay, TheRecordedLineTimesPaceTheReplayedEncoder) {
-  ASSERT_TRUE(conveyor());
-  const ScanDirectory& a = encoder_recording().recorded.scan;
-  ASSERT_FALSE(a.chunks.empty());
-  ReplayRig rig = replay_rig(a);
-  ASSERT_TRUE(rig.line);
-  ASSERT_TRUE(rig.line->configure(recorded_encoder_config(a)));
-  const int64_t t0 = monotonic_now_ns();
-  ASSERT_TRUE(rig.line->start());
-  int ok = 0, failed = 0, early = 0;
-  uint64_t last_sequence = 0;
-  double worst_ms = 1e9;
-  while (last_sequence < static_cast<uint64_t>(a.lines / kLinesPerBuffer)) {
-    auto c = rig.line->next_capture(std::chrono::milliseconds(2000));
-    ASSERT_TRUE(c.has_value()) << "after buffer " << last_sequence << ": " << c.error().message;
-    const int64_t arrived_ns = monotonic_now_ns() - t0;
-    last_sequence = c->sequence;
-    if (!c->ok()) {
-      ++failed;
-      continue;
-    }
-    ++ok;
-    const int64_t recorded_ns = c->host_timestamp_ns - a.chunks.front().first_ns;  // restamped: the recorded time
-    early += arrived_ns < recorded_ns;
-    worst_ms = std::min(worst_ms, (arrived_ns - recorded_ns) * 1e-6);
-  }
-  EXPECT_TRUE(rig.line->stop());
-  EXPECT_EQ(ok, 600 / kLinesPerBuffer - 2);  // one buffer never came (a gap), one failed
-  EXPECT_EQ(failed, 1);
-  EXPECT_EQ(early, 0) << "a buffer came " << -worst_ms << " ms before its recorded time";
-  std::printf("replayed encoder: %d buffers over the recorded %.1f ms, none early (closest %.2f ms after its recorded time)\n", ok,
-              (a.chunks.back().last_ns - a.chunks.front().first_ns) * 1e-6, worst_ms);
-}
-
+// A small encoder scan written directly (32 lines of 64 px in chunks of 16, a line every 2 pulses
+// of 100 um, one frame at line 8): a configuration that does not replay it is refused at
+// configure() by its setting, with the recorded value to give.
 TEST(ScanReplay, AConfigurationThatIsNotTheRecordingsIsRefusedByItsSetting) {
-  ASSERT_TRUE(conveyor());
-  const ScanDirectory& scan = encoder_recording().recorded.scan;
-  ASSERT_EQ(scan.clock.kind, LineClock::Kind::kEncoder);
-  ReplayRig rig = replay_rig(scan);
+  const fs::path dir = temp("lscal_scan_replay_refusals");
+  ScanDirectory d;
+  d.sensor_pixels = 64;
+  d.significant_bits = 8;
+  d.clock.kind = LineClock::Kind::kEncoder;
+  d.clock.metres_per_tick = 1e-4;
+  d.clock.encoder_divider = 2;
+  d.chunk_lines = 16;
+  {
+    auto w = ScanWriter::create(dir, d);
+    ASSERT_TRUE(w.has_value()) << w.error().message;
+    ASSERT_TRUE(w->add_chunk(0, cv::Mat(16, 64, CV_8UC1, cv::Scalar(1)), 1'000'000, 2'000'000));
+    ASSERT_TRUE(w->add_frame(8, cv::Mat(48, 64, CV_8UC1, cv::Scalar(2)), 1'500'000));
+    ASSERT_TRUE(w->add_chunk(16, cv::Mat(16, 64, CV_8UC1, cv::Scalar(3)), 3'000'000, 4'000'000));
+    ASSERT_TRUE(w->finish("complete"));
+  }
+  auto scan = load_scan_directory(dir.string());
+  ASSERT_TRUE(scan.has_value()) << scan.error().message;
+  ReplayRig rig = replay_rig(*scan, 8, 16);
   ASSERT_TRUE(rig.line);
   const auto refused = [&](const LineScanConfig& lc, std::vector<std::string> words) {
     Status s = rig.line->configure(lc);
     ASSERT_FALSE(s) << "accepted: " << words.front();
     for (const std::string& w : words) EXPECT_NE(s.error().message.find(w), std::string::npos) << "'" << w << "' not in: " << s.error().message;
   };
-  const LineScanConfig ok = recorded_encoder_config(scan);
+  const LineScanConfig ok = recorded_encoder_config(*scan);
+  EXPECT_DOUBLE_EQ(ok.encoder_um_per_tick, 100);
   LineScanConfig free = ok;
   free.trigger_selector = TriggerSelector::kFrameStart;
   free.trigger = TriggerSource::kFreeRunning;
-  refused(free, {"setting 'trigger_selector'", "encoder clock", "LineStart", "encoder_divider 2"});
+  refused(free, {"setting 'trigger_selector'", "encoder clock", "LineStart", "encoder_divider 2", "encoder_um_per_tick 100"});
   LineScanConfig divider = ok;
   divider.encoder_divider = 1;
   refused(divider, {"setting 'encoder_divider'", "every 1 encoder pulses", "the recording every 2", "set encoder_divider 2"});
   LineScanConfig travel = ok;
-  travel.encoder_um_per_tick *= 2;
-  refused(travel, {"setting 'encoder_um_per_tick'", "set encoder_um_per_tick"});
+  travel.encoder_um_per_tick = 50;
+  refused(travel, {"setting 'encoder_um_per_tick'", "50 um", "set encoder_um_per_tick 100"});
   LineScanConfig buffers = ok;
   buffers.lines_per_capture = 16;
   refused(buffers, {"setting 'lines_per_capture'", "set lines_per_capture 8"});
+  EXPECT_EQ(rig.line->state(), DeviceState::kOpen);  // refused: not configured
   EXPECT_TRUE(rig.line->configure(ok));
   // The same scan as if recorded free running (a time clock): LineStart is refused, free running taken.
-  ScanDirectory timed = scan;
+  ScanDirectory timed = *scan;
   timed.clock = LineClock{};
   timed.clock.kind = LineClock::Kind::kTime;
   timed.clock.line_rate_hz = 4000;
-  ReplayRig time_rig = replay_rig(timed);
+  ReplayRig time_rig = replay_rig(timed, 8, 16);
   ASSERT_TRUE(time_rig.line);
   Status s = time_rig.line->configure(ok);
   ASSERT_FALSE(s);
@@ -638,6 +655,7 @@ TEST(ScanReplay, AConfigurationThatIsNotTheRecordingsIsRefusedByItsSetting) {
   running.trigger_selector = TriggerSelector::kFrameStart;
   running.trigger = TriggerSource::kFreeRunning;
   EXPECT_TRUE(time_rig.line->configure(running));
+  fs::remove_all(dir);
 }
 
 TEST(ScanRecorder, AStreamingFrameCameraIsPairedWithEachPulseByTimestamp) {

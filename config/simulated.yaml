@@ -96,7 +96,7 @@ min_free_mb: 64
 #   encoder: { trigger: Line1, divider: 2, um_per_tick: 200 }   # input, pulses per line, travel per pulse
 # switches the line camera to LineStart on that input for the scan (static poses keep Line0). It
 # needs the simulated line camera -- devices.line_camera: { backend: simulated, ...,
-# encoder_line: encoder } (the fake GigE camera has no LineStart) -- whose encoder input the
+# encoder_line: encoder } (the fake GigE camera's one input carries the trigger pulses) -- whose encoder input the
 # simulated belt drives at simulation.conveyor's speed, varying by speed_variation.
 scan:
   lines: 600

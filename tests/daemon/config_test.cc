@@ -266,7 +266,7 @@ TEST_F(EncoderScanConfig, OnTheSimulatedGigeCamera) {
         YAML::Node shipped = YAML::LoadFile((testing::source_dir() / "config/simulated.yaml").string());
         n["devices"]["line_camera"] = shipped["devices"]["line_camera"];
       },
-      {"scan.line_clock: encoder", "has no LineStart", "backend: simulated"});
+      {"scan.line_clock: encoder", "which the trigger output pulses", "use backend: simulated"});
 }
 
 TEST(DaemonConfig, UnreadableYamlIsAParseError) {

@@ -45,7 +45,7 @@ struct Loss {
 // or at a loss; each chunk's times are its first and last buffer's (`per_buffer` lines each); a
 // frame at each of `frames`.
 fs::path record_session(const fs::path& dir, int lines, int per_buffer, int chunk_lines, int bits, const std::vector<Loss>& losses,
-                        const std::vector<int>& frames) {
+                        const std::vector<int>& frames, const LineClock& clock = {LineClock::Kind::kTime, 5000, 0, 1}) {
   SessionManifest m;
   m.capture.lines_per_capture = per_buffer;
   m.capture.line_width_px = kWidth;
@@ -55,8 +55,7 @@ fs::path record_session(const fs::path& dir, int lines, int per_buffer, int chun
   ScanDirectory d;
   d.sensor_pixels = kWidth;
   d.significant_bits = bits;
-  d.clock.kind = LineClock::Kind::kTime;
-  d.clock.line_rate_hz = 5000;
+  d.clock = clock;
   d.board = ChessboardTarget{9, 6, 0.02};
   auto w = session->begin_scan("s001", d);
   EXPECT_TRUE(w.has_value()) << w.error().message;
@@ -126,6 +125,26 @@ TEST(ScanReplay, ChunksOfNoWholeBufferAndAHostLossReplayAtTheirLines) {
   EXPECT_EQ(b.lost[0].cause, "frame-id gap");
   a.lost[0].cause = b.lost[0].cause;
   lscal::testing::expect_same_scan(a, b);
+}
+
+// An encoder scan (lscald's scan.line_clock encoder): replay_scan configures the replay line
+// camera with the recorded clock (LineStart, the recording's divider and travel per pulse), the
+// recorded line times standing in for the encoder's pulses; the replay is the recording.
+TEST(ScanReplay, AnEncoderScanReplaysWithItsRecordedClock) {
+  lscal::testing::TempDir tmp;
+  LineClock encoder;
+  encoder.kind = LineClock::Kind::kEncoder;
+  encoder.metres_per_tick = 200e-6;
+  encoder.encoder_divider = 2;
+  const fs::path recorded = record_session(tmp.path() / "rec", 384, 8, 128, 8, {{200, 16, "missing packets"}}, {50, 150, 250, 350}, encoder);
+  const auto [a, b] = replay(recorded, tmp.path() / "rec-replay");
+  EXPECT_EQ(b.clock.kind, LineClock::Kind::kEncoder);
+  EXPECT_EQ(b.clock.encoder_divider, 2);
+  EXPECT_DOUBLE_EQ(b.clock.metres_per_tick, 200e-6);
+  lscal::testing::expect_same_scan(a, b);
+  auto ia = read_scan_image(a), ib = read_scan_image(b);
+  ASSERT_TRUE(ia && ib);
+  EXPECT_EQ(cv::norm(*ia, *ib, cv::NORM_INF), 0.0);
 }
 
 }  // namespace

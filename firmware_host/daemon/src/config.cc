@@ -342,15 +342,17 @@ Status parse_scan(const Block& b, ScanConfig& scan) {
   return Status::ok();
 }
 
-// An encoder scan on the simulated rig: the simulated line camera (the simulated GigE camera has
-// no LineStart), its encoder input an in-memory line of its own, driven by the simulated belt.
+// An encoder scan on the simulated rig: the simulated line camera (the simulated GigE camera's one
+// input carries the trigger output's pulses), its encoder input an in-memory line of its own,
+// driven by the simulated belt.
 Status check_simulated_encoder(const Block& top, const DaemonConfig& c) {
   if (c.scan.line_clock != ScanConfig::LineClock::kEncoder) return Status::ok();
   const acquire::BackendSpec& line = c.devices.line_camera;
   auto on_fake = line.settings.boolean_or("simulated_camera", false);
   if (line.backend == "aravis" && on_fake && *on_fake)
-    return top.error("scan.line_clock", "encoder: the simulated GigE camera (devices.line_camera simulated_camera: true) has no LineStart; "
-                                        "use the simulated line camera (backend: simulated) for encoder scans");
+    return top.error("scan.line_clock", "encoder: the simulated GigE camera (devices.line_camera simulated_camera: true) has one input, "
+                                        "Line0 on trigger_line, which the trigger output pulses; the simulated belt's encoder drives the "
+                                        "simulated line camera's encoder_line: use backend: simulated for encoder scans");
   if (line.backend != "simulated") return Status::ok();
   const std::string trigger_line = line.settings.string_or("trigger_line", "trigger");
   const std::string encoder_line = line.settings.string_or("encoder_line", "");

@@ -737,10 +737,19 @@ Status replay_scan(const Session& session, const ScanDirectory& scan, SessionWri
   o.first_trigger = (*source)->first_trigger();
   o.chunk_lines = (*source)->chunk_lines();
   o.ring_chunks = static_cast<size_t>(config.scan.ring_chunks);
-  // The replay cameras stream free running at the recorded line rate.
+  // The replay line camera streams with the recorded clock (scan_replay.h): free running at the
+  // recorded line rate, or LineStart with the recording's divider and travel per pulse (the
+  // recorded line times stand in for the encoder's pulses).
   ScanConfig replay_config = config.scan;
-  replay_config.line_clock = ScanConfig::LineClock::kFreeRunning;
-  if (scan.clock.kind == LineClock::Kind::kTime && scan.clock.line_rate_hz > 0) replay_config.line_rate_hz = scan.clock.line_rate_hz;
+  if (scan.clock.kind == LineClock::Kind::kEncoder) {
+    replay_config.line_clock = ScanConfig::LineClock::kEncoder;
+    replay_config.encoder.trigger = acquire::TriggerSource::kLine0;
+    replay_config.encoder.divider = scan.clock.encoder_divider;
+    replay_config.encoder.um_per_tick = scan.clock.metres_per_tick * 1e6;
+  } else {
+    replay_config.line_clock = ScanConfig::LineClock::kFreeRunning;
+    if (scan.clock.line_rate_hz > 0) replay_config.line_rate_hz = scan.clock.line_rate_hz;
+  }
   bool restored = true;
   auto recorded = (*devices)->record_scan(*w, o, replay_config, restored);
   if (!recorded) return recorded.error();

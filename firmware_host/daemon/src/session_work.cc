@@ -254,10 +254,20 @@ acquire::RigConfig replay_rig(const Session& session) {
 acquire::RigConfig replay_scan_rig(const acquire::ScanReplaySource& source, const RigFile& rig) {
   const ScanDirectory& scan = source.scan();
   const cv::Size frame = source.frame_size().area() > 0 ? source.frame_size() : cv::Size(rig.frame_camera.width, rig.frame_camera.height);
-  return replay_rig_of({{"width", std::to_string(scan.sensor_pixels)},
-                        {"lines_per_capture", std::to_string(source.lines_per_buffer())},
-                        {"pixel_format", scan.significant_bits == 8 ? "Mono8" : "Mono16"},
-                        {"trigger", "Line0"}},
+  std::map<std::string, std::string> line = {{"width", std::to_string(scan.sensor_pixels)},
+                                             {"lines_per_capture", std::to_string(source.lines_per_buffer())},
+                                             {"pixel_format", scan.significant_bits == 8 ? "Mono8" : "Mono16"},
+                                             {"trigger", "Line0"}};
+  if (scan.clock.kind == LineClock::Kind::kEncoder) {
+    // An encoder scan replays on a LineStart camera with the recorded clock (scan_replay.h).
+    std::ostringstream um;
+    um.precision(17);
+    um << scan.clock.metres_per_tick * 1e6;
+    line["trigger_selector"] = "LineStart";
+    line["encoder_divider"] = std::to_string(scan.clock.encoder_divider);
+    line["encoder_um_per_tick"] = um.str();
+  }
+  return replay_rig_of(std::move(line),
                        {{"width", std::to_string(frame.width)},
                         {"height", std::to_string(frame.height)},
                         {"pixel_format", source.frame_depth() == CV_16U ? "Y16" : "GREY"},

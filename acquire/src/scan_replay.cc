@@ -130,6 +130,23 @@ Expected<std::shared_ptr<ScanReplaySource>> ScanReplaySource::from_scan(ScanDire
   return s;
 }
 
+LineScanConfig ScanReplaySource::line_config() const {
+  LineScanConfig c;
+  c.width = scan_.sensor_pixels;
+  c.lines_per_capture = per_buffer_;
+  c.pixel_format = scan_.significant_bits == 8 ? LinePixelFormat::kMono8 : LinePixelFormat::kMono16;
+  if (scan_.clock.kind == LineClock::Kind::kEncoder) {
+    c.trigger = TriggerSource::kLine0;
+    c.trigger_selector = TriggerSelector::kLineStart;
+    c.encoder_divider = scan_.clock.encoder_divider;
+    c.encoder_um_per_tick = scan_.clock.metres_per_tick * 1e6;
+  } else {
+    c.trigger = TriggerSource::kFreeRunning;
+    if (scan_.clock.line_rate_hz > 0) c.frame_rate_hz = scan_.clock.line_rate_hz / per_buffer_;
+  }
+  return c;
+}
+
 Status ScanReplaySource::check_line_config(const LineScanConfig& c) const {
   const std::string name = scan_.dir.empty() ? std::string("the scan") : scan_.dir;
   const LineClock& rec = scan_.clock;

@@ -472,7 +472,8 @@ TEST(ScanRecorder, FreeRunningLinesFollowTheBeltSpeed) {
 // byte for byte (chunks, frames at their lines, lost ranges, the encoder clock) at the recorded
 // pace, and a configuration that is not the recording's is refused by its setting.
 
-// The line camera's configuration as an encoder scan was recorded (record_on_belt).
+// The line camera's configuration as an encoder scan was recorded (record_on_belt), written out
+// here; ScanReplaySource::line_config() must give the same.
 LineScanConfig recorded_encoder_config(const ScanDirectory& scan) {
   LineScanConfig lc;
   lc.width = scan.sensor_pixels;
@@ -482,6 +483,16 @@ LineScanConfig recorded_encoder_config(const ScanDirectory& scan) {
   lc.encoder_divider = scan.clock.encoder_divider;
   lc.encoder_um_per_tick = scan.clock.metres_per_tick * 1e6;
   return lc;
+}
+
+void expect_same_line_config(const LineScanConfig& a, const LineScanConfig& b) {
+  EXPECT_EQ(a.width, b.width);
+  EXPECT_EQ(a.lines_per_capture, b.lines_per_capture);
+  EXPECT_EQ(a.pixel_format, b.pixel_format);
+  EXPECT_EQ(a.trigger, b.trigger);
+  EXPECT_EQ(a.trigger_selector, b.trigger_selector);
+  EXPECT_EQ(a.encoder_divider, b.encoder_divider);
+  EXPECT_EQ(a.encoder_um_per_tick, b.encoder_um_per_tick);
 }
 
 struct ReplayRig {
@@ -495,6 +506,7 @@ ReplayRig replay_rig(const ScanDirectory& scan, int first_trigger, int trigger_e
   auto source = ScanReplaySource::from_scan(scan, kLinesPerBuffer, first_trigger, trigger_every);
   EXPECT_TRUE(source.has_value()) << source.error().message;
   if (!source) return {};
+  if (scan.clock.kind == LineClock::Kind::kEncoder) expect_same_line_config((*source)->line_config(), recorded_encoder_config(scan));
   BackendContext context;
   context.gpio = std::make_shared<InMemoryGpioChip>();
   context.scan_replay = *source;
@@ -655,6 +667,13 @@ TEST(ScanReplay, AConfigurationThatIsNotTheRecordingsIsRefusedByItsSetting) {
   running.trigger_selector = TriggerSelector::kFrameStart;
   running.trigger = TriggerSource::kFreeRunning;
   EXPECT_TRUE(time_rig.line->configure(running));
+  auto timed_source = ScanReplaySource::from_scan(timed, kLinesPerBuffer, 8, 16);
+  ASSERT_TRUE(timed_source.has_value());
+  const LineScanConfig timed_config = (*timed_source)->line_config();  // free running at the recorded 4000 lines/s
+  EXPECT_EQ(timed_config.trigger, TriggerSource::kFreeRunning);
+  EXPECT_EQ(timed_config.trigger_selector, TriggerSelector::kFrameStart);
+  EXPECT_DOUBLE_EQ(timed_config.frame_rate_hz * timed_config.lines_per_capture, 4000);
+  EXPECT_TRUE(time_rig.line->configure(timed_config));
   fs::remove_all(dir);
 }
 

@@ -67,6 +67,12 @@ class ScanReplaySource {
   cv::Size frame_size() const { return frame_size_; }
   int frame_depth() const { return frame_depth_; }
 
+  // The line camera's configuration that replays this scan (check_line_config() takes it): as
+  // wide as the scan, buffers of lines_per_buffer(), Mono8 or Mono16 by its significant bits;
+  // an encoder scan LineStart on Line0 with the recorded encoder_divider and
+  // encoder_um_per_tick (its scan_line_clock() is the recorded clock), a time scan free running
+  // at the recorded line rate.
+  LineScanConfig line_config() const;
   // The line camera's configuration that replays this scan: an encoder scan needs LineStart with
   // the recorded encoder_divider and encoder_um_per_tick, a time scan a camera that is not
   // encoder-triggered, both lines_per_capture = lines_per_buffer(). Errors name the setting, its

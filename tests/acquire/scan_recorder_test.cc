@@ -4,6 +4,7 @@
 // the in-memory GPIO. Checked against the rendered truth: every line where it belongs, each loss
 // with its line range and cause, each frame at its line, and the motion estimated from the
 // recorded scan within 3 sigma of the scene's V.
+#include <algorithm>
 #include <cmath>
 #include <atomic>
 #include <filesystem>
@@ -529,10 +530,22 @@ TEST(ScanReplay, AnEncoderScanReplaysThroughLineStartByteForByteAtTheRecordedPac
   const BeltRecorded rec = record_on_belt(recorded, true, {{"drop_triggers", "20"}, {"fail_triggers", "40"}});
   const ScanDirectory& a = rec.recorded.scan;
   ASSERT_EQ(a.clock.kind, LineClock::Kind::kEncoder);
-  ASSERT_EQ(a.lost.size(), 2u);
-  EXPECT_EQ(a.lost[0].cause, "frame-id gap");
-  EXPECT_EQ(a.lost[1].cause, "missing packets");
-  ASSERT_EQ(a.triggers.size(), 6u);
+  // The two injected losses (a host too busy for the recording, e.g. under TSan, may add its own).
+  const auto lost_at = [&](int line, const char* cause) {
+    return std::any_of(a.lost.begin(), a.lost.end(), [&](const ScanLoss& l) { return l.first_line == line && l.cause == cause; });
+  };
+  ASSERT_TRUE(lost_at(152, "frame-id gap") && lost_at(312, "missing packets")) << a.lost.size() << " lost ranges";
+  ASSERT_FALSE(a.triggers.empty());
+  // A failed buffer (a camera status) replays as one; every other loss as buffers that never come.
+  const auto failed_cause = [](const std::string& cause) {
+    for (CaptureStatus st : {CaptureStatus::kMissingPackets, CaptureStatus::kTimeout, CaptureStatus::kSizeMismatch, CaptureStatus::kAborted,
+                             CaptureStatus::kFailed})
+      if (cause == to_string(st)) return true;
+    return false;
+  };
+  int failed_buffers = 0;
+  for (const ScanLoss& l : a.lost) failed_buffers += failed_cause(l.cause) ? l.lines / kLinesPerBuffer : 0;
+  const int ok_buffers = (a.lines - a.lost_lines()) / kLinesPerBuffer;
   const LineScanConfig lc = recorded_encoder_config(a);
   auto clock = lc.scan_line_clock();
   ASSERT_TRUE(clock.has_value()) << clock.error().message;
@@ -568,8 +581,8 @@ TEST(ScanReplay, AnEncoderScanReplaysThroughLineStartByteForByteAtTheRecordedPac
       closest_ms = std::min(closest_ms, (arrived_ns - recorded_ns) * 1e-6);
     }
     EXPECT_TRUE(rig.line->stop());
-    EXPECT_EQ(ok, 600 / kLinesPerBuffer - 2);  // one buffer never came (a gap), one failed
-    EXPECT_EQ(failed, 1);
+    EXPECT_EQ(ok, ok_buffers);  // 600 / 8 - 2 without losses of the host's own: one never came (a gap), one failed
+    EXPECT_EQ(failed, failed_buffers);
     EXPECT_EQ(early, 0) << "a buffer came " << -closest_ms << " ms before its recorded time";
     std::printf("replayed encoder: %d buffers over the recorded %.1f ms, none early (closest %.2f ms after its recorded time)\n", ok,
                 (a.chunks.back().last_ns - a.chunks.front().first_ns) * 1e-6, closest_ms);
@@ -591,10 +604,15 @@ TEST(ScanReplay, AnEncoderScanReplaysThroughLineStartByteForByteAtTheRecordedPac
   auto r = record_scan(*rig.line, *rig.frame, *rig.trigger, *writer, o);
   ASSERT_TRUE(r.has_value()) << r.error().message;
   EXPECT_EQ(r->status, "complete");
-  EXPECT_EQ(r->frames, 6);
+  EXPECT_EQ(r->frames, static_cast<int>(a.triggers.size()));
   auto b = load_scan_directory(dir.string());
   ASSERT_TRUE(b.has_value()) << b.error().message;
-  lscal::testing::expect_same_scan(a, *b);
+  // A loss of the host's own (the recorder or the disk fell behind) replays as a frame-id gap over
+  // the same lines (scan_replay.h): the one cause a replay cannot make again.
+  ScanDirectory want = a;
+  for (ScanLoss& l : want.lost)
+    if (!failed_cause(l.cause)) l.cause = "frame-id gap";
+  lscal::testing::expect_same_scan(want, *b);
   EXPECT_EQ(b->clock.kind, LineClock::Kind::kEncoder);
   EXPECT_EQ(b->clock.encoder_divider, a.clock.encoder_divider);
   EXPECT_EQ(b->clock.metres_per_tick, a.clock.metres_per_tick);

@@ -169,13 +169,13 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
 #ifdef LSCAL_WITH_ARAVIS
   if (spec.backend == "aravis") {
     Status known = s.check_known(keys({&kLineConfigKeys}, {"address", "id", "watchdog_ms", "simulated_camera",
-                                                           "trigger_line"}));
+                                                           "trigger_line", "genicam_file"}));
     if (!known) return known.error();
     auto simulated = s.boolean_or("simulated_camera", false);
     if (!simulated) return simulated.error();
     if (!*simulated) {
-      if (s.has("trigger_line"))
-        return s.error(ErrorCode::kInvalidArgument, "trigger_line", "only a simulated camera (simulated_camera: true) has one");
+      for (const char* key : {"trigger_line", "genicam_file"})
+        if (s.has(key)) return s.error(ErrorCode::kInvalidArgument, key, "only a simulated camera (simulated_camera: true) has one");
       return AravisLineScanCamera::create(spec, nullptr);
     }
     // The real backend on Aravis's fake camera, started here, rendering the simulated scene.
@@ -186,11 +186,16 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
     SimulatedGigeCameraOptions options;
     options.address = s.string_or("address", options.address);
     options.trigger_line = s.string_or("trigger_line", options.trigger_line);
+    options.genicam_file = s.string_or("genicam_file", "");
     std::shared_ptr<SimulatedGigeCamera> camera = context.simulated ? context.simulated->line_camera : nullptr;
     if (camera && camera->address() != options.address) {
       return s.error(ErrorCode::kInvalidArgument, "address",
                      "the rig's simulated camera already runs on " + camera->address());
     }
+    if (camera && camera->options().genicam_file != options.genicam_file)
+      return s.error(ErrorCode::kInvalidArgument, "genicam_file",
+                     "the rig's simulated camera already runs with " +
+                         (camera->options().genicam_file.empty() ? std::string("Aravis's built-in GenICam file") : "'" + camera->options().genicam_file + "'"));
     if (!camera) {
       auto started = SimulatedGigeCamera::start(options, context.renderer, context.scene_operator, context.gpio);
       if (!started) return started.error().with_context(s.context());
@@ -203,13 +208,14 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
   }
 #endif
   if (spec.backend == "simulated" || spec.backend == "replay") {
-    Status known = s.check_known(keys({&kLineConfigKeys, &kFaultKeys}));
+    Status known = s.check_known(keys({&kLineConfigKeys, &kFaultKeys}, {"encoder_line"}));
     if (!known) return known.error();
     auto plan = sim::FaultPlan::from_settings(s);
     if (!plan) return plan.error();
-    sim::SimWiring wiring{context.gpio, s.string_or("trigger_line", "trigger")};
+    sim::SimWiring wiring{context.gpio, s.string_or("trigger_line", "trigger"), s.string_or("encoder_line", "")};
     sim::SimLineScanCamera::LineProducer produce;
     sim::Restamp restamp;
+    std::optional<sim::RecordedLines> recorded;
     if (spec.backend == "simulated") {
       Status ok = need(context.renderer && context.scene_operator, spec, "a renderer and a simulated operator");
       if (!ok) return ok.error();
@@ -222,6 +228,8 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
     } else if (context.scan_replay) {
       produce = [scan = context.scan_replay](uint64_t seq, const std::vector<int64_t>&) { return scan->buffer_lines(seq); };
       restamp = [scan = context.scan_replay](Capture& c) { scan->restamp_line(c); };
+      recorded = sim::RecordedLines{[scan = context.scan_replay](const LineScanConfig& c) { return scan->check_line_config(c); },
+                                    [scan = context.scan_replay](uint64_t k) { return scan->buffer_offset_ns(k); }};
     } else {
       Status ok = need(context.replay != nullptr, spec, "a replay source");
       if (!ok) return ok.error();
@@ -233,7 +241,7 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
       restamp = replay_restamp(context.replay, true);
     }
     return std::unique_ptr<LineScanCameraDevice>(
-        new sim::SimLineScanCamera(device_name(spec, ""), std::move(*plan), std::move(produce), wiring, std::move(restamp)));
+        new sim::SimLineScanCamera(device_name(spec, ""), std::move(*plan), std::move(produce), wiring, std::move(restamp), std::move(recorded)));
   }
   return unknown_backend(spec);
 }
@@ -252,7 +260,7 @@ Expected<std::unique_ptr<FrameCameraDevice>> make_frame_camera(const BackendSpec
     if (!known) return known.error();
     auto plan = sim::FaultPlan::from_settings(s);
     if (!plan) return plan.error();
-    sim::SimWiring wiring{context.gpio, s.string_or("trigger_line", "trigger")};
+    sim::SimWiring wiring{context.gpio, s.string_or("trigger_line", "trigger"), ""};
     sim::SimFrameCamera::FrameProducer produce;
     sim::SimFrameCamera::StreamedProducer streamed;
     sim::Restamp restamp;

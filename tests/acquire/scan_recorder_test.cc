@@ -4,6 +4,7 @@
 // the in-memory GPIO. Checked against the rendered truth: every line where it belongs, each loss
 // with its line range and cause, each frame at its line, and the motion estimated from the
 // recorded scan within 3 sigma of the scene's V.
+#include <algorithm>
 #include <cmath>
 #include <atomic>
 #include <filesystem>
@@ -17,10 +18,12 @@
 
 #include "acquire/line_index_renderer.h"
 #include "core/file_syscalls.h"
+#include "daemon/scan_compare.h"
 
 #include "lscal/acquire/factory.h"
 #include "lscal/acquire/in_memory_gpio.h"
 #include "lscal/acquire/scan_recorder.h"
+#include "lscal/acquire/scan_replay.h"
 #include "lscal/acquire/scan_scene_renderer.h"
 #include "lscal/acquire/simulated_conveyor.h"
 #include "lscal/calib/motion/motion_outputs.h"
@@ -255,7 +258,7 @@ struct BeltRecorded {
   int64_t camera_start_ns = 0;  // when the line camera was seen streaming
 };
 
-BeltRecorded record_on_belt(const fs::path& dir, bool encoder) {
+BeltRecorded record_on_belt(const fs::path& dir, bool encoder, std::map<std::string, std::string> line_faults = {}) {
   BeltRecorded out;
   auto gpio = std::make_shared<InMemoryGpioChip>();
   auto belt = SimulatedConveyor::create(belt_motion(), gpio->line("encoder"), metres_per_row() / kDivider);
@@ -266,7 +269,8 @@ BeltRecorded record_on_belt(const fs::path& dir, bool encoder) {
   context.renderer = std::make_shared<BeltScanRenderer>(conveyor(), out.belt, metres_per_row());
   context.scene_operator = std::make_shared<SimulatedOperator>(std::vector<Rigid3d>{Rigid3d()});
   context.gpio = gpio;
-  auto line = make_line_scan_camera(spec("line_camera", "simulated", {{"trigger_line", "encoder"}}), context);
+  line_faults["trigger_line"] = "encoder";
+  auto line = make_line_scan_camera(spec("line_camera", "simulated", line_faults), context);
   auto frame = make_frame_camera(spec("frame_camera", "simulated"), context);
   auto trigger = make_trigger_output(spec("trigger", "in_memory", {{"pulse_width_us", "50"}}), context);
   EXPECT_TRUE(line && frame && trigger);
@@ -457,6 +461,237 @@ TEST(ScanRecorder, FreeRunningLinesFollowTheBeltSpeed) {
   std::printf("free-running scan on the belt: rows per line %.2f .. %.2f over 50-line windows (belt started %.2f ms after the "
               "camera's first line; lines within %.2f rows of the belt's position)\n",
               low, high, best_delta * 1e3, worst);
+  fs::remove_all(dir);
+}
+
+// --- Replay of an encoder scan (scan_replay.h) ---------------------------------------------------
+//
+// The belt's encoder scan (above), recorded with a buffer that never came (trigger 20: lines
+// 152..159, a frame-id gap) and one that failed (trigger 40: lines 312..319, missing packets),
+// replayed through the replay cameras and record_scan with the line camera configured LineStart
+// as recorded: no encoder drives it, the recorded line times do. The replay must be the recording
+// byte for byte (chunks, frames at their lines, lost ranges, the encoder clock) at the recorded
+// pace, and a configuration that is not the recording's is refused by its setting.
+
+// The line camera's configuration as an encoder scan was recorded (record_on_belt), written out
+// here; ScanReplaySource::line_config() must give the same.
+LineScanConfig recorded_encoder_config(const ScanDirectory& scan) {
+  LineScanConfig lc;
+  lc.width = scan.sensor_pixels;
+  lc.lines_per_capture = kLinesPerBuffer;
+  lc.trigger = TriggerSource::kLine0;
+  lc.trigger_selector = TriggerSelector::kLineStart;
+  lc.encoder_divider = scan.clock.encoder_divider;
+  lc.encoder_um_per_tick = scan.clock.metres_per_tick * 1e6;
+  return lc;
+}
+
+void expect_same_line_config(const LineScanConfig& a, const LineScanConfig& b) {
+  EXPECT_EQ(a.width, b.width);
+  EXPECT_EQ(a.lines_per_capture, b.lines_per_capture);
+  EXPECT_EQ(a.pixel_format, b.pixel_format);
+  EXPECT_EQ(a.trigger, b.trigger);
+  EXPECT_EQ(a.trigger_selector, b.trigger_selector);
+  EXPECT_EQ(a.encoder_divider, b.encoder_divider);
+  EXPECT_EQ(a.encoder_um_per_tick, b.encoder_um_per_tick);
+}
+
+struct ReplayRig {
+  std::unique_ptr<LineScanCameraDevice> line;
+  std::unique_ptr<FrameCameraDevice> frame;
+  std::unique_ptr<TriggerOutput> trigger;
+};
+
+// The replay cameras of `scan` (buffers of kLinesPerBuffer), the line camera open, the frame camera configured.
+ReplayRig replay_rig(const ScanDirectory& scan, int first_trigger, int trigger_every) {
+  auto source = ScanReplaySource::from_scan(scan, kLinesPerBuffer, first_trigger, trigger_every);
+  EXPECT_TRUE(source.has_value()) << source.error().message;
+  if (!source) return {};
+  if (scan.clock.kind == LineClock::Kind::kEncoder) expect_same_line_config((*source)->line_config(), recorded_encoder_config(scan));
+  BackendContext context;
+  context.gpio = std::make_shared<InMemoryGpioChip>();
+  context.scan_replay = *source;
+  auto line = make_line_scan_camera(spec("line_camera", "replay"), context);
+  auto frame = make_frame_camera(spec("frame_camera", "replay"), context);
+  auto trigger = make_trigger_output(spec("trigger", "in_memory", {{"pulse_width_us", "50"}}), context);
+  EXPECT_TRUE(line && frame && trigger);
+  if (!line || !frame || !trigger) return {};
+  FrameCameraConfig fc;
+  fc.width = (*source)->frame_size().width;
+  fc.height = (*source)->frame_size().height;
+  fc.external_trigger = true;
+  EXPECT_TRUE((*line)->open() && (*frame)->open() && (*frame)->configure(fc) && (*trigger)->open());
+  return {std::move(*line), std::move(*frame), std::move(*trigger)};
+}
+
+TEST(ScanReplay, AnEncoderScanReplaysThroughLineStartByteForByteAtTheRecordedPace) {
+  ASSERT_TRUE(conveyor());
+  const fs::path recorded = temp("lscal_scan_encoder_replay");
+  const BeltRecorded rec = record_on_belt(recorded, true, {{"drop_triggers", "20"}, {"fail_triggers", "40"}});
+  const ScanDirectory& a = rec.recorded.scan;
+  ASSERT_EQ(a.clock.kind, LineClock::Kind::kEncoder);
+  // The two injected losses (a host too busy for the recording, e.g. under TSan, may add its own).
+  const auto lost_at = [&](int line, const char* cause) {
+    return std::any_of(a.lost.begin(), a.lost.end(), [&](const ScanLoss& l) { return l.first_line == line && l.cause == cause; });
+  };
+  ASSERT_TRUE(lost_at(152, "frame-id gap") && lost_at(312, "missing packets")) << a.lost.size() << " lost ranges";
+  ASSERT_FALSE(a.triggers.empty());
+  // A failed buffer (a camera status) replays as one; every other loss as buffers that never come.
+  const auto failed_cause = [](const std::string& cause) {
+    for (CaptureStatus st : {CaptureStatus::kMissingPackets, CaptureStatus::kTimeout, CaptureStatus::kSizeMismatch, CaptureStatus::kAborted,
+                             CaptureStatus::kFailed})
+      if (cause == to_string(st)) return true;
+    return false;
+  };
+  int failed_buffers = 0;
+  for (const ScanLoss& l : a.lost) failed_buffers += failed_cause(l.cause) ? l.lines / kLinesPerBuffer : 0;
+  const int ok_buffers = (a.lines - a.lost_lines()) / kLinesPerBuffer;
+  const LineScanConfig lc = recorded_encoder_config(a);
+  auto clock = lc.scan_line_clock();
+  ASSERT_TRUE(clock.has_value()) << clock.error().message;
+  EXPECT_EQ(clock->kind, LineClock::Kind::kEncoder);
+  EXPECT_EQ(clock->encoder_divider, a.clock.encoder_divider);
+  EXPECT_NEAR(clock->metres_per_tick, a.clock.metres_per_tick, 1e-9 * a.clock.metres_per_tick);
+
+  // The pace: streamed on its own, no buffer comes before its recorded time after the first
+  // (measured from before the camera started; a loaded host only delays them). The belt's speed
+  // varied by +-20 %, so a pace of the replay's own (a timer, or all at once) would bring some early.
+  {
+    ReplayRig rig = replay_rig(a, scene().first_trigger, scene().trigger_every);
+    ASSERT_TRUE(rig.line);
+    Status configured = rig.line->configure(lc);
+    ASSERT_TRUE(configured) << configured.error().message;
+    const int64_t t0 = monotonic_now_ns();
+    ASSERT_TRUE(rig.line->start());
+    int ok = 0, failed = 0, early = 0;
+    uint64_t last_sequence = 0;
+    double closest_ms = 1e9;
+    while (last_sequence < static_cast<uint64_t>(a.lines / kLinesPerBuffer)) {
+      auto c = rig.line->next_capture(std::chrono::milliseconds(2000));
+      ASSERT_TRUE(c.has_value()) << "after buffer " << last_sequence << ": " << c.error().message;
+      const int64_t arrived_ns = monotonic_now_ns() - t0;
+      last_sequence = c->sequence;
+      if (!c->ok()) {
+        ++failed;
+        continue;
+      }
+      ++ok;
+      const int64_t recorded_ns = c->host_timestamp_ns - a.chunks.front().first_ns;  // restamped: the recorded time
+      early += arrived_ns < recorded_ns;
+      closest_ms = std::min(closest_ms, (arrived_ns - recorded_ns) * 1e-6);
+    }
+    EXPECT_TRUE(rig.line->stop());
+    EXPECT_EQ(ok, ok_buffers);  // 600 / 8 - 2 without losses of the host's own: one never came (a gap), one failed
+    EXPECT_EQ(failed, failed_buffers);
+    EXPECT_EQ(early, 0) << "a buffer came " << -closest_ms << " ms before its recorded time";
+    std::printf("replayed encoder: %d buffers over the recorded %.1f ms, none early (closest %.2f ms after its recorded time)\n", ok,
+                (a.chunks.back().last_ns - a.chunks.front().first_ns) * 1e-6, closest_ms);
+  }
+
+  // Through record_scan: the recording again, byte for byte.
+  ReplayRig rig = replay_rig(a, scene().first_trigger, scene().trigger_every);
+  ASSERT_TRUE(rig.line);
+  ASSERT_TRUE(rig.line->configure(lc));
+  const fs::path dir = temp("lscal_scan_encoder_replayed");
+  auto writer = ScanWriter::create(dir, a);  // the recorded description: record_scan checks its clock against the camera's
+  ASSERT_TRUE(writer.has_value()) << writer.error().message;
+  ScanRecordOptions o;
+  o.lines = a.lines;
+  o.first_trigger = scene().first_trigger;
+  o.trigger_every = scene().trigger_every;
+  o.chunk_lines = a.chunk_lines;
+  o.ring_chunks = 8;
+  auto r = record_scan(*rig.line, *rig.frame, *rig.trigger, *writer, o);
+  ASSERT_TRUE(r.has_value()) << r.error().message;
+  EXPECT_EQ(r->status, "complete");
+  EXPECT_EQ(r->frames, static_cast<int>(a.triggers.size()));
+  auto b = load_scan_directory(dir.string());
+  ASSERT_TRUE(b.has_value()) << b.error().message;
+  // A loss of the host's own (the recorder or the disk fell behind) replays as a frame-id gap over
+  // the same lines (scan_replay.h): the one cause a replay cannot make again.
+  ScanDirectory want = a;
+  for (ScanLoss& l : want.lost)
+    if (!failed_cause(l.cause)) l.cause = "frame-id gap";
+  lscal::testing::expect_same_scan(want, *b);
+  EXPECT_EQ(b->clock.kind, LineClock::Kind::kEncoder);
+  EXPECT_EQ(b->clock.encoder_divider, a.clock.encoder_divider);
+  EXPECT_EQ(b->clock.metres_per_tick, a.clock.metres_per_tick);
+  EXPECT_EQ(b->end_status, "complete");
+  auto ia = read_scan_image(a), ib = read_scan_image(*b);
+  ASSERT_TRUE(ia && ib);
+  EXPECT_EQ(cv::norm(*ia, *ib, cv::NORM_INF), 0.0);
+  fs::remove_all(dir);
+  fs::remove_all(recorded);
+}
+
+// A small encoder scan written directly (32 lines of 64 px in chunks of 16, a line every 2 pulses
+// of 100 um, one frame at line 8): a configuration that does not replay it is refused at
+// configure() by its setting, with the recorded value to give.
+TEST(ScanReplay, AConfigurationThatIsNotTheRecordingsIsRefusedByItsSetting) {
+  const fs::path dir = temp("lscal_scan_replay_refusals");
+  ScanDirectory d;
+  d.sensor_pixels = 64;
+  d.significant_bits = 8;
+  d.clock.kind = LineClock::Kind::kEncoder;
+  d.clock.metres_per_tick = 1e-4;
+  d.clock.encoder_divider = 2;
+  d.chunk_lines = 16;
+  {
+    auto w = ScanWriter::create(dir, d);
+    ASSERT_TRUE(w.has_value()) << w.error().message;
+    ASSERT_TRUE(w->add_chunk(0, cv::Mat(16, 64, CV_8UC1, cv::Scalar(1)), 1'000'000, 2'000'000));
+    ASSERT_TRUE(w->add_frame(8, cv::Mat(48, 64, CV_8UC1, cv::Scalar(2)), 1'500'000));
+    ASSERT_TRUE(w->add_chunk(16, cv::Mat(16, 64, CV_8UC1, cv::Scalar(3)), 3'000'000, 4'000'000));
+    ASSERT_TRUE(w->finish("complete"));
+  }
+  auto scan = load_scan_directory(dir.string());
+  ASSERT_TRUE(scan.has_value()) << scan.error().message;
+  ReplayRig rig = replay_rig(*scan, 8, 16);
+  ASSERT_TRUE(rig.line);
+  const auto refused = [&](const LineScanConfig& lc, std::vector<std::string> words) {
+    Status s = rig.line->configure(lc);
+    ASSERT_FALSE(s) << "accepted: " << words.front();
+    for (const std::string& w : words) EXPECT_NE(s.error().message.find(w), std::string::npos) << "'" << w << "' not in: " << s.error().message;
+  };
+  const LineScanConfig ok = recorded_encoder_config(*scan);
+  EXPECT_DOUBLE_EQ(ok.encoder_um_per_tick, 100);
+  LineScanConfig free = ok;
+  free.trigger_selector = TriggerSelector::kFrameStart;
+  free.trigger = TriggerSource::kFreeRunning;
+  refused(free, {"setting 'trigger_selector'", "encoder clock", "LineStart", "encoder_divider 2", "encoder_um_per_tick 100"});
+  LineScanConfig divider = ok;
+  divider.encoder_divider = 1;
+  refused(divider, {"setting 'encoder_divider'", "every 1 encoder pulses", "the recording every 2", "set encoder_divider 2"});
+  LineScanConfig travel = ok;
+  travel.encoder_um_per_tick = 50;
+  refused(travel, {"setting 'encoder_um_per_tick'", "50 um", "set encoder_um_per_tick 100"});
+  LineScanConfig buffers = ok;
+  buffers.lines_per_capture = 16;
+  refused(buffers, {"setting 'lines_per_capture'", "set lines_per_capture 8"});
+  EXPECT_EQ(rig.line->state(), DeviceState::kOpen);  // refused: not configured
+  EXPECT_TRUE(rig.line->configure(ok));
+  // The same scan as if recorded free running (a time clock): LineStart is refused, free running taken.
+  ScanDirectory timed = *scan;
+  timed.clock = LineClock{};
+  timed.clock.kind = LineClock::Kind::kTime;
+  timed.clock.line_rate_hz = 4000;
+  ReplayRig time_rig = replay_rig(timed, 8, 16);
+  ASSERT_TRUE(time_rig.line);
+  Status s = time_rig.line->configure(ok);
+  ASSERT_FALSE(s);
+  for (const char* w : {"setting 'trigger_selector'", "time clock", "4000 lines/s", "FreeRunning"})
+    EXPECT_NE(s.error().message.find(w), std::string::npos) << "'" << w << "' not in: " << s.error().message;
+  LineScanConfig running = ok;
+  running.trigger_selector = TriggerSelector::kFrameStart;
+  running.trigger = TriggerSource::kFreeRunning;
+  EXPECT_TRUE(time_rig.line->configure(running));
+  auto timed_source = ScanReplaySource::from_scan(timed, kLinesPerBuffer, 8, 16);
+  ASSERT_TRUE(timed_source.has_value());
+  const LineScanConfig timed_config = (*timed_source)->line_config();  // free running at the recorded 4000 lines/s
+  EXPECT_EQ(timed_config.trigger, TriggerSource::kFreeRunning);
+  EXPECT_EQ(timed_config.trigger_selector, TriggerSelector::kFrameStart);
+  EXPECT_DOUBLE_EQ(timed_config.frame_rate_hz * timed_config.lines_per_capture, 4000);
+  EXPECT_TRUE(time_rig.line->configure(timed_config));
   fs::remove_all(dir);
 }
 

@@ -5,7 +5,10 @@
 // (the belt runs on, empty of new target).
 #pragma once
 
+#include <functional>
 #include <mutex>
+#include <optional>
+#include <vector>
 
 #include "lscal/acquire/scene_renderer.h"
 #include "lscal/calib/simulate/render_scan.h"
@@ -58,17 +61,27 @@ class ScanSceneRenderer final : public SceneRenderer {
 // the frames a pulse can be paired with — and is black otherwise, so the stream stays cheap; before
 // the scan's first line it is black too. A frame paired with line L then shows the target at u, not
 // at L: the pairing's skew is in the recorded scan, as on a rig.
+// With a belt (simulated_conveyor.h: a speed that varies, an encoder on an in-memory line), each
+// begin_scan() makes a new belt and starts it, end_scan() stops it, and the line camera's lines are
+// the rows the belt shows at their exposure times (lines_at), counted from the first line exposed
+// in the scan (row 0; rows |V| of the scene apart): a camera line-triggered by the belt's encoder
+// (LineStart, one line per encoder_divider pulses of |V| / encoder_divider each) records the
+// scene's rows one for one whatever the speed, and the k-th frame is still the scene's k-th.
+class SimulatedConveyor;
 class ConveyorRenderer final : public SceneRenderer {
  public:
-  ConveyorRenderer(std::shared_ptr<SceneRenderer> still, ScanScene scene, ScanRenderOptions options)
-      : still_(std::move(still)), scene_(std::move(scene)), options_(std::move(options)) {}
+  using BeltFactory = std::function<Expected<std::shared_ptr<SimulatedConveyor>>()>;
+  ConveyorRenderer(std::shared_ptr<SceneRenderer> still, ScanScene scene, ScanRenderOptions options, BeltFactory belt = {})
+      : still_(std::move(still)), scene_(std::move(scene)), options_(std::move(options)), make_belt_(std::move(belt)) {}
 
-  Status begin_scan();  // errors: the scene's or the renderer's
+  Status begin_scan();  // errors: the scene's, the renderer's or the belt's
   void end_scan();
   bool scanning() const;
   const ScanScene& scene() const { return scene_; }
   // The rendered scan (nullptr before the first begin_scan()).
   std::shared_ptr<const ScanSceneRenderer> rendered() const;
+  // The belt of the current or last scan (nullptr: none).
+  std::shared_ptr<const SimulatedConveyor> belt() const;
 
   Expected<cv::Mat> render_line(const Rigid3d& frame_from_pattern, int lines) override;
   Expected<cv::Mat> render_frame(const Rigid3d& frame_from_pattern) override;
@@ -78,13 +91,17 @@ class ConveyorRenderer final : public SceneRenderer {
   // Lines either side of a trigger line within which a streamed frame is rendered (default: a
   // quarter of trigger_every).
   void set_streamed_window_lines(double lines);
+  std::optional<Expected<cv::Mat>> lines_at(const std::vector<int64_t>& exposure_ns) override;
 
  private:
   const std::shared_ptr<SceneRenderer> still_;
   const ScanScene scene_;
   const ScanRenderOptions options_;
+  const BeltFactory make_belt_;
   mutable std::mutex mutex_;
   std::shared_ptr<ScanSceneRenderer> conveyor_;
+  std::shared_ptr<SimulatedConveyor> belt_;
+  std::optional<double> first_line_m_;  // the belt's travel at the scan's first line
   bool scanning_ = false;
   uint64_t next_capture_ = 1, next_frame_ = 1;
   std::optional<std::pair<int64_t, int64_t>> line_clock_;  // (first line, monotonic ns) of the latest capture

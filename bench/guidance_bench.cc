@@ -16,6 +16,7 @@
 #include <functional>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <random>
 
 #include "lscal/calib/estimate/calibrate.h"
@@ -248,7 +249,13 @@ struct Trajectory {
   std::vector<Reached> at;              // at[n - 1]: after n poses (at[0]: one pose, not determined)
   std::vector<double> sensor_position;  // of each advised pose
   std::vector<double> tilt_deg, distance_m;
+  int rejected = 0;                     // hand-held poses the rig could not use (an edge or marker out of view)
 };
+
+// The simulated operator holds an advised pose with hand-held errors (sigma 2 cm, 3 deg, 3 deg).
+// As on the rig, a pose the rig cannot use (an edge off the line sensor, a marker out of the frame
+// image) is rejected and the operator tries the same advice again, up to kHoldAttempts times.
+constexpr int kHoldAttempts = 10;
 
 // Stops early once `stop` holds for the poses shown (their number, what they reach at the truth).
 Trajectory trajectory(const SimulatedRig& rig, GuidanceOptions options, int start, uint64_t seed, int max_poses,
@@ -271,11 +278,22 @@ Trajectory trajectory(const SimulatedRig& rig, GuidanceOptions options, int star
       break;
     }
     const PoseSuggestion& s = *g->next;
+    std::optional<Rigid3d> held;
+    for (int attempt = 0; attempt < kHoldAttempts && !held; ++attempt) {
+      const Rigid3d pose = candidate_pose(rig.line_camera, rig.pattern, s.distance_m + 0.02 * gauss(rng), s.tilt_deg + 3.0 * gauss(rng),
+                                          s.turn_deg + 3.0 * gauss(rng), s.cut_position, s.sensor_position);
+      if (simulate_observations(rig, {pose}, {kMarkerSigma, kEdgeSigma, 1e-4}, nullptr)) held = pose;
+      else ++t.rejected;
+    }
+    if (!held) {
+      std::printf("  seed %llu (%s): the advice after %zu poses could not be held usable in %d attempts\n",
+                  static_cast<unsigned long long>(seed), options.accuracy.set() ? "mm" : "sigma", shown.size(), kHoldAttempts);
+      break;
+    }
     t.sensor_position.push_back(s.sensor_position);
     t.tilt_deg.push_back(s.tilt_deg);
     t.distance_m.push_back(s.distance_m);
-    shown.push_back(candidate_pose(rig.line_camera, rig.pattern, s.distance_m + 0.02 * gauss(rng), s.tilt_deg + 3.0 * gauss(rng),
-                                   s.turn_deg + 3.0 * gauss(rng), s.cut_position, s.sensor_position));
+    shown.push_back(*held);
     t.at.push_back(reached_at_truth(rig, shown));
   }
   return t;
@@ -377,6 +395,15 @@ void BM_PosesToTheSameMillimetreAccuracy(benchmark::State& state) {
   std::printf("mean poses to the mm target: mm guidance %.2f, sigma guidance %.2f (mm fewer/same/more in %d/%d/%d seeds); "
               "sigma targets k*: %.2f poses to 'enough' (mm fewer/same/more %d/%d/%d), mm target met there in %d of %d\n",
               sum_mm / seeds, sum_s / seeds, fewer, same, more, sum_s2 / seeds, fewer2, same2, more2, guaranteed, seeds);
+  auto rejected = [](const std::vector<Trajectory>& ts) {
+    int r = 0, held = 0;
+    for (const Trajectory& t : ts) r += t.rejected, held += static_cast<int>(t.at.size()) - 1;
+    return std::pair{r, held};
+  };
+  const auto [rej_mm, held_mm] = rejected(by_mm);
+  const auto [rej_s, held_s] = rejected(by_sigma);
+  std::printf("advised poses the simulated operator could not hold usable (rejected attempts / poses held): mm guidance %d / %d, "
+              "sigma guidance %d / %d\n", rej_mm, held_mm, rej_s, held_s);
   state.counters["mm_mean_poses"] = sum_mm / seeds;
   state.counters["sigma_mean_poses"] = sum_s / seeds;
   state.counters["sigma_kstar_mean_poses"] = sum_s2 / seeds;

@@ -23,6 +23,8 @@ Status GuidanceOptions::check() const {
     if (!(d > 0)) return Error(ErrorCode::kInvalidArgument, "guidance.distance_m: distances must be positive");
   for (double c : cut_position)
     if (!(c > 0 && c < 1)) return Error(ErrorCode::kInvalidArgument, "guidance.cut_position: must be in (0, 1)");
+  if (!(hold_tolerance_distance_m >= 0 && hold_tolerance_tilt_deg >= 0 && hold_tolerance_turn_deg >= 0))
+    return Error(ErrorCode::kInvalidArgument, "guidance.hold_tolerance_*: must be >= 0 (0: check the exact candidate only)");
   return Status::ok();
 }
 
@@ -79,6 +81,36 @@ std::optional<ViewObservations> candidate_view(const CalibrationState& state, co
     view.edges.push_back({static_cast<int>(i) + 1, v, edge_sigma});
   }
   return view;
+}
+
+// True when the candidate stays usable wherever within the hold tolerance the operator holds it:
+// the geometry is checked at the box's eight corners (a cut edge moves monotonically with each of
+// distance, tilt and turn over a few degrees, so the corners bound it).
+bool holdable(const CalibrationState& state, const Pattern& pattern, const GuidanceOptions& o, double distance_m, double tilt_deg,
+              double turn_deg, double cut_position, double sensor_position) {
+  for (int corner = 0; corner < 8; ++corner) {
+    const double d = distance_m + (corner & 1 ? 1 : -1) * o.hold_tolerance_distance_m;
+    const double tilt = tilt_deg + (corner & 2 ? 1 : -1) * o.hold_tolerance_tilt_deg;
+    const double turn = turn_deg + (corner & 4 ? 1 : -1) * o.hold_tolerance_turn_deg;
+    const Rigid3d T = candidate_pose(state.camera, pattern, d, tilt, turn, cut_position, sensor_position);
+    if (!candidate_view(state, pattern, T, 1.0, 1.0, o.frame_margin_px)) return false;
+  }
+  return true;
+}
+
+// The grid's sensor position, or the nearest one towards the sensor middle at which the candidate
+// is holdable: the informative candidates near a sensor end have their outer edge close to it,
+// and pulling the pattern in by a little keeps most of what they add (nullopt: not even at the middle).
+constexpr double kSensorPositionStep = 0.05;  // fraction of half the sensor
+std::optional<double> holdable_sensor_position(const CalibrationState& state, const Pattern& pattern, const GuidanceOptions& o,
+                                               double distance_m, double tilt_deg, double turn_deg, double cut_position,
+                                               double grid_position) {
+  const int steps = static_cast<int>(std::ceil(std::abs(grid_position) / kSensorPositionStep));
+  for (int i = 0; i <= steps; ++i) {
+    const double pos = grid_position * (1.0 - static_cast<double>(i) / std::max(steps, 1));
+    if (holdable(state, pattern, o, distance_m, tilt_deg, turn_deg, cut_position, pos)) return pos;
+  }
+  return std::nullopt;
 }
 
 struct Bound {
@@ -200,7 +232,10 @@ Expected<Guidance> advise_next_pose(const CalibrationInput& poses, const Calibra
     for (double tilt : options.tilt_deg)
       for (double turn : options.turn_deg)
         for (double cut : options.cut_position)
-          for (double pos : options.sensor_position) {
+          for (double grid_pos : options.sensor_position) {
+            const std::optional<double> held = holdable_sensor_position(state, poses.pattern, options, d, tilt, turn, cut, grid_pos);
+            if (!held) continue;
+            const double pos = *held;
             const Rigid3d T = candidate_pose(state.camera, poses.pattern, d, tilt, turn, cut, pos);
             auto view = candidate_view(state, poses.pattern, T, g.edge_sigma_px, g.marker_sigma_px, options.frame_margin_px);
             if (!view) continue;
@@ -250,7 +285,12 @@ Expected<Guidance> advise_next_pose(const CalibrationInput& poses, const Calibra
     return g;
   }
   PoseSuggestion& s = *g.next;
-  const char* side = s.sensor_position < -0.2 ? "towards the low-v end of the sensor" : s.sensor_position > 0.2 ? "towards the high-v end of the sensor" : "at the middle of the sensor";
+  const LineScanIntrinsics& in = current.camera.intrinsics;
+  const double half = 0.5 * (in.sensor_pixels > 0 ? in.sensor_pixels : 2.0 * in.v0);
+  const std::string side = (s.sensor_position < -0.2 ? std::string("towards the low-v end of the sensor")
+                            : s.sensor_position > 0.2 ? std::string("towards the high-v end of the sensor")
+                                                      : std::string("at the middle of the sensor")) +
+                           detail::strprintf(" (its centre near pixel %.0f)", in.v0 + s.sensor_position * half);
   s.instruction = detail::strprintf("Hold the pattern %.2f m from the line-scan camera, tilted %+.0f deg about its horizontal (X) axis and turned %+.0f deg about its vertical axis, ",
                       s.distance_m, s.tilt_deg, s.turn_deg) +
                   detail::strprintf("with the scan line crossing the triangles at %.0f%% of their width, ", 100.0 * s.cut_position) + side + ".";

@@ -218,6 +218,42 @@ TEST(Guidance, SinglePoseIsNotYetDeterminedButGetsASuggestion) {
   EXPECT_NE(g->summary.find("not yet determined"), std::string::npos);
 }
 
+// Whether the rig can record the advice when the operator holds it off by the hold tolerance: at
+// each corner of the tolerance box (distance, tilt, turn), the simulated rig records the pose.
+int corners_the_rig_rejects(const SimulatedRig& rig, const PoseSuggestion& s, const GuidanceOptions& o) {
+  int rejected = 0;
+  for (int corner = 0; corner < 8; ++corner) {
+    const Rigid3d pose = candidate_pose(rig.line_camera, rig.pattern, s.distance_m + (corner & 1 ? 1 : -1) * o.hold_tolerance_distance_m,
+                                        s.tilt_deg + (corner & 2 ? 1 : -1) * o.hold_tolerance_tilt_deg,
+                                        s.turn_deg + (corner & 4 ? 1 : -1) * o.hold_tolerance_turn_deg, s.cut_position, s.sensor_position);
+    rejected += !simulate_observations(rig, {pose}, kGuidanceNoise, nullptr);
+  }
+  return rejected;
+}
+
+// The informative poses put an edge near a sensor end or a marker near the frame's border, where a
+// hand a few degrees off loses it. With a hold tolerance the advice is one the simulated rig
+// records at every corner of the tolerance box; the same query without it advises a pose the rig
+// rejects at some corner. (A wide box, 5 cm and 10 deg, so that it binds at these three poses.)
+TEST(Guidance, AdviceStaysUsableWithinTheHoldTolerance) {
+  const SimulatedRig rig = paper_rig();
+  const std::vector<int> so_far = {1, 2, 3};
+  const CalibrationInput input = testing::paper_input(rig, so_far, kGuidanceNoise, 1);
+  const CalibrationState state = truth_without_k(rig, paper_poses(rig.pattern, so_far));
+  GuidanceOptions held;  // sigma targets, seeking the distortion: it asks for a sensor end
+  held.hold_tolerance_distance_m = 0.05;
+  held.hold_tolerance_tilt_deg = held.hold_tolerance_turn_deg = 10.0;
+  GuidanceOptions exact = held;
+  exact.hold_tolerance_distance_m = exact.hold_tolerance_tilt_deg = exact.hold_tolerance_turn_deg = 0;
+  auto g_held = advise_next_pose(input, state, held);
+  auto g_exact = advise_next_pose(input, state, exact);
+  ASSERT_TRUE(g_held && g_exact);
+  ASSERT_TRUE(g_held->next && g_exact->next);
+  EXPECT_EQ(corners_the_rig_rejects(rig, *g_held->next, held), 0) << g_held->summary;
+  EXPECT_GT(corners_the_rig_rejects(rig, *g_exact->next, held), 0) << g_exact->summary;
+  EXPECT_NE(g_held->summary.find("its centre near pixel"), std::string::npos) << g_held->summary;
+}
+
 TEST(Guidance, BadOptionsAndMismatchedStateAreErrors) {
   const SimulatedRig rig = paper_rig();
   const CalibrationInput input = testing::paper_input(rig, {1, 2}, kGuidanceNoise, 3);
@@ -225,6 +261,11 @@ TEST(Guidance, BadOptionsAndMismatchedStateAreErrors) {
   GuidanceOptions bad;
   bad.cut_position = {1.5};
   EXPECT_FALSE(advise_next_pose(input, state, bad));
+  GuidanceOptions negative_tolerance;
+  negative_tolerance.hold_tolerance_tilt_deg = -1;
+  auto refused = advise_next_pose(input, state, negative_tolerance);
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("guidance.hold_tolerance"), std::string::npos) << refused.error().message;
   CalibrationState short_state = state;
   short_state.frame_from_pattern.pop_back();
   EXPECT_FALSE(advise_next_pose(input, short_state));

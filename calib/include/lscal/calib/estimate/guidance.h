@@ -7,7 +7,7 @@
 // the scan line, which spreads the cut in depth), its turn about the pattern's Y axis, where along
 // the triangles' width the scan line crosses (cut position), and where on the sensor the pattern
 // centre appears. Candidates whose markers leave the frame image or whose 2n edges leave the
-// sensor are skipped.
+// sensor, at the advice or anywhere within the operator's hold tolerance, are skipped.
 #pragma once
 
 #include <optional>
@@ -56,6 +56,13 @@ struct GuidanceOptions {
   std::vector<double> cut_position = {0.2, 0.35, 0.5, 0.65, 0.8};  // fraction of the triangle width
   std::vector<double> sensor_position = {-0.6, 0.0, 0.6};          // pattern centre, fraction of half the sensor
   double frame_margin_px = 8.0;  // markers must be this far inside the frame image
+  // How far a hand-held pose may be off the advice (each way) and still be usable: a candidate is
+  // advised only if its markers stay in the frame image and its edges on the line sensor at every
+  // corner of this box, so an operator a few degrees off is not told to show a pose the rig then
+  // rejects (an edge off the sensor end). All zero: the exact candidate only.
+  double hold_tolerance_distance_m = 0.03;
+  double hold_tolerance_tilt_deg = 5.0;
+  double hold_tolerance_turn_deg = 5.0;
 
   Status check() const;
 };

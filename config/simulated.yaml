@@ -80,6 +80,11 @@ guidance:
   # `accuracy` overrides it).
   position_mm: 0
   working_distance_m: 1.0
+  # How far the operator may hold a pose off the advice (each way): only poses the rig still records
+  # anywhere within it are advised (docs/method.md, "Advice the operator can hold").
+  hold_tolerance_distance_m: 0.03
+  hold_tolerance_tilt_deg: 5
+  hold_tolerance_turn_deg: 5
 
 calibration:
   auto: true

@@ -39,6 +39,9 @@ TEST(DaemonConfig, ShippedSimulatedConfigLoads) {
   // No mm target in the shipped file (guidance.position_mm: 0): the sigma targets guide.
   EXPECT_FALSE(c->guidance.accuracy.set());
   EXPECT_DOUBLE_EQ(c->guidance.accuracy.working_distance_m, 1.0);
+  // The operator's hold tolerance: the file states the defaults.
+  EXPECT_DOUBLE_EQ(c->guidance.hold_tolerance_distance_m, GuidanceOptions{}.hold_tolerance_distance_m);
+  EXPECT_DOUBLE_EQ(c->guidance.hold_tolerance_tilt_deg, GuidanceOptions{}.hold_tolerance_tilt_deg);
   // The web console: off, on this machine only, its token in the state directory, the installed page.
   EXPECT_FALSE(c->web.enabled);
   EXPECT_EQ(c->web.address, "127.0.0.1");
@@ -81,6 +84,7 @@ TEST(DaemonConfig, MistakesNameTheKey) {
       {"out of range", [](YAML::Node& n) { n["guidance"]["target_v0_px"] = -1; }, "guidance.target_v0_px: must be in"},
       {"mm target out of range", [](YAML::Node& n) { n["guidance"]["position_mm"] = -0.1; }, "guidance.position_mm: must be"},
       {"working distance out of range", [](YAML::Node& n) { n["guidance"]["working_distance_m"] = 0; }, "guidance.working_distance_m: must be"},
+      {"hold tolerance out of range", [](YAML::Node& n) { n["guidance"]["hold_tolerance_tilt_deg"] = 45; }, "guidance.hold_tolerance_tilt_deg: must be in"},
       {"bad mode", [](YAML::Node& n) { n["control"]["mode"] = "0666"; }, "control.mode: must not give access to others"},
       {"rate limit out of range", [](YAML::Node& n) { n["control"]["max_requests_per_s"] = 0; }, "control.max_requests_per_s: must be in"},
       {"bad mode text", [](YAML::Node& n) { n["control"]["mode"] = "rw"; }, "control.mode: expected an octal mode"},

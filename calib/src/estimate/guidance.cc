@@ -23,8 +23,9 @@ Status GuidanceOptions::check() const {
     if (!(d > 0)) return Error(ErrorCode::kInvalidArgument, "guidance.distance_m: distances must be positive");
   for (double c : cut_position)
     if (!(c > 0 && c < 1)) return Error(ErrorCode::kInvalidArgument, "guidance.cut_position: must be in (0, 1)");
-  if (!(hold_tolerance_distance_m >= 0 && hold_tolerance_tilt_deg >= 0 && hold_tolerance_turn_deg >= 0))
-    return Error(ErrorCode::kInvalidArgument, "guidance.hold_tolerance_*: must be >= 0 (0: check the exact candidate only)");
+  if (Status s = kHoldToleranceDistanceMLimits.check("guidance.hold_tolerance_distance_m", hold_tolerance_distance_m); !s) return s;
+  if (Status s = kHoldToleranceDegLimits.check("guidance.hold_tolerance_tilt_deg", hold_tolerance_tilt_deg); !s) return s;
+  if (Status s = kHoldToleranceDegLimits.check("guidance.hold_tolerance_turn_deg", hold_tolerance_turn_deg); !s) return s;
   return Status::ok();
 }
 

@@ -335,12 +335,17 @@ Expected<DaemonConfig> parse_daemon_config(const std::string& yaml_text, const s
 
   auto g = top.child("guidance");
   if (!g) return g.error();
-  LSCAL_TRY(g->check_known({"target_f_relative", "target_v0_px", "position_mm", "working_distance_m"}));
+  LSCAL_TRY(g->check_known({"target_f_relative", "target_v0_px", "position_mm", "working_distance_m", "hold_tolerance_distance_m",
+                            "hold_tolerance_tilt_deg", "hold_tolerance_turn_deg"}));
   LSCAL_TRY(g->number("target_f_relative", c.guidance.target_f_relative, GuidanceOptions::kTargetFRelativeLimits));
   LSCAL_TRY(g->number("target_v0_px", c.guidance.target_v0_px, GuidanceOptions::kTargetV0PxLimits));
   // The user's accuracy (view_plane_accuracy.h); a session's rig file with `accuracy` overrides it.
   LSCAL_TRY(g->number("position_mm", c.guidance.accuracy.position_mm, AccuracyTarget::kPositionMmLimits));
   LSCAL_TRY(g->number("working_distance_m", c.guidance.accuracy.working_distance_m, AccuracyTarget::kWorkingDistanceMLimits));
+  // How far the operator's hand may be off the advice; advice is kept recordable within it.
+  LSCAL_TRY(g->number("hold_tolerance_distance_m", c.guidance.hold_tolerance_distance_m, GuidanceOptions::kHoldToleranceDistanceMLimits));
+  LSCAL_TRY(g->number("hold_tolerance_tilt_deg", c.guidance.hold_tolerance_tilt_deg, GuidanceOptions::kHoldToleranceDegLimits));
+  LSCAL_TRY(g->number("hold_tolerance_turn_deg", c.guidance.hold_tolerance_turn_deg, GuidanceOptions::kHoldToleranceDegLimits));
   LSCAL_TRY(top.checked(c.guidance.check()));
 
   auto cal = top.child("calibration");

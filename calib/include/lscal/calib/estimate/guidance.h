@@ -63,6 +63,8 @@ struct GuidanceOptions {
   double hold_tolerance_distance_m = 0.03;
   double hold_tolerance_tilt_deg = 5.0;
   double hold_tolerance_turn_deg = 5.0;
+  static constexpr Limits kHoldToleranceDistanceMLimits = Limits::closed(0, 0.5);
+  static constexpr Limits kHoldToleranceDegLimits = Limits::closed(0, 30);
 
   Status check() const;
 };

@@ -330,7 +330,7 @@ Status SimLineScanCamera::do_start() {
     pacer_ = std::thread([this] { replay_edges(); });
     return Status::ok();
   }
-  line_edges_ = std::make_unique<RisingEdgeSubscription>(input_.wiring().gpio->line(input_.wiring().trigger_line),
+  line_edges_ = std::make_unique<RisingEdgeSubscription>(input_.wiring().gpio->line(input_.wiring().line_start_line()),
                                                          [this](int64_t t) { line_edge(t); });
   return Status::ok();
 }

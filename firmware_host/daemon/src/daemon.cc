@@ -108,13 +108,10 @@ Status Daemon::open_devices() {
     if (truth_) {
       // The calibration poses the operator holds, and the conveyor that carries the chessboard
       // past the rig during a scan (rendered at the first scan).
-      const ScanScene scene = conveyor_scene(*truth_, config_.simulation, config_.scan);
-      ScanRenderOptions scan_render;
-      scan_render.image = config_.simulation.render;
-      conveyor_ = std::make_shared<acquire::ConveyorRenderer>(
-          std::make_shared<acquire::CalibSceneRenderer>(*truth_, config_.simulation.render), scene, scan_render);
+      conveyor_ = simulated_conveyor(config_, *truth_, std::make_shared<acquire::CalibSceneRenderer>(*truth_, config_.simulation.render),
+                                     context_.gpio);
       context_.renderer = conveyor_;
-      conveyor_truth_ = conveyor_truth_json(scene);
+      conveyor_truth_ = conveyor_truth_json(conveyor_->scene(), config_.simulation);
       operator_ = std::make_shared<GuidedOperator>(config_.simulation, pattern_);
       context_.scene_operator = operator_->hands();
     }
@@ -311,8 +308,11 @@ Daemon::Reply Daemon::on_scan(const Request& request, const PendingReply& from) 
   const Later reply = request.wait ? Later(from) : std::nullopt;
   ScanJob job{reply, writer_, devices_.get(), conveyor_, next_scan_id(writer_->directory()), lines};
   set_state(DaemonState::kScanning, "scan " + job.scan_id);
-  publish("scan_started", {{"scan", job.scan_id}, {"lines", lines}, {"line_rate_hz", config_.scan.line_rate_hz},
-                           {"trigger_every", config_.scan.trigger_every}});
+  const bool encoder = config_.scan.line_clock == ScanConfig::LineClock::kEncoder;
+  nlohmann::json started = {{"scan", job.scan_id}, {"lines", lines}, {"line_clock", encoder ? "encoder" : "free_running"},
+                            {"trigger_every", config_.scan.trigger_every}};
+  if (!encoder) started["line_rate_hz"] = config_.scan.line_rate_hz;
+  publish("scan_started", started);
   worker_->submit(std::bind_front(&Daemon::scan_work, this, job));
   if (request.wait) return kReplyLater;
   return nlohmann::json{{"started", true}, {"scan", job.scan_id}};

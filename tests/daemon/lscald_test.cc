@@ -276,6 +276,9 @@ TEST(Lscald, EncoderScanOnAVaryingBeltRecordsTheEncoderClockAndItsTravelPerPulse
   EXPECT_NE(advice.find("mm per encoder pulse"), std::string::npos) << advice;
   EXPECT_NE(advice.find("encoder divider"), std::string::npos) << advice;
   EXPECT_EQ(advice.find("lines/s"), std::string::npos) << advice;
+  // The summary lscal calibrate prints (and lscalctl calibrate's motions carry) says it too.
+  EXPECT_NE(motion["summary"].get<std::string>().find("encoder clock (2 pulses per line): along-track"), std::string::npos)
+      << motion["summary"];
   std::printf("encoder scan: along-track %.6f +- %.6f mm per pulse (truth %.6f, %.2f sigma); 100 lines in %.4f .. %.4f s\n", per_tick,
               sigma, true_per_tick, std::abs(per_tick - true_per_tick) / sigma, shortest, longest);
 

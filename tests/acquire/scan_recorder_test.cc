@@ -58,6 +58,60 @@ std::shared_ptr<ScanSceneRenderer> conveyor() {
 
 using testing::spec;
 
+// The three devices of a scan on the simulated backends, opened and configured (failures are
+// reported through EXPECT and leave the struct false).
+struct ScanDevices {
+  std::unique_ptr<LineScanCameraDevice> line;
+  std::unique_ptr<FrameCameraDevice> frame;
+  std::unique_ptr<TriggerOutput> trigger;
+  explicit operator bool() const { return line && frame && trigger; }
+};
+
+ScanDevices open_scan_devices(const BackendContext& context, const LineScanConfig& lc, const FrameCameraConfig& fc,
+                              std::map<std::string, std::string> line_settings = {}) {
+  auto line = make_line_scan_camera(spec("line_camera", "simulated", std::move(line_settings)), context);
+  auto frame = make_frame_camera(spec("frame_camera", "simulated"), context);
+  auto trigger = make_trigger_output(spec("trigger", "in_memory", {{"pulse_width_us", "50"}}), context);
+  EXPECT_TRUE(line && frame && trigger);
+  if (!line || !frame || !trigger) return {};
+  ScanDevices d{std::move(*line), std::move(*frame), std::move(*trigger)};
+  const bool ok = d.line->open() && d.line->configure(lc) && d.frame->open() && d.frame->configure(fc) && d.trigger->open();
+  EXPECT_TRUE(ok);
+  return ok ? std::move(d) : ScanDevices{};
+}
+
+// The conveyor scene's frame camera, triggered by the pulses.
+FrameCameraConfig triggered_scene_frame_camera() {
+  FrameCameraConfig fc;
+  fc.width = scene().frame_camera.width;
+  fc.height = scene().frame_camera.height;
+  fc.external_trigger = true;
+  return fc;
+}
+
+// A scan of the conveyor scene: what scan.json says and how it is recorded, in chunks of 128 lines.
+// ring_chunks 8: room for the whole scan, so the disk's speed (three fsyncs per chunk) does not
+// decide what these tests see (with 4 chunks of 128 lines at 4000 lines/s this machine's disk fell
+// behind: the last 24 lines were lost as "ring full", reported as such).
+ScanDirectory scene_scan(const LineClock& clock) {
+  ScanDirectory d;
+  d.sensor_pixels = scene().geometry.intrinsics.sensor_pixels;
+  d.significant_bits = 8;
+  d.clock = clock;
+  d.board = scene().board;
+  d.chunk_lines = 128;
+  return d;
+}
+ScanRecordOptions scene_record_options() {
+  ScanRecordOptions o;
+  o.lines = scene().lines;
+  o.first_trigger = scene().first_trigger;
+  o.trigger_every = scene().trigger_every;
+  o.chunk_lines = 128;
+  o.ring_chunks = 8;
+  return o;
+}
+
 struct Recorded {
   ScanRecordResult result;
   ScanDirectory scan;
@@ -71,43 +125,18 @@ Recorded record(const fs::path& dir, std::map<std::string, std::string> line_fau
   context.renderer = conveyor();
   context.scene_operator = std::make_shared<SimulatedOperator>(std::vector<Rigid3d>{Rigid3d()});
   context.gpio = std::make_shared<InMemoryGpioChip>();
-  auto line = make_line_scan_camera(spec("line_camera", "simulated", line_faults), context);
-  auto frame = make_frame_camera(spec("frame_camera", "simulated"), context);
-  auto trigger = make_trigger_output(spec("trigger", "in_memory", {{"pulse_width_us", "50"}}), context);
-  EXPECT_TRUE(line && frame && trigger);
-  if (!line || !frame || !trigger) return {};
   LineScanConfig lc;
   lc.width = scene().geometry.intrinsics.sensor_pixels;
   lc.lines_per_capture = kLinesPerBuffer;
   lc.trigger = TriggerSource::kFreeRunning;
   lc.frame_rate_hz = 500;  // 4000 lines/s
-  FrameCameraConfig fc;
-  fc.width = scene().frame_camera.width;
-  fc.height = scene().frame_camera.height;
-  fc.external_trigger = true;
-  EXPECT_TRUE((*line)->open() && (*line)->configure(lc));
-  EXPECT_TRUE((*frame)->open() && (*frame)->configure(fc));
-  EXPECT_TRUE((*trigger)->open());
-  ScanDirectory d;
-  d.sensor_pixels = lc.width;
-  d.significant_bits = 8;
-  d.clock = scene().clock;
-  d.board = scene().board;
-  d.chunk_lines = 128;
-  auto writer = ScanWriter::create(dir, d);
+  ScanDevices devices = open_scan_devices(context, lc, triggered_scene_frame_camera(), std::move(line_faults));
+  if (!devices) return {};
+  auto writer = ScanWriter::create(dir, scene_scan(scene().clock));
   EXPECT_TRUE(writer.has_value()) << writer.error().message;
   if (!writer) return {};
-  ScanRecordOptions o;
-  o.lines = scene().lines;
-  o.first_trigger = scene().first_trigger;
-  o.trigger_every = scene().trigger_every;
-  o.chunk_lines = 128;
-  // Room for the whole scan: the disk's speed (three fsyncs per chunk) must not decide what these
-  // tests see. (With 4 chunks of 128 lines at 4000 lines/s this machine's disk fell behind: the
-  // last 24 lines were lost as "ring full", reported as such.)
-  o.ring_chunks = 8;
   if (before) before();
-  auto r = record_scan(**line, **frame, **trigger, *writer, o);
+  auto r = record_scan(*devices.line, *devices.frame, *devices.trigger, *writer, scene_record_options());
   EXPECT_TRUE(r.has_value()) << r.error().message;
   auto scan = load_scan_directory(dir.string());
   EXPECT_TRUE(scan.has_value()) << scan.error().message;
@@ -270,11 +299,6 @@ BeltRecorded record_on_belt(const fs::path& dir, bool encoder, std::map<std::str
   context.scene_operator = std::make_shared<SimulatedOperator>(std::vector<Rigid3d>{Rigid3d()});
   context.gpio = gpio;
   line_faults["trigger_line"] = "encoder";
-  auto line = make_line_scan_camera(spec("line_camera", "simulated", line_faults), context);
-  auto frame = make_frame_camera(spec("frame_camera", "simulated"), context);
-  auto trigger = make_trigger_output(spec("trigger", "in_memory", {{"pulse_width_us", "50"}}), context);
-  EXPECT_TRUE(line && frame && trigger);
-  if (!line || !frame || !trigger) return out;
   LineScanConfig lc;
   lc.width = scene().geometry.intrinsics.sensor_pixels;
   lc.lines_per_capture = kLinesPerBuffer;
@@ -287,38 +311,21 @@ BeltRecorded record_on_belt(const fs::path& dir, bool encoder, std::map<std::str
     lc.trigger = TriggerSource::kFreeRunning;
     lc.frame_rate_hz = 500;  // 4000 lines/s: the belt's mean speed in rows
   }
-  FrameCameraConfig fc;
-  fc.width = scene().frame_camera.width;
-  fc.height = scene().frame_camera.height;
-  fc.external_trigger = true;
-  EXPECT_TRUE((*line)->open() && (*line)->configure(lc));
-  EXPECT_TRUE((*frame)->open() && (*frame)->configure(fc));
-  EXPECT_TRUE((*trigger)->open());
-  ScanDirectory d;
-  d.sensor_pixels = lc.width;
-  d.significant_bits = 8;
+  ScanDevices devices = open_scan_devices(context, lc, triggered_scene_frame_camera(), std::move(line_faults));
+  if (!devices) return out;
   auto clock = lc.scan_line_clock();
   EXPECT_TRUE(clock.has_value()) << clock.error().message;
   if (!clock) return out;
-  d.clock = *clock;
-  d.board = scene().board;
-  d.chunk_lines = 128;
-  auto writer = ScanWriter::create(dir, d);
+  auto writer = ScanWriter::create(dir, scene_scan(*clock));
   EXPECT_TRUE(writer.has_value()) << writer.error().message;
   if (!writer) return out;
-  ScanRecordOptions o;
-  o.lines = scene().lines;
-  o.first_trigger = scene().first_trigger;
-  o.trigger_every = scene().trigger_every;
-  o.chunk_lines = 128;
-  o.ring_chunks = 8;
-  LineScanCameraDevice& camera = **line;
+  LineScanCameraDevice& camera = *devices.line;
   std::thread motor([&] {
     while (camera.state() != DeviceState::kStreaming) std::this_thread::sleep_for(std::chrono::microseconds(200));
     out.camera_start_ns = monotonic_now_ns();
     out.belt->start();
   });
-  auto r = record_scan(camera, **frame, **trigger, *writer, o);
+  auto r = record_scan(camera, *devices.frame, *devices.trigger, *writer, scene_record_options());
   motor.join();
   out.belt->stop();
   EXPECT_TRUE(r.has_value()) << r.error().message;
@@ -703,10 +710,6 @@ TEST(ScanRecorder, AStreamingFrameCameraIsPairedWithEachPulseByTimestamp) {
   context.renderer = std::make_shared<lscal::testing::LineIndexRenderer>(64, 80, 60);
   context.scene_operator = std::make_shared<SimulatedOperator>(std::vector<Rigid3d>{Rigid3d()});
   context.gpio = std::make_shared<InMemoryGpioChip>();
-  auto line = make_line_scan_camera(spec("line_camera", "simulated"), context);
-  auto frame = make_frame_camera(spec("frame_camera", "simulated"), context);
-  auto trigger = make_trigger_output(spec("trigger", "in_memory", {{"pulse_width_us", "50"}}), context);
-  ASSERT_TRUE(line && frame && trigger);
   LineScanConfig lc;
   lc.width = 64;
   lc.lines_per_capture = 10;
@@ -716,9 +719,8 @@ TEST(ScanRecorder, AStreamingFrameCameraIsPairedWithEachPulseByTimestamp) {
   fc.width = 80;
   fc.height = 60;
   fc.frame_rate_hz = 200;
-  ASSERT_TRUE((*line)->open() && (*line)->configure(lc));
-  ASSERT_TRUE((*frame)->open() && (*frame)->configure(fc));
-  ASSERT_TRUE((*trigger)->open());
+  ScanDevices devices = open_scan_devices(context, lc, fc);
+  ASSERT_TRUE(devices);
   ScanDirectory d;
   d.sensor_pixels = 64;
   d.significant_bits = 8;
@@ -731,7 +733,7 @@ TEST(ScanRecorder, AStreamingFrameCameraIsPairedWithEachPulseByTimestamp) {
   o.first_trigger = 50;
   o.trigger_every = 100;
   o.chunk_lines = 200;
-  auto r = record_scan(**line, **frame, **trigger, *writer, o);
+  auto r = record_scan(*devices.line, *devices.frame, *devices.trigger, *writer, o);
   ASSERT_TRUE(r.has_value()) << r.error().message;
   EXPECT_EQ(r->status, "complete");
   EXPECT_TRUE(r->frames_by_timestamp);
@@ -765,10 +767,6 @@ TEST(ScanRecorder, RefusesAScanWhoseLineClockIsNotTheCameras) {
   context.renderer = std::make_shared<lscal::testing::LineIndexRenderer>(64, 80, 60);
   context.scene_operator = std::make_shared<SimulatedOperator>(std::vector<Rigid3d>{Rigid3d()});
   context.gpio = std::make_shared<InMemoryGpioChip>();
-  auto line = make_line_scan_camera(spec("line_camera", "simulated", {{"trigger_line", "encoder"}}), context);
-  auto frame = make_frame_camera(spec("frame_camera", "simulated"), context);
-  auto trigger = make_trigger_output(spec("trigger", "in_memory"), context);
-  ASSERT_TRUE(line && frame && trigger);
   LineScanConfig lc;
   lc.width = 64;
   lc.trigger = TriggerSource::kLine0;
@@ -776,9 +774,8 @@ TEST(ScanRecorder, RefusesAScanWhoseLineClockIsNotTheCameras) {
   lc.encoder_divider = 4;
   FrameCameraConfig fc;
   fc.external_trigger = true;
-  ASSERT_TRUE((*line)->open() && (*line)->configure(lc));
-  ASSERT_TRUE((*frame)->open() && (*frame)->configure(fc));
-  ASSERT_TRUE((*trigger)->open());
+  ScanDevices devices = open_scan_devices(context, lc, fc, {{"trigger_line", "encoder"}});
+  ASSERT_TRUE(devices);
   for (int divider : {0, 3}) {  // 0: a time clock
     const fs::path dir = temp("lscal_scan_clock_" + std::to_string(divider));
     ScanDirectory d;
@@ -790,11 +787,11 @@ TEST(ScanRecorder, RefusesAScanWhoseLineClockIsNotTheCameras) {
     d.clock.encoder_divider = std::max(divider, 1);
     auto writer = ScanWriter::create(dir, d);
     ASSERT_TRUE(writer.has_value()) << writer.error().message;
-    auto r = record_scan(**line, **frame, **trigger, *writer, ScanRecordOptions{});
+    auto r = record_scan(*devices.line, *devices.frame, *devices.trigger, *writer, ScanRecordOptions{});
     ASSERT_FALSE(r.has_value());
     for (const char* word : {"line_camera (simulated)", "every 4 encoder pulses", "line_clock", divider == 0 ? "a time clock" : "divider 3"})
       EXPECT_NE(r.error().message.find(word), std::string::npos) << "'" << word << "' not in: " << r.error().message;
-    EXPECT_EQ((*line)->state(), DeviceState::kConfigured);  // refused before anything started
+    EXPECT_EQ(devices.line->state(), DeviceState::kConfigured);  // refused before anything started
     fs::remove_all(dir);
   }
 }

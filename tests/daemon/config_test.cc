@@ -181,17 +181,9 @@ TEST(DaemonConfig, ReaderAndTheOptionsCheckAgreeOnEveryRange) {
 // line camera's own rules (LineScanConfig::check(), scan_line_clock()) refuse it.
 class EncoderScanConfig : public ::testing::Test {
  protected:
-  static void encoder_rig(YAML::Node& n) {
-    testing::use_simulated_line_camera(n);
-    n["devices"]["line_camera"]["encoder_line"] = "encoder";
-    n["scan"]["line_clock"] = "encoder";
-    n["scan"]["encoder"]["trigger"] = "Line1";
-    n["scan"]["encoder"]["divider"] = 2;
-    n["scan"]["encoder"]["um_per_tick"] = 200;
-  }
   Expected<DaemonConfig> load(const std::function<void(YAML::Node&)>& edit = {}) {
     path_ = write_simulated_config(dir_.path(), [&](YAML::Node& n) {
-      encoder_rig(n);
+      testing::use_encoder_scans(n);
       if (edit) edit(n);
     });
     return load_daemon_config(path_);

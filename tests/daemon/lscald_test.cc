@@ -202,12 +202,7 @@ TEST(Lscald, LostTriggerFailsOneCaptureAndTheDaemonStaysArmed) {
 TEST(Lscald, EncoderScanOnAVaryingBeltRecordsTheEncoderClockAndItsTravelPerPulse) {
   ScratchDir dir("encoder");
   const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) {
-    testing::use_simulated_line_camera(n);
-    n["devices"]["line_camera"]["encoder_line"] = "encoder";
-    n["scan"]["line_clock"] = "encoder";
-    n["scan"]["encoder"]["trigger"] = "Line1";
-    n["scan"]["encoder"]["divider"] = 2;
-    n["scan"]["encoder"]["um_per_tick"] = 200;
+    testing::use_encoder_scans(n);
     n["simulation"]["conveyor"]["speed_variation"] = 0.2;
     n["simulation"]["conveyor"]["variation_period_s"] = 0.3;
     n["calibration"]["auto"] = false;

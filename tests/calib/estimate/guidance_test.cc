@@ -20,11 +20,17 @@ CalibrationState truth_without_k(const SimulatedRig& rig, const std::vector<Rigi
   return s;
 }
 
-TEST(Guidance, SuggestionIsUsableAndBeatsThePapersNextPose) {
+// The paper's first three poses, observed with kGuidanceNoise, and the truth to advise at.
+struct FirstThreePoses {
   const SimulatedRig rig = paper_rig();
   const std::vector<int> so_far = {1, 2, 3};
   const CalibrationInput input = testing::paper_input(rig, so_far, kGuidanceNoise, 1);
   const CalibrationState state = truth_without_k(rig, paper_poses(rig.pattern, so_far));
+};
+
+TEST(Guidance, SuggestionIsUsableAndBeatsThePapersNextPose) {
+  const FirstThreePoses three;
+  const auto& [rig, so_far, input, state] = three;
   GuidanceOptions options;
   options.target_f_relative = 1e-6;  // never enough: always suggest
   options.target_v0_px = 1e-3;
@@ -236,10 +242,8 @@ int corners_the_rig_rejects(const SimulatedRig& rig, const PoseSuggestion& s, co
 // records at every corner of the tolerance box; the same query without it advises a pose the rig
 // rejects at some corner. (A wide box, 5 cm and 10 deg, so that it binds at these three poses.)
 TEST(Guidance, AdviceStaysUsableWithinTheHoldTolerance) {
-  const SimulatedRig rig = paper_rig();
-  const std::vector<int> so_far = {1, 2, 3};
-  const CalibrationInput input = testing::paper_input(rig, so_far, kGuidanceNoise, 1);
-  const CalibrationState state = truth_without_k(rig, paper_poses(rig.pattern, so_far));
+  const FirstThreePoses three;
+  const auto& [rig, so_far, input, state] = three;
   GuidanceOptions held;  // sigma targets, seeking the distortion: it asks for a sensor end
   held.hold_tolerance_distance_m = 0.05;
   held.hold_tolerance_tilt_deg = held.hold_tolerance_turn_deg = 10.0;

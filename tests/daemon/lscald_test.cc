@@ -202,12 +202,7 @@ TEST(Lscald, LostTriggerFailsOneCaptureAndTheDaemonStaysArmed) {
 TEST(Lscald, EncoderScanOnAVaryingBeltRecordsTheEncoderClockAndItsTravelPerPulse) {
   ScratchDir dir("encoder");
   const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) {
-    testing::use_simulated_line_camera(n);
-    n["devices"]["line_camera"]["encoder_line"] = "encoder";
-    n["scan"]["line_clock"] = "encoder";
-    n["scan"]["encoder"]["trigger"] = "Line1";
-    n["scan"]["encoder"]["divider"] = 2;
-    n["scan"]["encoder"]["um_per_tick"] = 200;
+    testing::use_encoder_scans(n);
     n["simulation"]["conveyor"]["speed_variation"] = 0.2;
     n["simulation"]["conveyor"]["variation_period_s"] = 0.3;
     n["calibration"]["auto"] = false;
@@ -276,6 +271,9 @@ TEST(Lscald, EncoderScanOnAVaryingBeltRecordsTheEncoderClockAndItsTravelPerPulse
   EXPECT_NE(advice.find("mm per encoder pulse"), std::string::npos) << advice;
   EXPECT_NE(advice.find("encoder divider"), std::string::npos) << advice;
   EXPECT_EQ(advice.find("lines/s"), std::string::npos) << advice;
+  // The summary lscal calibrate prints (and lscalctl calibrate's motions carry) says it too.
+  EXPECT_NE(motion["summary"].get<std::string>().find("encoder clock (2 pulses per line): along-track"), std::string::npos)
+      << motion["summary"];
   std::printf("encoder scan: along-track %.6f +- %.6f mm per pulse (truth %.6f, %.2f sigma); 100 lines in %.4f .. %.4f s\n", per_tick,
               sigma, true_per_tick, std::abs(per_tick - true_per_tick) / sigma, shortest, longest);
 

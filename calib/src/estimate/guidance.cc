@@ -89,7 +89,9 @@ std::optional<ViewObservations> candidate_view(const CalibrationState& state, co
 // distance, tilt and turn over a few degrees, so the corners bound it).
 bool holdable(const CalibrationState& state, const Pattern& pattern, const GuidanceOptions& o, double distance_m, double tilt_deg,
               double turn_deg, double cut_position, double sensor_position) {
-  for (int corner = 0; corner < 8; ++corner) {
+  // Without a tolerance the eight corners are the candidate itself: one check.
+  const bool exact = o.hold_tolerance_distance_m == 0 && o.hold_tolerance_tilt_deg == 0 && o.hold_tolerance_turn_deg == 0;
+  for (int corner = 0; corner < (exact ? 1 : 8); ++corner) {
     const double d = distance_m + (corner & 1 ? 1 : -1) * o.hold_tolerance_distance_m;
     const double tilt = tilt_deg + (corner & 2 ? 1 : -1) * o.hold_tolerance_tilt_deg;
     const double turn = turn_deg + (corner & 4 ? 1 : -1) * o.hold_tolerance_turn_deg;

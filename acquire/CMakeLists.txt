@@ -7,6 +7,7 @@ add_library(lscal_acquire
   src/calib_scene_renderer.cc
   src/scan_scene_renderer.cc
   src/simulated_conveyor.cc
+  src/line_timeline.cc
   src/scan_recorder.cc
   src/camera_device.cc
   src/capture_recorder.cc

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <condition_variable>
 #include <deque>
@@ -9,6 +10,8 @@
 #include <optional>
 #include <pthread.h>
 #include <thread>
+
+#include "lscal/acquire/line_timeline.h"
 
 namespace lscal::acquire {
 
@@ -22,6 +25,7 @@ struct Event {
   std::string cause;   // lost
   cv::Mat image;       // chunk, frame
   int64_t first_ns = 0, last_ns = 0;
+  ScanTrigger frame;   // frame: its line, time and pairing
 };
 
 // The bounded ring between the threads: push refuses a chunk when ring_chunks are waiting.
@@ -75,6 +79,7 @@ Status ScanRecordOptions::check() const {
   if (first_trigger < 0) return Error(ErrorCode::kInvalidArgument, "scan: first_trigger must be >= 0");
   if (chunk_lines < 1) return Error(ErrorCode::kInvalidArgument, "scan: chunk_lines must be at least 1");
   if (ring_chunks < 1) return Error(ErrorCode::kInvalidArgument, "scan: ring_chunks must be at least 1");
+  if (line_latency.count() < 0) return Error(ErrorCode::kInvalidArgument, "scan: line_latency must be >= 0");
   if (chunk_compression < 0 || chunk_compression > 9)
     return Error(ErrorCode::kInvalidArgument, "scan: chunk_compression must be a zlib level in [0, 9] (0: stored, fastest)");
   return Status::ok();
@@ -111,6 +116,9 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
   const bool by_time = frame_camera.negotiated() && !frame_camera.negotiated()->external_trigger;
   int64_t max_skew_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(options.max_frame_skew).count();
   if (by_time && max_skew_ns <= 0) max_skew_ns = static_cast<int64_t>(1e9 / frame_camera.negotiated()->frame_rate_hz);
+  // The line stream's timeline gives a paired frame the scan line exposed at its own time; a frame
+  // may come before the stream has passed that time, so it waits (in pulse order) until it has.
+  LineTimeline timeline(std::chrono::duration_cast<std::chrono::nanoseconds>(options.line_latency).count());
 
   ScanRecordResult result;
   Ring ring(options.ring_chunks);
@@ -125,7 +133,7 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
       }
       Status s = e->kind == Event::kChunk ? writer.add_chunk(e->line, e->image, e->first_ns, e->last_ns)
                  : e->kind == Event::kLost ? writer.add_lost(e->line, e->count, e->cause)
-                                           : writer.add_frame(e->line, e->image, e->first_ns);
+                                           : writer.add_frame(e->frame, e->image);
       if (!s) {
         std::lock_guard lock(disk_mutex);
         disk_error = s.error();
@@ -171,17 +179,17 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
       pending_lost += count;
       return;
     }
-    if (pending_lost > 0) ring.push({Event::kLost, pending_lost_first, pending_lost, pending_cause, {}, 0, 0});
+    if (pending_lost > 0) ring.push({Event::kLost, pending_lost_first, pending_lost, pending_cause, {}, 0, 0, {}});
     pending_lost_first = first, pending_lost = count, pending_cause = cause;
   };
   auto flush_chunk = [&] {
     if (chunk_rows == 0) return;
     if (pending_lost > 0) {
-      ring.push({Event::kLost, pending_lost_first, pending_lost, pending_cause, {}, 0, 0});
+      ring.push({Event::kLost, pending_lost_first, pending_lost, pending_cause, {}, 0, 0, {}});
       pending_lost = 0;
     }
     // The chunk's rows go to the ring as they are (no copy); the next chunk gets a buffer of its own.
-    Event e{Event::kChunk, chunk_first, 0, {}, chunk.rowRange(0, chunk_rows), chunk_first_ns, chunk_last_ns};
+    Event e{Event::kChunk, chunk_first, 0, {}, chunk.rowRange(0, chunk_rows), chunk_first_ns, chunk_last_ns, {}};
     chunk.release();
     if (ring.push(std::move(e))) {
       result.recorded_lines += chunk_rows;
@@ -198,6 +206,7 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
   };
   std::deque<Pulse> pulses;
   std::optional<Capture> held;
+  std::deque<Event> awaiting;  // paired frames waiting for the stream to pass their exposure
   auto pair_frame = [&](Capture f) {
     if (!f.ok()) return;  // counted by the camera's stats; a pulse pairs with the nearest good frame
     while (!pulses.empty() && f.host_timestamp_ns >= pulses.front().ns) {
@@ -214,10 +223,35 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
         continue;
       }
       result.max_frame_skew_ms = std::max(result.max_frame_skew_ms, skew * 1e-6);
-      ring.push({Event::kFrame, p.line, 0, {}, chosen.image, chosen.host_timestamp_ns, 0});
-      ++result.frames;
+      Event e{Event::kFrame, p.line, 0, {}, chosen.image, chosen.host_timestamp_ns, 0, {}};
+      e.frame.line = p.line;
+      e.frame.timestamp_ns = chosen.host_timestamp_ns;
+      e.frame.paired = ScanTrigger::Pairing::kTimestamp;
+      e.frame.skew_ms = static_cast<double>(chosen.host_timestamp_ns - p.ns) * 1e-6;
+      awaiting.push_back(std::move(e));
     }
     held = std::move(f);
+  };
+  // Frames whose exposure the stream has passed (all of them at the end) get their exposure line.
+  auto place_frames = [&](bool end) {
+    while (!awaiting.empty() && (end || timeline.covers(awaiting.front().frame.timestamp_ns))) {
+      Event e = std::move(awaiting.front());
+      awaiting.pop_front();
+      const std::optional<double> at = timeline.line_at(e.frame.timestamp_ns, per_buffer);
+      if (!at) {
+        ++result.frames_missing;
+        result.notes.push_back("the frame paired with the pulse at line " + std::to_string(e.line) +
+                               " was exposed outside the line stream's time: left out (its line is unknown)");
+        continue;
+      }
+      e.frame.exposure_line = *at;
+      result.max_exposure_offset_lines = std::max(result.max_exposure_offset_lines, std::abs(*at - e.line));
+      ring.push(std::move(e));
+      ++result.frames;
+    }
+    if (!awaiting.empty()) timeline.forget_before(awaiting.front().frame.timestamp_ns);
+    else if (!pulses.empty()) timeline.forget_before(pulses.front().ns - max_skew_ns);
+    else timeline.forget_before(last_ns - max_skew_ns);  // a later pulse pairs no frame older than this
   };
   auto take_frames = [&](std::chrono::milliseconds wait) {
     if (by_time) {
@@ -245,7 +279,11 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
         result.notes.push_back("the frame at line " + std::to_string(line) + " failed (" + to_string(f->status) + ")");
         continue;
       }
-      ring.push({Event::kFrame, line, 0, {}, f->image, f->host_timestamp_ns, 0});
+      Event e{Event::kFrame, line, 0, {}, f->image, f->host_timestamp_ns, 0, {}};
+      e.frame.line = line;
+      e.frame.timestamp_ns = f->host_timestamp_ns;
+      e.frame.paired = ScanTrigger::Pairing::kTriggered;
+      ring.push(std::move(e));
       ++result.frames;
     }
   };
@@ -290,6 +328,7 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
       chunk_rows += c->image.rows;
       chunk_last_ns = c->host_timestamp_ns;
       next_line = line + c->image.rows;
+      if (by_time) timeline.add(next_line - 1, c->host_timestamp_ns);
       if (chunk_rows >= options.chunk_lines) flush_chunk();
     }
     if (!first_ns) first_ns = c->host_timestamp_ns;
@@ -306,18 +345,20 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
       next_trigger += options.trigger_every;
     }
     take_frames(std::chrono::milliseconds(0));
+    if (by_time) place_frames(false);
   }
   (void)line_camera.stop();
   result.transport = line_camera.transport_stats();
   flush_chunk();
   take_frames(std::chrono::milliseconds(1000));  // the last frames are still on their way
+  place_frames(true);
   result.frames_missing += static_cast<int>(triggered.size() + pulses.size());
   for (int l : triggered) result.notes.push_back("the frame at line " + std::to_string(l) + " did not come");
   for (const Pulse& p : pulses) result.notes.push_back("no frame came after the pulse at line " + std::to_string(p.line));
   result.frames_by_timestamp = by_time;
   held.reset();
   (void)frame_camera.stop();
-  if (pending_lost > 0) ring.push({Event::kLost, pending_lost_first, pending_lost, pending_cause, {}, 0, 0});
+  if (pending_lost > 0) ring.push({Event::kLost, pending_lost_first, pending_lost, pending_cause, {}, 0, 0, {}});
   ring.close();
   disk.join();
   result.peak_ring = ring.peak();

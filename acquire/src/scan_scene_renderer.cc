@@ -140,7 +140,15 @@ std::optional<Expected<cv::Mat>> ConveyorRenderer::lines_at(const std::vector<in
   double origin = 0;
   {
     std::lock_guard lock(mutex_);
-    if (!scanning_ || !belt_ || exposure_ns.empty()) return std::nullopt;
+    if (!scanning_ || exposure_ns.empty()) return std::nullopt;
+    if (!belt_) {
+      // A constant-speed conveyor, the capture's lines timed by the camera: its last line's
+      // exposure is the belt's clock for a streaming frame camera (streamed_frame_at).
+      const uint64_t k = next_capture_++;
+      const int lines = static_cast<int>(exposure_ns.size());
+      line_clock_ = std::pair<int64_t, int64_t>(static_cast<int64_t>(k) * lines - 1, exposure_ns.back());
+      return conveyor_->moving_lines(k, lines);
+    }
     c = conveyor_;
     belt = belt_;
     if (!first_line_m_) first_line_m_ = belt->position_m(exposure_ns.front());

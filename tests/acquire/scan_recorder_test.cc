@@ -9,6 +9,7 @@
 #include <atomic>
 #include <filesystem>
 #include <functional>
+#include <mutex>
 #include <optional>
 #include <thread>
 
@@ -702,12 +703,43 @@ TEST(ScanReplay, AConfigurationThatIsNotTheRecordingsIsRefusedByItsSetting) {
   fs::remove_all(dir);
 }
 
-TEST(ScanRecorder, AStreamingFrameCameraIsPairedWithEachPulseByTimestamp) {
+// LineIndexRenderer's lines served in order with each line's exposure time kept (the simulated
+// line camera gives them: lines_at): the truth of which line was exposed when.
+class ExposureTimedLines final : public SceneRenderer {
+ public:
+  ExposureTimedLines(int width, int frame_width, int frame_height) : lines_(width, frame_width, frame_height) {}
+  Expected<cv::Mat> render_line(const Rigid3d& pose, int lines) override { return lines_.render_line(pose, lines); }
+  Expected<cv::Mat> render_frame(const Rigid3d& pose) override { return lines_.render_frame(pose); }
+  std::optional<Expected<cv::Mat>> moving_frame(uint64_t trigger_sequence) override { return lines_.moving_frame(trigger_sequence); }
+  std::optional<Expected<cv::Mat>> lines_at(const std::vector<int64_t>& exposure_ns) override {
+    std::lock_guard lock(mutex_);
+    times_.insert(times_.end(), exposure_ns.begin(), exposure_ns.end());
+    return lines_.moving_lines(++captures_, static_cast<int>(exposure_ns.size()));
+  }
+  // The (fractional) line exposed at t_ns, between the two lines exposed around it; nullopt outside.
+  std::optional<double> line_at(int64_t t_ns) const {
+    std::lock_guard lock(mutex_);
+    auto it = std::upper_bound(times_.begin(), times_.end(), t_ns);
+    if (it == times_.begin() || it == times_.end()) return std::nullopt;
+    const size_t i = static_cast<size_t>(it - times_.begin()) - 1;
+    return static_cast<double>(i) + static_cast<double>(t_ns - times_[i]) / static_cast<double>(times_[i + 1] - times_[i]);
+  }
+
+ private:
+  lscal::testing::LineIndexRenderer lines_;
+  mutable std::mutex mutex_;
+  std::vector<int64_t> times_;
+  uint64_t captures_ = 0;
+};
+
+TEST(ScanRecorder, AStreamingFrameCameraIsPairedByTimestampAtTheLineExposedAtItsTime) {
   // No trigger input on the frame camera (a V4L2 camera): it streams at 200 frames/s, and each
-  // pulse gets the frame nearest its rising edge. LineIndexRenderer: every line carries its index.
+  // pulse gets the frame nearest its rising edge; the frame records the (fractional) line exposed
+  // at its own time. Lines carry their index; their exposure times are the truth.
   const fs::path dir = temp("lscal_scan_stream_frames");
   BackendContext context;
-  context.renderer = std::make_shared<lscal::testing::LineIndexRenderer>(64, 80, 60);
+  auto truth = std::make_shared<ExposureTimedLines>(64, 80, 60);
+  context.renderer = truth;
   context.scene_operator = std::make_shared<SimulatedOperator>(std::vector<Rigid3d>{Rigid3d()});
   context.gpio = std::make_shared<InMemoryGpioChip>();
   LineScanConfig lc;
@@ -719,7 +751,8 @@ TEST(ScanRecorder, AStreamingFrameCameraIsPairedWithEachPulseByTimestamp) {
   fc.width = 80;
   fc.height = 60;
   fc.frame_rate_hz = 200;
-  ScanDevices devices = open_scan_devices(context, lc, fc);
+  // The line camera delivers a buffer 3 ms after its last line (and the host adds its delays).
+  ScanDevices devices = open_scan_devices(context, lc, fc, {{"latency_ms", "3"}});
   ASSERT_TRUE(devices);
   ScanDirectory d;
   d.sensor_pixels = 64;
@@ -733,6 +766,7 @@ TEST(ScanRecorder, AStreamingFrameCameraIsPairedWithEachPulseByTimestamp) {
   o.first_trigger = 50;
   o.trigger_every = 100;
   o.chunk_lines = 200;
+  o.line_latency = std::chrono::milliseconds(3);
   auto r = record_scan(*devices.line, *devices.frame, *devices.trigger, *writer, o);
   ASSERT_TRUE(r.has_value()) << r.error().message;
   EXPECT_EQ(r->status, "complete");
@@ -755,10 +789,26 @@ TEST(ScanRecorder, AStreamingFrameCameraIsPairedWithEachPulseByTimestamp) {
     if (e.level) rising.push_back(e.timestamp_ns);
   ASSERT_EQ(rising.size(), 10u);
   ASSERT_EQ(scan->triggers.size(), 10u);
+  EXPECT_EQ(scan->frame_pairing(), ScanTrigger::Pairing::kTimestamp);
+  EXPECT_NEAR(scan->max_frame_skew_ms(), r->max_frame_skew_ms, 1e-6);
+  double worst = 0, worst_tag = 0;
   for (size_t k = 0; k < scan->triggers.size(); ++k) {
-    EXPECT_EQ(scan->triggers[k].line, 50 + 100 * static_cast<int>(k));
-    EXPECT_LE(std::llabs(scan->triggers[k].timestamp_ns - rising[k]), 2'600'000) << "frame " << k;
+    const ScanTrigger& t = scan->triggers[k];
+    EXPECT_EQ(t.line, 50 + 100 * static_cast<int>(k));
+    EXPECT_LE(std::llabs(t.timestamp_ns - rising[k]), 2'600'000) << "frame " << k;
+    EXPECT_EQ(t.paired, ScanTrigger::Pairing::kTimestamp);
+    EXPECT_NEAR(t.skew_ms, (t.timestamp_ns - rising[k]) * 1e-6, 0.01) << "frame " << k;  // the pulse call vs its edge
+    // The line exposed at the frame's time, from the buffers' arrivals alone: within half a line
+    // (0.25 ms at 2000 lines/s; the pulse's line is up to 5 lines, the skew, away).
+    const std::optional<double> exposed = truth->line_at(t.timestamp_ns);
+    ASSERT_TRUE(exposed && t.exposure_line) << "frame " << k;
+    EXPECT_NEAR(*t.exposure_line, *exposed, 0.5) << "frame " << k;
+    EXPECT_DOUBLE_EQ(t.motion_line(), *t.exposure_line);
+    worst = std::max(worst, std::abs(*t.exposure_line - *exposed));
+    worst_tag = std::max(worst_tag, std::abs(t.line - *exposed));
   }
+  EXPECT_NEAR(r->max_exposure_offset_lines, worst_tag, 0.5 + 1e-9);
+  std::printf("streaming frames: exposure lines within %.3f lines of the truth (the pulses' lines within %.2f)\n", worst, worst_tag);
   fs::remove_all(dir);
 }
 

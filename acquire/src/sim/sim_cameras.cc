@@ -307,7 +307,9 @@ Status SimLineScanCamera::do_start() {
           times = std::move(it->second);
           captured_lines_.erase(it);
         } else {
-          for (int i = 0; i < c.lines_per_capture; ++i) times.push_back(trigger_ns + i * line_period_ns);
+          // The timer's tick is the capture's last line, as a LineStart capture's trigger is its last
+          // edge: the buffer completes `latency` after its last line's exposure, as a camera's does.
+          for (int i = 0; i < c.lines_per_capture; ++i) times.push_back(trigger_ns - (c.lines_per_capture - 1 - i) * line_period_ns);
         }
         return produce_(seq, times);
       },

@@ -153,7 +153,9 @@ struct RecordedLines {
 // free-running timer at frame_rate_hz); LineStart, one line per encoder_divider rising edges of
 // wiring.line_start_line() (the first edge, then every encoder_divider-th: an encoder's pulses), a
 // capture after lines_per_capture lines. Each line's exposure time goes to the producer: free
-// running, the capture's tick + i / (frame_rate_hz x lines_per_capture); LineStart, its edge's time.
+// running, the capture's tick - (lines_per_capture - 1 - i) / (frame_rate_hz x lines_per_capture)
+// (the tick is its last line's); LineStart, its edge's time. Either way the buffer completes (its
+// host_timestamp_ns) the fault plan's latency after its last line's exposure, plus the host's delay.
 class SimLineScanCamera final : public LineScanCameraDevice {
  public:
   // `produce(sequence, line_times_ns)` returns the capture for the current scene, one row per line time.

@@ -1,5 +1,7 @@
 #include "lscal/calib/session/scan_directory.h"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <set>
 
@@ -160,6 +162,30 @@ Expected<ScanDirectory> parse_scan_json(const std::string& text, const std::stri
   return s;
 }
 
+std::string_view to_string(ScanTrigger::Pairing pairing) {
+  switch (pairing) {
+    case ScanTrigger::Pairing::kTriggered: return "triggered";
+    case ScanTrigger::Pairing::kTimestamp: return "timestamp";
+    case ScanTrigger::Pairing::kUnknown: break;
+  }
+  return "unknown";
+}
+
+ScanTrigger::Pairing ScanDirectory::frame_pairing() const {
+  ScanTrigger::Pairing p = ScanTrigger::Pairing::kUnknown;
+  for (const ScanTrigger& t : triggers)
+    if (t.paired == ScanTrigger::Pairing::kTimestamp) return t.paired;
+    else if (t.paired != ScanTrigger::Pairing::kUnknown) p = t.paired;
+  return p;
+}
+
+double ScanDirectory::max_frame_skew_ms() const {
+  double m = 0;
+  for (const ScanTrigger& t : triggers)
+    if (t.paired == ScanTrigger::Pairing::kTimestamp) m = std::max(m, std::abs(t.skew_ms));
+  return m;
+}
+
 int ScanDirectory::lost_lines() const {
   int n = 0;
   for (const ScanLoss& l : lost) n += l.lines;
@@ -232,6 +258,21 @@ Status parse_scan_journal(const std::string& text, const std::string& source, Sc
       t.line = r.int32(o, "line");
       t.frame = r.string(o, "frame");
       t.timestamp_ns = r.integer(o, "timestamp_ns", false);
+      if (o.contains("paired")) {
+        const std::string paired = r.string(o, "paired");
+        if (paired == "triggered") t.paired = ScanTrigger::Pairing::kTriggered;
+        else if (paired == "timestamp") t.paired = ScanTrigger::Pairing::kTimestamp;
+        else if (!r.failed()) r.fail("paired", "is '" + paired + "', must be triggered or timestamp (or absent: not recorded)");
+      }
+      if (o.contains("skew_ms")) t.skew_ms = r.number(o, "skew_ms");
+      if (o.contains("exposure_line")) {
+        t.exposure_line = r.number(o, "exposure_line");
+        if (!r.failed() && !(*t.exposure_line >= 0))
+          r.fail("exposure_line", strprintf("%g: the scan line at the frame's exposure must be >= 0 (fix it, or remove the field to "
+                                            "use the trigger's line %d)", *t.exposure_line, t.line));
+        else if (!r.failed() && t.paired != ScanTrigger::Pairing::kTimestamp)
+          r.fail("exposure_line", "only a frame paired by timestamp (paired: timestamp) has one: remove the field, or set paired");
+      }
       if (r.failed()) return r.error();
       if (Status st = check_relative_file_name(t.frame, r.field("frame")); !st) return st.error().with_context(where);
       if (t.line < 0) r.fail("line", "must be >= 0");

@@ -221,7 +221,7 @@ Expected<MeasuredScan> measure_scan_directory(const ScanDirectory& scan, const C
     const std::string path = scan.path(t.frame);
     auto f = read_gray_image(path);
     if (!f) return f.error();
-    frames.emplace_back(t.line, std::move(*f));
+    frames.emplace_back(t.motion_line(), std::move(*f));
     names.push_back(path);
   }
   if (scan.target == ScanTargetKind::kPattern) {

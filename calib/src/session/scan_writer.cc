@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <cmath>
+
 #include "core/strprintf.h"
 #include "lscal/calib/core/file_io.h"
 #include "session/session_json.h"
@@ -91,6 +93,17 @@ Status ScanWriter::add_lost(int first_line, int lines, const std::string& cause)
 }
 
 Status ScanWriter::add_frame(int line, const cv::Mat& image, int64_t timestamp_ns) {
+  ScanTrigger t;
+  t.line = line;
+  t.timestamp_ns = timestamp_ns;
+  return add_frame(t, image);
+}
+
+Status ScanWriter::add_frame(const ScanTrigger& trigger, const cv::Mat& image) {
+  const int line = trigger.line;
+  if (trigger.exposure_line && !(*trigger.exposure_line >= 0 && std::isfinite(*trigger.exposure_line)))
+    return Error(ErrorCode::kInvalidArgument, strprintf("%s: the frame at line %d: exposure line %g must be finite and >= 0",
+                                                        directory_.c_str(), line, *trigger.exposure_line));
   if (line <= last_trigger_ || line < 0)
     return Error(ErrorCode::kInvalidArgument, strprintf("%s: a frame at line %d after one at line %d: triggers must be in increasing line order",
                                                         directory_.c_str(), line, last_trigger_));
@@ -98,7 +111,11 @@ Status ScanWriter::add_frame(int line, const cv::Mat& image, int64_t timestamp_n
   // Level 3 as a pose's frame; stored as well when the chunks are (the scan's rate asked for it).
   auto png = detail::encode_png(image, directory_.string() + ": frame at line " + std::to_string(line), chunk_compression_ == 0 ? 0 : 3);
   if (!png) return png.error();
-  const nlohmann::json record = {{"trigger", {{"line", line}, {"frame", name}, {"timestamp_ns", timestamp_ns}}}};
+  nlohmann::json fields = {{"line", line}, {"frame", name}, {"timestamp_ns", trigger.timestamp_ns}};
+  if (trigger.paired != ScanTrigger::Pairing::kUnknown) fields["paired"] = std::string(to_string(trigger.paired));
+  if (trigger.paired == ScanTrigger::Pairing::kTimestamp) fields["skew_ms"] = trigger.skew_ms;
+  if (trigger.exposure_line) fields["exposure_line"] = *trigger.exposure_line;
+  const nlohmann::json record = {{"trigger", fields}};
   if (Status s = commit(directory_ / name, *png, record); !s) return s;
   last_trigger_ = line;
   ++frames_;

@@ -20,8 +20,13 @@
 // rig the pulse lags the exposure by the line camera's delivery latency (one buffer), which is why
 // buffers of few lines (lines_per_capture) keep the tag close. A frame camera that cannot be
 // triggered (V4L2, external_trigger false) streams continuously instead: each pulse is paired with
-// the frame whose timestamp (the camera's, on CLOCK_MONOTONIC) is nearest the pulse's rising edge,
-// within max_frame_skew; frames no pulse needs are dropped as they come (one is held at a time).
+// the frame whose timestamp (its exposure, on CLOCK_MONOTONIC: capture.h) is nearest the pulse's
+// rising edge, within max_frame_skew; frames no pulse needs are dropped as they come (one is held
+// at a time). Such a frame shows the target at its own exposure, up to half a frame period from
+// line L, so it is recorded with its exposure_line too: the fractional scan line exposed at the
+// frame's timestamp, from the line buffers' arrivals (LineTimeline, line_timeline.h, with
+// line_latency). A frame exposed outside the stream (more than a buffer before its first line or
+// after its last) has no known line and is left out, with a note.
 //
 // Line clock: the writer's scan.json says what a line is, and it must be the camera's: a free-
 // running camera records a time clock, an encoder-triggered one (TriggerSelector LineStart on
@@ -56,6 +61,11 @@ struct ScanRecordOptions {
   // A continuously streaming frame camera: the largest |frame time - pulse time| paired (0: one
   // frame period of its negotiated frame rate).
   std::chrono::microseconds max_frame_skew{0};
+  // The line camera's delivery latency: a buffer's arrival on the host after its last line's
+  // exposure (readout + transfer; line_timeline.h). A streaming frame camera's frames get the scan
+  // line exposed at their time from the buffers' arrivals less this. lscald's static captures
+  // measure it for a line camera triggered by the pulse (pose timestamps: line_buffer - trigger).
+  std::chrono::microseconds line_latency{0};
 
   Status check() const;  // errors name the option
 };
@@ -69,6 +79,9 @@ struct ScanRecordResult {
   size_t peak_ring = 0;           // most chunks waiting for the disk at once
   bool frames_by_timestamp = false;  // the frame camera streamed; frames paired with pulses by time
   double max_frame_skew_ms = 0;   // frames_by_timestamp: the largest |frame time - pulse time| paired
+  // frames_by_timestamp: the largest |exposure line - pulse line| of the frames recorded (each
+  // frame's trigger line carries its exposure_line, the line the motion estimate uses)
+  double max_exposure_offset_lines = 0;
   double seconds = 0;             // from the first to the last line buffer
   std::string status;             // the end line's: "complete", or "failed: <why>"
   std::vector<std::string> notes; // e.g. a frame that failed, the disk error that ended the scan

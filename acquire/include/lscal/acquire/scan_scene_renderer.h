@@ -55,8 +55,10 @@ class ScanSceneRenderer final : public SceneRenderer {
 //
 // A frame camera that streams (no trigger input, external_trigger false) sees the target where the
 // belt has carried it at each frame's exposure: at scan line u = L + (t - t_L) x line rate, timed by
-// the line camera's latest capture (asked for at t_L, the monotonic clock, its last line L exposed
-// then, as a camera delivers a buffer when its last line is read out). Such a
+// the line camera's latest capture, its last line L exposed at t_L (the monotonic clock): the
+// exposure time the simulated line camera gives it (lines_at), or, from a camera that gives none
+// (the fake GigE camera free running), the instant it asked for the capture (it sends the buffer
+// once its last line is read out). Such a
 // frame is rendered (streamed_frame_at) when u is within streamed_window_lines of a trigger line —
 // the frames a pulse can be paired with — and is black otherwise, so the stream stays cheap; before
 // the scan's first line it is black too. A frame paired with line L then shows the target at u, not

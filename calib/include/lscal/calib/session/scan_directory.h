@@ -40,10 +40,22 @@ std::string_view to_string(ScanTargetKind kind);  // "chessboard" | "pattern"
 Expected<ScanTargetKind> parse_scan_target_kind(std::string_view name);
 
 struct ScanTrigger {
-  int line = 0;       // the scan row at which the frame was taken
+  int line = 0;       // the scan row at which the frame was taken (its pulse's line)
   std::string frame;  // its image, relative to the directory
-  int64_t timestamp_ns = 0;  // recorded: the frame buffer's time (CLOCK_MONOTONIC); 0 = not recorded
+  int64_t timestamp_ns = 0;  // recorded: the frame's exposure (CLOCK_MONOTONIC, capture.h); 0 = not recorded
+  // Recorded: how the frame was paired with its pulse (kTriggered: the pulse exposed it; kTimestamp:
+  // a streaming frame camera's frame nearest the pulse in time, `skew_ms` = its time - the pulse's),
+  // kUnknown in scans recorded before the field.
+  enum class Pairing { kUnknown, kTriggered, kTimestamp } paired = Pairing::kUnknown;
+  double skew_ms = 0;
+  // kTimestamp: the scan line (fractional) exposed at the frame's time, from the line stream's own
+  // timestamps (scan_recorder.h); absent where the stream did not cover the frame's time.
+  std::optional<double> exposure_line;
+  // The scan line at which the frame shows the target: exposure_line where recorded, else line.
+  // The motion estimators take a frame's line from here only.
+  double motion_line() const { return exposure_line.value_or(static_cast<double>(line)); }
 };
+std::string_view to_string(ScanTrigger::Pairing pairing);  // "unknown" | "triggered" | "timestamp"
 
 // Recorded form: `lines` consecutive scan lines from `first_line`, in one image file.
 struct ScanChunk {
@@ -86,6 +98,10 @@ struct ScanDirectory {
   std::vector<std::string> warnings;         // an interrupted recording, a torn journal line, frames past the last chunk
 
   bool recorded() const { return !journal.empty(); }
+  // Its frames' pairing with the pulses: kTimestamp if any frame was paired by timestamp, and the
+  // largest |skew_ms| of those (0 otherwise).
+  ScanTrigger::Pairing frame_pairing() const;
+  double max_frame_skew_ms() const;
   int lost_lines() const;
   std::string path(const std::string& relative) const { return dir.empty() ? relative : dir + "/" + relative; }
 };

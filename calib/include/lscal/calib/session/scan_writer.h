@@ -42,6 +42,9 @@ class ScanWriter {
   // The frame camera's image triggered at scan line `line` (increasing from call to call) as
   // frames/line_NNNNNN.png. It may arrive before the chunk that holds its line.
   Status add_frame(int line, const cv::Mat& image, int64_t timestamp_ns = 0);
+  // The same with how it was paired (trigger.line, timestamp_ns, paired, skew_ms, exposure_line;
+  // trigger.frame is ignored: the writer names the file).
+  Status add_frame(const ScanTrigger& trigger, const cv::Mat& image);
   // The end line: `status` "complete", "stopped" or "failed: <why>". Nothing may follow.
   Status finish(const std::string& status);
 

@@ -94,13 +94,15 @@ min_free_mb: 256             # captures are refused below this free space
 # or line-triggered by an encoder -- while the frame camera is pulsed every trigger_every lines. A
 # V4L2 camera has no trigger input: it streams through the scan and each pulse takes the frame
 # nearest it in time, at most max_frame_skew_ms away (0: one frame period); the scan says so and
-# gives the largest skew. Its frames are then up to that skew (plus the stream's latency) off
-# their lines: a few mm at 1 m/s, so scan slowly, or use a frame camera with a trigger input for
-# fast belts. chunk_compression: 1 compresses the chunks' PNGs, 0 stores them (~2 us of CPU per
+# gives the largest skew. Its frames are up to that skew (plus the stream's latency) off their
+# pulses' lines, a few mm at 1 m/s, so each is recorded with the scan line exposed at its own time,
+# interpolated from the line buffers' arrivals less line_latency_ms (the line camera's readout +
+# transfer: measure it as a static pose's line_buffer - trigger timestamps with the line camera on
+# the trigger), and the motion uses that. chunk_compression: 1 compresses the chunks' PNGs, 0 stores them (~2 us of CPU per
 # 2048-px line instead of 13-60: for line rates the encoder cannot keep up with; docs/acquire.md
 # "Measured figures"). The defaults:
 # scan: { line_clock: free_running, lines: 600, line_rate_hz: 2000, trigger_every: 100, first_trigger: 50,
-#         chunk_lines: 256, ring_chunks: 8, chunk_compression: 1, max_frame_skew_ms: 0,
+#         chunk_lines: 256, ring_chunks: 8, chunk_compression: 1, max_frame_skew_ms: 0, line_latency_ms: 0,
 #         board: { inner_cols: 9, inner_rows: 6, square_mm: 20 } }
 # An encoder keeps the lines equally spaced in travel whatever the belt's speed; the scan records
 # {kind: encoder, metres_per_tick, encoder_divider} instead of a line rate, and the calibration

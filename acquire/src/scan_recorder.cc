@@ -25,7 +25,7 @@ struct Event {
   std::string cause;   // lost
   cv::Mat image;       // chunk, frame
   int64_t first_ns = 0, last_ns = 0;
-  ScanTrigger frame;   // frame: its line, time and pairing
+  ScanTrigger frame{};  // frame: its line, time and pairing
 };
 
 // The bounded ring between the threads: push refuses a chunk when ring_chunks are waiting.
@@ -118,7 +118,9 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
   if (by_time && max_skew_ns <= 0) max_skew_ns = static_cast<int64_t>(1e9 / frame_camera.negotiated()->frame_rate_hz);
   // The line stream's timeline gives a paired frame the scan line exposed at its own time; a frame
   // may come before the stream has passed that time, so it waits (in pulse order) until it has.
-  LineTimeline timeline(std::chrono::duration_cast<std::chrono::nanoseconds>(options.line_latency).count());
+  // A free-running camera exposes a line every 1 / line rate; an encoder's lines come when they come.
+  LineTimeline timeline(std::chrono::duration_cast<std::chrono::nanoseconds>(options.line_latency).count(),
+                        clock.kind == LineClock::Kind::kTime ? 1e9 / clock.line_rate_hz : 0.0);
 
   ScanRecordResult result;
   Ring ring(options.ring_chunks);
@@ -328,7 +330,10 @@ Expected<ScanRecordResult> record_scan(LineScanCameraDevice& line_camera, FrameC
       chunk_rows += c->image.rows;
       chunk_last_ns = c->host_timestamp_ns;
       next_line = line + c->image.rows;
-      if (by_time) timeline.add(next_line - 1, c->host_timestamp_ns);
+      if (by_time) {
+        const std::optional<int64_t> on_host = device_time_on_host_clock(*c);
+        timeline.add(next_line - 1, c->host_timestamp_ns, on_host.value_or(c->device_timestamp_ns), on_host.has_value());
+      }
       if (chunk_rows >= options.chunk_lines) flush_chunk();
     }
     if (!first_ns) first_ns = c->host_timestamp_ns;

@@ -91,7 +91,7 @@ Status ConveyorRenderer::begin_scan() {
   first_line_m_.reset();
   scanning_ = true;
   next_capture_ = next_frame_ = 1;
-  line_clock_.reset();
+  line_clock_.clear();
   return Status::ok();
 }
 
@@ -100,19 +100,38 @@ void ConveyorRenderer::set_streamed_window_lines(double lines) {
   streamed_window_lines_ = lines;
 }
 
+void ConveyorRenderer::add_line_clock_locked(int64_t last_line, int64_t exposure_ns) {
+  line_clock_.emplace_back(last_line, exposure_ns);
+  if (line_clock_.size() > 256) line_clock_.pop_front();
+  clock_wake_.notify_all();
+}
+
 std::optional<Expected<cv::Mat>> ConveyorRenderer::streamed_frame_at(int64_t exposure_ns) {
   std::shared_ptr<ScanSceneRenderer> c;
-  std::optional<std::pair<int64_t, int64_t>> clock;
+  std::optional<double> at;
   double window = 0;
   {
-    std::lock_guard lock(mutex_);
+    std::unique_lock lock(mutex_);
     if (!scanning_) return std::nullopt;
     c = conveyor_;
-    clock = line_clock_;
     window = streamed_window_lines_ >= 0 ? streamed_window_lines_ : scene_.trigger_every / 4.0;
+    if (line_clock_.empty()) return Expected<cv::Mat>(c->black_frame());  // the line camera has not started
+    clock_wake_.wait_for(lock, std::chrono::milliseconds(100),
+                         [&] { return !scanning_ || line_clock_.empty() || line_clock_.back().second >= exposure_ns; });
+    if (line_clock_.empty()) return Expected<cv::Mat>(c->black_frame());
+    // The captures exposed around it; before the oldest or after the newest, at the line rate.
+    auto after = std::lower_bound(line_clock_.begin(), line_clock_.end(), exposure_ns,
+                                  [](const std::pair<int64_t, int64_t>& k, int64_t t) { return k.second < t; });
+    if (after != line_clock_.begin() && after != line_clock_.end() && after->second > std::prev(after)->second) {
+      const auto& [l0, t0] = *std::prev(after);
+      const auto& [l1, t1] = *after;
+      at = static_cast<double>(l0) + static_cast<double>(l1 - l0) * static_cast<double>(exposure_ns - t0) / static_cast<double>(t1 - t0);
+    } else {
+      const auto& [l, t] = after == line_clock_.end() ? line_clock_.back() : *after;
+      at = static_cast<double>(l) + static_cast<double>(exposure_ns - t) * 1e-9 * scene_.clock.line_rate_hz;
+    }
   }
-  if (!clock) return Expected<cv::Mat>(c->black_frame());  // the line camera has not started
-  const double line = static_cast<double>(clock->first) + static_cast<double>(exposure_ns - clock->second) * 1e-9 * scene_.clock.line_rate_hz;
+  const double line = *at;
   const std::vector<int> triggers = scene_.trigger_lines();
   const bool near = std::any_of(triggers.begin(), triggers.end(), [&](int t) { return std::abs(line - t) <= window; });
   if (!near) return Expected<cv::Mat>(c->black_frame());
@@ -126,6 +145,7 @@ void ConveyorRenderer::end_scan() {
     scanning_ = false;
     belt = belt_;
   }
+  clock_wake_.notify_all();
   if (belt) belt->stop();  // joins the encoder's thread: outside the lock
 }
 
@@ -146,7 +166,7 @@ std::optional<Expected<cv::Mat>> ConveyorRenderer::lines_at(const std::vector<in
       // exposure is the belt's clock for a streaming frame camera (streamed_frame_at).
       const uint64_t k = next_capture_++;
       const int lines = static_cast<int>(exposure_ns.size());
-      line_clock_ = std::pair<int64_t, int64_t>(static_cast<int64_t>(k) * lines - 1, exposure_ns.back());
+      add_line_clock_locked(static_cast<int64_t>(k) * lines - 1, exposure_ns.back());
       return conveyor_->moving_lines(k, lines);
     }
     c = conveyor_;
@@ -190,7 +210,7 @@ std::optional<Expected<cv::Mat>> ConveyorRenderer::moving_lines(uint64_t /*seque
     k = next_capture_++;
     // The belt's clock for a streaming frame camera: this capture's last line is exposed now (as a
     // camera delivers a buffer when its last line is read out).
-    line_clock_ = std::pair<int64_t, int64_t>(static_cast<int64_t>(k) * lines - 1, monotonic_now_ns());
+    add_line_clock_locked(static_cast<int64_t>(k) * lines - 1, monotonic_now_ns());
   }
   return c->moving_lines(k, lines);
 }

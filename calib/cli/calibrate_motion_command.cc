@@ -215,6 +215,7 @@ int run_calibrate_motion(const Argv& argv) {
     if (args->get("report")) {
       ReportMotion rm;
       rm.scan = scan->dir.empty() ? dir : scan->dir;
+      rm.frame_pairing = scan->frame_pairing_text();
       rm.joint = *joint;
       rm.frames_only = frames_only;
       rm.options = used;

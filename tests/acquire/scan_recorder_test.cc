@@ -23,6 +23,7 @@
 
 #include "lscal/acquire/factory.h"
 #include "lscal/acquire/in_memory_gpio.h"
+#include "lscal/acquire/line_timeline.h"
 #include "lscal/acquire/scan_recorder.h"
 #include "lscal/acquire/scan_replay.h"
 #include "lscal/acquire/scan_scene_renderer.h"
@@ -810,6 +811,41 @@ TEST(ScanRecorder, AStreamingFrameCameraIsPairedByTimestampAtTheLineExposedAtIts
   EXPECT_NEAR(r->max_exposure_offset_lines, worst_tag, 0.5 + 1e-9);
   std::printf("streaming frames: exposure lines within %.3f lines of the truth (the pulses' lines within %.2f)\n", worst, worst_tag);
   fs::remove_all(dir);
+}
+
+// LineTimeline without the camera's stamps on a host clock: 100 buffers of 8 lines exposed on a
+// steady clock (2000 lines/s), arriving 1 ms after their last line plus a delay of up to 15 ms
+// (every third on time, bursts of late ones), a few lost. Stamps on the camera's own clock (an
+// offset of its own) and arrivals alone both give the line exposed at an instant within 0.05 line;
+// an instant past the stream's end by more than a buffer has none.
+TEST(LineTimeline, LateBuffersDoNotMoveTheLinesExposedAtAnInstant) {
+  constexpr int64_t kLineNs = 500'000, kLatencyNs = 1'000'000, kStart = 5'000'000'000;
+  LineTimeline own_clock(kLatencyNs, kLineNs), arrivals(kLatencyNs, kLineNs);
+  cv::RNG rng(7);
+  for (int b = 0; b < 100; ++b) {
+    if (b == 40 || b == 41 || b == 70) continue;  // lost buffers: a gap in the lines
+    const int last = 8 * b + 7;
+    const int64_t exposed = kStart + last * kLineNs;
+    const int64_t delay = b % 3 == 0 ? 0 : static_cast<int64_t>(rng.uniform(0.0, 15e6));
+    own_clock.add(last, exposed + kLatencyNs + delay, exposed - 123'456'789);
+    arrivals.add(last, exposed + kLatencyNs + delay);
+  }
+  EXPECT_TRUE(own_clock.uses_device_timestamps());
+  EXPECT_FALSE(own_clock.uses_host_clock_timestamps());
+  EXPECT_FALSE(arrivals.uses_device_timestamps());
+  for (double truth : {30.25, 100.0, 333.3, 326.5, 563.9, 700.0}) {
+    const int64_t t = kStart + static_cast<int64_t>(truth * kLineNs);
+    EXPECT_EQ(own_clock.covers(t), truth < 600) << truth;  // 16 buffers after it
+    const std::optional<double> a = own_clock.line_at(t, 8), b = arrivals.line_at(t, 8);
+    ASSERT_TRUE(a && b) << truth;
+    EXPECT_NEAR(*a, truth, 0.05) << "camera clock";
+    EXPECT_NEAR(*b, truth, 0.05) << "arrivals";
+  }
+  // The stream's ends: one buffer's worth beyond its last line is extrapolated, more is not.
+  EXPECT_NEAR(own_clock.line_at(kStart + 803 * kLineNs, 8).value_or(-1), 803, 0.05);
+  EXPECT_FALSE(own_clock.line_at(kStart + 830 * kLineNs, 8).has_value());
+  EXPECT_FALSE(arrivals.line_at(kStart + 830 * kLineNs, 8).has_value());
+  EXPECT_FALSE(LineTimeline().line_at(kStart, 8).has_value());  // no buffers: no line
 }
 
 TEST(ScanRecorder, RefusesAScanWhoseLineClockIsNotTheCameras) {

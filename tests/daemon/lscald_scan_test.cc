@@ -1,12 +1,14 @@
 // lscald's scan with a frame camera that has no trigger input (issue 14): on the simulated rig the
 // frame camera runs free (external_trigger: false, as a V4L2 camera does) while the conveyor carries
-// the chessboard past; each pulse is paired with the frame nearest it in time (scan.max_frame_skew_ms),
-// the frames are recorded at their pulses' lines, and the scan's motion is checked at once through a
-// rig file holding the simulated truth's static calibration, its guidance saying how the frames were
-// paired. The same scan stores its chunks uncompressed (scan.chunk_compression 0) and they load; the
+// the chessboard past at 0.8 m/s; each pulse is paired with the frame nearest it in time
+// (scan.max_frame_skew_ms), each frame is recorded at its pulse's line with the scan line exposed at
+// its own time (exposure_line), and the scan's motion is checked at once through a rig file holding
+// the simulated truth's static calibration: usable, V within 3 sigma of the conveyor's, the notes
+// saying how the frames were paired. The same scan stores its chunks uncompressed (scan.chunk_compression 0) and they load; the
 // reply and the journal line carry the line camera's transport counters.
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -88,6 +90,9 @@ TEST(LscaldScan, StreamingFrameCameraPairedByTimestampStoredChunksAndTransportCo
   const double skew_ms = scan["max_frame_skew_ms"];
   EXPECT_GT(skew_ms, 0.0);
   EXPECT_LE(skew_ms, kMaxSkewMs);
+  EXPECT_TRUE(scan["frames_at_exposure_lines"].get<bool>());
+  const double offset_lines = scan["max_exposure_offset_lines"];
+  EXPECT_GT(offset_lines, 0.0);
 
   // The transport counters: every buffer of the scan completed (the simulated conveyor's 600 lines
   // in the line camera's buffers), none failed, nothing missing.
@@ -112,9 +117,15 @@ TEST(LscaldScan, StreamingFrameCameraPairedByTimestampStoredChunksAndTransportCo
   auto recorded = load_scan_directory((dir.path() / "sessions/scan1/scans/s001").string());
   ASSERT_TRUE(recorded) << recorded.error().message;
   ASSERT_EQ(recorded->triggers.size(), 6u);
+  EXPECT_EQ(recorded->frame_pairing(), ScanTrigger::Pairing::kTimestamp);
+  EXPECT_NEAR(recorded->max_frame_skew_ms(), skew_ms, 1e-9);
   for (size_t k = 0; k < recorded->triggers.size(); ++k) {
-    EXPECT_EQ(recorded->triggers[k].line, 50 + 100 * static_cast<int>(k));
-    EXPECT_GT(recorded->triggers[k].timestamp_ns, 0);
+    const ScanTrigger& trigger = recorded->triggers[k];
+    EXPECT_EQ(trigger.line, 50 + 100 * static_cast<int>(k));
+    EXPECT_GT(trigger.timestamp_ns, 0);
+    EXPECT_EQ(trigger.paired, ScanTrigger::Pairing::kTimestamp);
+    ASSERT_TRUE(trigger.exposure_line) << "frame " << k;
+    EXPECT_LE(std::abs(*trigger.exposure_line - trigger.line), offset_lines + 1e-9) << "frame " << k;
   }
   ASSERT_FALSE(recorded->chunks.empty());
   for (const ScanChunk& c : recorded->chunks) {
@@ -133,15 +144,31 @@ TEST(LscaldScan, StreamingFrameCameraPairedByTimestampStoredChunksAndTransportCo
   EXPECT_GE(recorded->triggers.front().timestamp_ns, recorded->chunks.front().first_ns - static_cast<int64_t>(kMaxSkewMs * 1e6));
   EXPECT_LE(recorded->triggers.back().timestamp_ns, recorded->chunks.back().last_ns + static_cast<int64_t>(kMaxSkewMs * 1e6));
 
-  // The motion check ran through the rig file's calibration, and the guidance says how the frames
-  // were paired (the frame camera exposes on its own clock: a frame is up to the skew, plus the
-  // stream's latency, off its line; at the conveyor's 0.8 m/s that is millimetres).
+  // The motion check ran through the rig file's calibration, the frames at their exposure lines
+  // (the frame camera exposes on its own clock: a frame is up to the skew, plus the stream's
+  // latency, off its pulse's line; at the conveyor's 0.8 m/s that is millimetres): usable, V within
+  // 3 sigma of the conveyor's, and the notes say how the frames were paired.
   const auto motion = scan["motion"];
   EXPECT_EQ(motion["triggers"], 6);
-  EXPECT_NE(motion["notes"].dump().find("paired with the pulses by timestamp"), std::string::npos) << motion.dump();
-  std::printf("streaming frame camera at %.0f frames/s: scan request %.2f s (conveyor render and motion check included), "
-              "largest skew %.2f ms, usable %s: %s\n",
-              kFrameRateHz, scan_s, skew_ms, motion["usable"].get<bool>() ? "yes" : "no", motion["advice"].get<std::string>().c_str());
+  const std::string notes = motion["notes"].dump();
+  EXPECT_NE(notes.find("paired with the pulses by timestamp"), std::string::npos) << motion.dump();
+  EXPECT_NE(notes.find("at the scan line exposed at its own time"), std::string::npos) << motion.dump();
+  EXPECT_TRUE(motion["usable"].get<bool>()) << motion.dump();
+  const auto truth = reply_of(run(ctl(socket) + "status"))["result"]["truth"]["conveyor"];
+  ASSERT_TRUE(truth.contains("velocity_mm_per_line")) << truth.dump();
+  EXPECT_NEAR(truth["speed_m_per_s"].get<double>(), 0.8, 1e-9);
+  double worst_sigmas = 0;
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_TRUE(motion.contains("velocity_mm_per_line")) << motion.dump();
+    const double v = motion["velocity_mm_per_line"][i]["value"], sigma_v = motion["velocity_mm_per_line"][i]["sigma"];
+    const double off = std::abs(v - truth["velocity_mm_per_line"][i].get<double>());
+    EXPECT_LT(off, 3 * sigma_v) << "V[" << i << "] " << v << " +- " << sigma_v << ", truth " << truth["velocity_mm_per_line"][i];
+    worst_sigmas = std::max(worst_sigmas, off / sigma_v);
+  }
+  std::printf("streaming frame camera at %.0f frames/s, 0.8 m/s: scan request %.2f s (conveyor render and motion check included), "
+              "largest skew %.2f ms, exposure lines up to %.1f lines from the pulses', V within %.2f sigma, usable %s: %s\n",
+              kFrameRateHz, scan_s, skew_ms, offset_lines, worst_sigmas, motion["usable"].get<bool>() ? "yes" : "no",
+              motion["advice"].get<std::string>().c_str());
   EXPECT_EQ(d.stop(), 0);
 }
 

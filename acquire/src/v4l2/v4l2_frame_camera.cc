@@ -251,10 +251,15 @@ void V4l2FrameCamera::dequeue_loop() {
     }
     c.sequence = b.sequence;
     const int64_t ts = static_cast<int64_t>(b.timestamp.tv_sec) * 1000000000 + static_cast<int64_t>(b.timestamp.tv_usec) * 1000;
-    c.device_timestamp_ns = ts;
-    // Monotonic driver timestamps are the exposure time on the host clock; otherwise use arrival.
+    // A frame's timestamps are its start of exposure (capture.h). The driver stamps that
+    // (V4L2_BUF_FLAG_TSTAMP_SRC_SOE, e.g. uvcvideo) or, by default, the end of the frame (EOF: its
+    // last row received), taken as one frame period later: a streaming sensor reads a frame out over
+    // about its frame period. Without monotonic stamps the arrival stands for the end of the frame.
     const bool monotonic = (b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) == V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC;
-    c.host_timestamp_ns = monotonic ? ts : monotonic_now_ns();
+    const bool start_of_exposure = monotonic && (b.flags & V4L2_BUF_FLAG_TSTAMP_SRC_MASK) == V4L2_BUF_FLAG_TSTAMP_SRC_SOE;
+    const int64_t readout_ns = config_.frame_rate_hz > 0 ? static_cast<int64_t>(1e9 / config_.frame_rate_hz) : 0;
+    c.device_timestamp_ns = start_of_exposure ? ts : ts - readout_ns;
+    c.host_timestamp_ns = monotonic ? c.device_timestamp_ns : monotonic_now_ns() - readout_ns;
     (void)xioctl(fd_, VIDIOC_QBUF, &b);
     deliver(std::move(c));
   }

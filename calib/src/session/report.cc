@@ -305,6 +305,7 @@ std::string motion_section_html(const ReportMotion& r) {
     auto f = motion_outputs(*r.frames_only, r.outputs);
     if (f) fo = *f;
   }
+  if (!r.frame_pairing.empty()) o << "<p>Trigger frames: " << esc(r.frame_pairing) << ".</p>\n";
   o << "<p>" << estimator_line(j) << "</p>\n";
   if (r.frames_only) o << "<p>" << estimator_line(*r.frames_only) << "</p>\n";
   if (!j.success) o << "<div class='warn'>The joint estimate did not converge: " << esc(j.message) << "</div>\n";

@@ -186,6 +186,22 @@ double ScanDirectory::max_frame_skew_ms() const {
   return m;
 }
 
+std::string ScanDirectory::frame_pairing_text() const {
+  const ScanTrigger::Pairing p = frame_pairing();
+  if (p == ScanTrigger::Pairing::kUnknown) return {};
+  if (p == ScanTrigger::Pairing::kTriggered) return "frames triggered by the pulses, each at its pulse's line";
+  int with_line = 0;
+  double offset = 0;
+  for (const ScanTrigger& t : triggers)
+    if (t.exposure_line) ++with_line, offset = std::max(offset, std::abs(*t.exposure_line - t.line));
+  std::string text = strprintf("frames paired with the pulses by timestamp (the frame camera streams; largest skew %.2f ms)",
+                               max_frame_skew_ms());
+  if (with_line == static_cast<int>(triggers.size()))
+    return text + strprintf(", each at the scan line exposed at its own time (up to %.2f lines from its pulse's)", offset);
+  return text + strprintf(": %d of %zu at the scan line exposed at their own time, the others at their pulse's line", with_line,
+                          triggers.size());
+}
+
 int ScanDirectory::lost_lines() const {
   int n = 0;
   for (const ScanLoss& l : lost) n += l.lines;

@@ -70,6 +70,8 @@ ScanMotion scan_motion(const ScanDirectory& scan, const CalibrationState& rig, c
   }
   ReportMotion rm;
   rm.scan = scan.dir;
+  rm.frame_pairing = scan.frame_pairing_text();
+  if (!rm.frame_pairing.empty()) m.notes.push_back(rm.frame_pairing);
   rm.joint = estimates->joint;
   rm.frames_only = estimates->frames_only;
   rm.options = estimates->options;

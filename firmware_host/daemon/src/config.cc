@@ -305,7 +305,7 @@ Status parse_scan_encoder(const Block& scan_block, const Block& b, ScanConfig& s
 
 Status parse_scan(const Block& b, ScanConfig& scan) {
   LSCAL_TRY(b.check_known({"line_clock", "encoder", "lines", "line_rate_hz", "trigger_every", "first_trigger", "chunk_lines",
-                           "ring_chunks", "board", "max_lines", "chunk_compression", "max_frame_skew_ms"}));
+                           "ring_chunks", "board", "max_lines", "chunk_compression", "max_frame_skew_ms", "line_latency_ms"}));
   if (b.has("line_clock")) {
     std::string clock;
     LSCAL_TRY(b.read("line_clock", clock, "free_running or encoder"));
@@ -331,6 +331,7 @@ Status parse_scan(const Block& b, ScanConfig& scan) {
   LSCAL_TRY(b.integer("ring_chunks", scan.ring_chunks, Limits::closed(1, 4096)));
   LSCAL_TRY(b.integer("chunk_compression", scan.chunk_compression, Limits::closed(0, 1)));
   LSCAL_TRY(b.number("max_frame_skew_ms", scan.max_frame_skew_ms, Limits::closed(0, 10000)));
+  LSCAL_TRY(b.number("line_latency_ms", scan.line_latency_ms, Limits::closed(0, 1000)));
   if (b.has("board")) {
     auto board = b.child("board");
     if (!board) return board.error();

@@ -444,7 +444,7 @@ EventLoop::Task Daemon::scan_work(const ScanJob& job) {
   loop_->post(std::bind_front(&Daemon::set_state, this, DaemonState::kMeasuring, std::string("checking scan ") + job.scan_id));
   auto& scan = std::get<RecordedScan>(recorded);
   ScanOutcome out{job.scan_id, scan.directory, std::move(scan.record), check_scan(job.writer->directory(), job.scan_id, config_)};
-  add_receive_guidance(out.record, config_.scan.line_rate_hz, out.motion);
+  add_receive_guidance(out.record, out.motion);
   return std::bind_front(&Daemon::on_scanned, this, job.reply, std::move(out));
 }
 

@@ -546,6 +546,7 @@ std::variant<RecordedScan, ScanFailure> record_session_scan(SessionWriter& write
   o.ring_chunks = static_cast<size_t>(config.ring_chunks);
   o.chunk_compression = config.chunk_compression;
   o.max_frame_skew = std::chrono::microseconds(static_cast<int64_t>(std::llround(config.max_frame_skew_ms * 1e3)));
+  o.line_latency = std::chrono::microseconds(static_cast<int64_t>(std::llround(config.line_latency_ms * 1e3)));
   bool restored = true;
   auto recorded = devices.record_scan(*scan, o, config, restored);
   if (conveyor) conveyor->end_scan();
@@ -706,7 +707,9 @@ std::string scan_summary_text(const std::string& scan_id, const acquire::ScanRec
   }
   o << ", " << r.frames << " frame(s)";
   if (r.frames_missing > 0) o << " (" << r.frames_missing << " missing)";
-  if (r.frames_by_timestamp) o << " paired by timestamp (largest skew " << fixed_decimals(r.max_frame_skew_ms, 2) << " ms)";
+  if (r.frames_by_timestamp)
+    o << " paired by timestamp (largest skew " << fixed_decimals(r.max_frame_skew_ms, 2) << " ms; at their exposure lines, up to "
+      << fixed_decimals(r.max_exposure_offset_lines, 1) << " lines from their pulses')";
   else o << " triggered";
   const acquire::TransportStats& t = r.transport;
   o << "; transport: " << t.completed_buffers << " buffers, " << t.failures << " failed, " << t.underruns << " underruns, "
@@ -719,22 +722,19 @@ std::string scan_summary_text(const std::string& scan_id, const acquire::ScanRec
   return o.str();
 }
 
-void add_receive_guidance(const acquire::ScanRecordResult& r, double line_rate_hz, ScanMotion& m) {
+void add_receive_guidance(const acquire::ScanRecordResult& r, ScanMotion& m) {
   const std::vector<std::string> losses = scan_loss_advice(r);
   for (const std::string& l : losses) m.notes.push_back(l);
   auto append = [&](const std::string& text) { m.advice += (m.advice.empty() ? "" : "; ") + text; };
   if (!losses.empty()) append(std::to_string(r.lost_lines()) + " line(s) of the scan were lost: " + losses.front() +
                               (losses.size() > 1 ? " (and " + std::to_string(losses.size() - 1) + " other cause(s), in the notes)" : ""));
-  if (!r.frames_by_timestamp) return;
-  std::string paired = "the frame camera streams (no trigger input): its frames were paired with the pulses by timestamp, the "
-                       "farthest " + fixed_decimals(r.max_frame_skew_ms, 2) + " ms from its pulse";
-  if (m.outputs && std::isfinite(m.outputs->speed_mm_per_line.value) && line_rate_hz > 0) {
-    const double mm = r.max_frame_skew_ms * 1e-3 * line_rate_hz * m.outputs->speed_mm_per_line.value;
-    paired += " (" + fixed_decimals(mm, 2) + " mm of travel at this speed)";
-  }
-  m.notes.push_back(paired);
-  // A frame taken that far from its line moves the target's pose off the constant-velocity fit.
-  if (!m.usable) append(paired + ": slow the target down, or use a frame camera with a trigger input");
+  // The scan's notes say how the frames were paired (scan_motion: ScanDirectory::frame_pairing_text).
+  // The exposure lines take the pairing's skew out; what is left is the line camera's latency and
+  // the frames' exposure time, both blurring a fast target.
+  if (r.frames_by_timestamp && !m.usable)
+    append("the frames were paired with the pulses by timestamp and placed at their exposure lines (up to " +
+           fixed_decimals(r.max_exposure_offset_lines, 1) + " lines from their pulses'): check scan.line_latency_ms (the line "
+           "camera's delivery latency), or use a frame camera with a trigger input");
 }
 
 nlohmann::json ScanOutcome::to_json() const {
@@ -751,6 +751,8 @@ nlohmann::json ScanOutcome::to_json() const {
           {"frames_missing", record.frames_missing},
           {"frames_by_timestamp", record.frames_by_timestamp},
           {"max_frame_skew_ms", record.max_frame_skew_ms},
+          {"frames_at_exposure_lines", record.frames_by_timestamp},
+          {"max_exposure_offset_lines", record.max_exposure_offset_lines},
           {"peak_ring", record.peak_ring},
           {"seconds", record.seconds},
           {"status", record.status},

@@ -64,8 +64,14 @@ cv::Mat frame_image(const RigFile& rig, int line) {
 
 int64_t line_ns(int line) { return 1'000'000'000LL + line * 200'000LL; }
 
-// Records the scan: chunks of kChunk lines, lines [300, 310) lost, a frame every 100 lines.
-void record(SessionWriter& session, const std::string& id, const std::function<void(int)>& after_chunk = {}) {
+// A frame paired by timestamp (a streaming frame camera): its skew and the line exposed at its time.
+double skew_ms_of(int line) { return -2.5 + line * 0.01; }
+double exposure_line_of(int line) { return line - 7.375 + line * 0.001; }
+
+// Records the scan: chunks of kChunk lines, lines [300, 310) lost, a frame every 100 lines, added
+// as a triggered scan's were before frames said how they were paired, or `by_timestamp`.
+void record(SessionWriter& session, const std::string& id, const std::function<void(int)>& after_chunk = {},
+            bool by_timestamp = false) {
   const RigFile rig = scan_rig();
   auto w = session.begin_scan(id, scan_description());
   ASSERT_TRUE(w.has_value()) << w.error().message;
@@ -79,7 +85,15 @@ void record(SessionWriter& session, const std::string& id, const std::function<v
     }
     const int end = std::min({kLines, first + kChunk, first < 300 ? 300 : kLines});
     for (; next_frame < end; next_frame += 100) {
-      Status s = w->add_frame(next_frame, frame_image(rig, next_frame), line_ns(next_frame));
+      ScanTrigger t;
+      t.line = next_frame;
+      t.timestamp_ns = line_ns(next_frame);
+      if (by_timestamp) {
+        t.paired = ScanTrigger::Pairing::kTimestamp;
+        t.skew_ms = skew_ms_of(next_frame);
+        t.exposure_line = exposure_line_of(next_frame);
+      }
+      Status s = by_timestamp ? w->add_frame(t, frame_image(rig, next_frame)) : w->add_frame(next_frame, frame_image(rig, next_frame), line_ns(next_frame));
       ASSERT_TRUE(s) << s.error().message;
     }
     Status s = w->add_chunk(first, all.rowRange(first, end), line_ns(first), line_ns(end - 1));
@@ -101,6 +115,51 @@ const fs::path& recorded_session() {
     return p;
   }();
   return session;
+}
+
+// The same scan with its frames paired by timestamp, in a session of its own.
+const fs::path& streamed_session() {
+  static TempDir dir;
+  static const fs::path session = [] {
+    const fs::path p = dir.path() / "session";
+    auto w = SessionWriter::create(p, {}, scan_rig(), Pattern::paper_simulation());
+    EXPECT_TRUE(w.has_value()) << w.error().message;
+    if (w) record(*w, "s001", {}, true);
+    return p;
+  }();
+  return session;
+}
+
+TEST(ScanRecord, FramesPairedByTimestampKeepTheirExposureLinesAndOlderScansLoadWithout) {
+  auto s = load_session(streamed_session());
+  ASSERT_TRUE(s.has_value()) << s.error().message;
+  ASSERT_EQ(s->scans.size(), 1u);
+  const ScanDirectory& scan = s->scans[0];
+  ASSERT_EQ(scan.triggers.size(), 6u);
+  EXPECT_EQ(scan.frame_pairing(), ScanTrigger::Pairing::kTimestamp);
+  double largest = 0;
+  for (const ScanTrigger& t : scan.triggers) {
+    EXPECT_EQ(t.paired, ScanTrigger::Pairing::kTimestamp);
+    EXPECT_DOUBLE_EQ(t.skew_ms, skew_ms_of(t.line));
+    ASSERT_TRUE(t.exposure_line.has_value()) << "line " << t.line;
+    EXPECT_DOUBLE_EQ(*t.exposure_line, exposure_line_of(t.line));
+    EXPECT_DOUBLE_EQ(t.motion_line(), exposure_line_of(t.line));  // what the motion estimators take
+    EXPECT_EQ(t.timestamp_ns, line_ns(t.line));
+    largest = std::max(largest, std::abs(skew_ms_of(t.line)));
+  }
+  EXPECT_DOUBLE_EQ(scan.max_frame_skew_ms(), largest);
+  EXPECT_NE(scan.frame_pairing_text().find("paired with the pulses by timestamp"), std::string::npos) << scan.frame_pairing_text();
+  // A scan whose trigger lines do not say (recorded before the fields): the frames at their lines.
+  auto old = load_session(recorded_session());
+  ASSERT_TRUE(old.has_value()) << old.error().message;
+  const ScanDirectory& before = old->scans.at(0);
+  EXPECT_EQ(before.frame_pairing(), ScanTrigger::Pairing::kUnknown);
+  EXPECT_EQ(before.max_frame_skew_ms(), 0.0);
+  EXPECT_TRUE(before.frame_pairing_text().empty());
+  for (const ScanTrigger& t : before.triggers) {
+    EXPECT_FALSE(t.exposure_line.has_value());
+    EXPECT_DOUBLE_EQ(t.motion_line(), t.line);
+  }
 }
 
 TEST(ScanRecord, RoundTripKeepsEveryLineFrameTimestampAndLoss) {
@@ -291,6 +350,7 @@ struct Corruption {
   std::function<void(const fs::path& scan)> apply;
   std::vector<std::string> message;  // every part must be in the error (file, field, fix)
   bool loads = false;                // the session loads (with a warning) and the image read fails
+  bool streamed = false;             // a copy of streamed_session() (frames paired by timestamp)
 };
 
 // One at a time, each on a fresh copy; in one test (one process, one recording: ctest runs each
@@ -299,7 +359,7 @@ void check_corruption(const Corruption& c) {
   SCOPED_TRACE(c.name);
   TempDir dir;
   const fs::path p = dir.path() / "session";
-  fs::copy(recorded_session(), p, fs::copy_options::recursive);
+  fs::copy(c.streamed ? streamed_session() : recorded_session(), p, fs::copy_options::recursive);
   c.apply(p / "scans/s001");
   std::string message;
   auto s = load_session(p);
@@ -358,6 +418,23 @@ TEST(ScanRecord, EachCorruptionIsRefusedNamingTheFileTheFieldAndTheFix) {
                    {"scan.json: format_version: 9 is not supported", "upgrade"}},
         Corruption{"image_field_in_recorded_scan", [](const fs::path& d) { edit(d / "scan.json", "\"journal\":", "\"image\": \"scan.png\", \"journal\":"); },
                    {"scan.json: scan.image: a recorded scan (scan.journal) has its lines in the journal's chunks: remove this field"}},
+        Corruption{"exposure_line_not_a_number",
+                   [](const fs::path& d) { edit(d / "journal.jsonl", "\"exposure_line\":142.", "\"exposure_line\":\"142\",\"x\":142."); },
+                   {"journal.jsonl line", "trigger.exposure_line", "number"},
+                   false,
+                   true},
+        Corruption{"exposure_line_negative", [](const fs::path& d) { edit(d / "journal.jsonl", "\"exposure_line\":142.", "\"exposure_line\":-142."); },
+                   {"journal.jsonl line", "trigger.exposure_line: -142", "must be >= 0", "remove the field to use the trigger's line 150"},
+                   false,
+                   true},
+        Corruption{"exposure_line_of_a_triggered_frame", [](const fs::path& d) { edit(d / "journal.jsonl", "\"paired\":\"timestamp\"", "\"paired\":\"triggered\""); },
+                   {"journal.jsonl line", "trigger.exposure_line: only a frame paired by timestamp", "remove the field"},
+                   false,
+                   true},
+        Corruption{"unknown_pairing", [](const fs::path& d) { edit(d / "journal.jsonl", "\"paired\":\"timestamp\"", "\"paired\":\"nearest\""); },
+                   {"journal.jsonl line", "trigger.paired: is 'nearest', must be triggered or timestamp"},
+                   false,
+                   true},
         Corruption{"sensor_of_another_rig", [](const fs::path& d) { edit(d / "scan.json", "\"sensor_pixels\": 512", "\"sensor_pixels\": 256"); },
                    {"scan.json: scan.sensor_pixels: 256", "line_camera.sensor_pixels 512"}}})
     check_corruption(c);

@@ -23,13 +23,27 @@ const char* to_string(CaptureStatus status);
 // Monotonic host clock (CLOCK_MONOTONIC, the clock V4L2 and libgpiod v1 event timestamps use), ns.
 int64_t monotonic_now_ns();
 
+struct Capture;
+// A capture's device timestamp on the host's monotonic clock, where the camera stamps on a host
+// clock: CLOCK_MONOTONIC itself (the simulated cameras, V4L2), or CLOCK_REALTIME (a GigE camera
+// synchronised to the host by PTP; Aravis's fake camera stamps the wall clock), recognised by the
+// stamp lying within `window_ns` before the capture's host timestamp on that clock. nullopt: the
+// camera's own clock, or none.
+std::optional<int64_t> device_time_on_host_clock(const Capture& capture, int64_t window_ns = 1'000'000'000);
+
 struct Capture {
   CaptureStatus status = CaptureStatus::kOk;
   std::string detail;            // why a failed capture failed
   cv::Mat image;                 // CV_8UC1 or CV_16UC1; empty unless status == kOk
   uint64_t sequence = 0;         // per-device counter (GigE frame id / V4L2 sequence), unwrapped
+  // Timestamps, the one convention (the scan recorder's line_timeline.h builds on it):
+  //  * a line camera's buffer: host_timestamp_ns = its arrival on the host, which is its last line's
+  //    exposure plus the camera's delivery latency (readout + transfer) plus the host's delay;
+  //  * a frame: host_timestamp_ns = its start of exposure on CLOCK_MONOTONIC (a V4L2 driver's
+  //    start-of-exposure stamp, or its end-of-frame stamp less a frame period; a simulated camera's
+  //    trigger or timer tick), so that a streaming frame camera's frame can be placed on the scan.
   int64_t device_timestamp_ns = 0;  // the camera's own clock (0 if none)
-  int64_t host_timestamp_ns = 0;    // monotonic_now_ns() when the buffer completed on the host
+  int64_t host_timestamp_ns = 0;    // on the host's monotonic clock, as above
   // The trigger pulse this capture answers, where the backend can know it (simulated, replay);
   // real cameras do not report it, and stereo pairing then relies on timestamps alone.
   std::optional<uint64_t> trigger_sequence;

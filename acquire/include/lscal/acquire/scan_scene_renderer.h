@@ -5,6 +5,8 @@
 // (the belt runs on, empty of new target).
 #pragma once
 
+#include <condition_variable>
+#include <deque>
 #include <functional>
 #include <mutex>
 #include <optional>
@@ -54,11 +56,13 @@ class ScanSceneRenderer final : public SceneRenderer {
 // end_scan() returns to the still scene. Thread-safe (the cameras render on their own threads).
 //
 // A frame camera that streams (no trigger input, external_trigger false) sees the target where the
-// belt has carried it at each frame's exposure: at scan line u = L + (t - t_L) x line rate, timed by
-// the line camera's latest capture, its last line L exposed at t_L (the monotonic clock): the
-// exposure time the simulated line camera gives it (lines_at), or, from a camera that gives none
-// (the fake GigE camera free running), the instant it asked for the capture (it sends the buffer
-// once its last line is read out). Such a
+// belt has carried it at each frame's exposure: at the scan line u interpolated between the line
+// camera's captures exposed before and after it, capture k's last line L_k exposed at t_k (the
+// monotonic clock): the exposure time the simulated line camera gives it (lines_at), or, from a
+// camera that gives none (the fake GigE camera free running), the instant it asked for the capture
+// (it sends the buffer once its last line is read out). The frame waits (up to 100 ms) for the
+// capture after its exposure, as a camera's readout takes time; past the scan's last capture it is
+// extrapolated at the line rate. Such a
 // frame is rendered (streamed_frame_at) when u is within streamed_window_lines of a trigger line —
 // the frames a pulse can be paired with — and is black otherwise, so the stream stays cheap; before
 // the scan's first line it is black too. A frame paired with line L then shows the target at u, not
@@ -106,7 +110,11 @@ class ConveyorRenderer final : public SceneRenderer {
   std::optional<double> first_line_m_;  // the belt's travel at the scan's first line
   bool scanning_ = false;
   uint64_t next_capture_ = 1, next_frame_ = 1;
-  std::optional<std::pair<int64_t, int64_t>> line_clock_;  // (first line, monotonic ns) of the latest capture
+  // (last line, its exposure in monotonic ns) of the recent captures, oldest first; a streamed frame
+  // waits (clock_wake_) for the capture exposed after it.
+  std::deque<std::pair<int64_t, int64_t>> line_clock_;
+  std::condition_variable clock_wake_;
+  void add_line_clock_locked(int64_t last_line, int64_t exposure_ns);
   double streamed_window_lines_ = -1;                      // < 0: trigger_every / 4
 };
 

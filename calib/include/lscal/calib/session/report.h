@@ -37,6 +37,7 @@ struct ReportMotion {
   std::string rectified_image;   // a metric rectification of the scan (empty: none)
   std::string sigma_map;         // its position-uncertainty map (empty: none)
   std::string plane_file;        // the plane file written (empty: none)
+  std::string frame_pairing;     // ScanDirectory::frame_pairing_text (empty: not recorded)
 };
 
 // The "Motion" section: V +- sigma, the pixel sizes on the target plane, the shear, the line rate or

@@ -50,7 +50,7 @@ struct ScanTrigger {
   double skew_ms = 0;
   // kTimestamp: the scan line (fractional) exposed at the frame's time, from the line stream's own
   // timestamps (scan_recorder.h); absent where the stream did not cover the frame's time.
-  std::optional<double> exposure_line;
+  std::optional<double> exposure_line{};
   // The scan line at which the frame shows the target: exposure_line where recorded, else line.
   // The motion estimators take a frame's line from here only.
   double motion_line() const { return exposure_line.value_or(static_cast<double>(line)); }
@@ -102,6 +102,9 @@ struct ScanDirectory {
   // largest |skew_ms| of those (0 otherwise).
   ScanTrigger::Pairing frame_pairing() const;
   double max_frame_skew_ms() const;
+  // How its frames were paired and which line each was taken at, in a sentence (report.html, the
+  // scan's motion notes); "" when the scan does not say (recorded before the field).
+  std::string frame_pairing_text() const;
   int lost_lines() const;
   std::string path(const std::string& relative) const { return dir.empty() ? relative : dir + "/" + relative; }
 };

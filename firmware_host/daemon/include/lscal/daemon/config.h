@@ -112,6 +112,10 @@ struct ScanConfig {
   // A frame camera that streams (external_trigger: false, e.g. V4L2): each pulse takes the frame
   // nearest in time, at most this far from it (ms; 0: one frame period of its negotiated rate).
   double max_frame_skew_ms = 0.0;
+  // The line camera's delivery latency (ms): a buffer's arrival after its last line's exposure
+  // (ScanRecordOptions::line_latency). A streaming frame camera's frames are placed at the scan line
+  // exposed at their time, from the buffers' arrivals less this.
+  double line_latency_ms = 0.0;
   ChessboardTarget board{9, 6, 0.02};  // the scanned target (square in metres; YAML: square_mm)
   int max_lines = 200000;         // --lines is refused above this
 

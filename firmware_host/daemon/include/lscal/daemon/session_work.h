@@ -199,10 +199,10 @@ std::vector<std::string> scan_loss_advice(const acquire::ScanRecordResult& recor
 std::string scan_summary_text(const std::string& scan_id, const acquire::ScanRecordResult& record);
 
 // The guidance "last scan usable?" about the receive side (after check_scan): the lines lost by
-// cause with what to do (notes, and the advice), and for a streaming frame camera that its frames
-// were paired by timestamp, the largest skew and the travel it is at the scan's speed (advice too
-// when the scan is not usable: slow down, or a triggered frame camera).
-void add_receive_guidance(const acquire::ScanRecordResult& record, double line_rate_hz, ScanMotion& motion);
+// cause with what to do (notes, and the advice), and for a streaming frame camera whose scan is not
+// usable what to check (the line camera's latency) or use (a triggered frame camera). The motion's
+// notes say how the frames were paired (scan_motion, from the recorded trigger lines).
+void add_receive_guidance(const acquire::ScanRecordResult& record, ScanMotion& motion);
 
 struct ScanOutcome {
   std::string scan_id;

@@ -25,6 +25,9 @@ ScanMotion scan_motion(const ScanDirectory& scan, const CalibrationState& rig, c
   m.lines = scan.lines;
   m.lost_lines = scan.lost_lines();
   m.triggers = static_cast<int>(scan.triggers.size());
+  // How the frames were paired and at which lines (said whatever comes of the motion).
+  const std::string pairing = scan.frame_pairing_text();
+  if (!pairing.empty()) m.notes.push_back(pairing);
   // An encoder triggers each line at equal travel, so the belt's speed may vary; a free-running
   // camera's lines are equally spaced in time, so the speed must not.
   const bool encoder = scan.clock.kind == LineClock::Kind::kEncoder;
@@ -50,7 +53,7 @@ ScanMotion scan_motion(const ScanDirectory& scan, const CalibrationState& rig, c
     m.advice = std::string(kHowToMove) + "; start moving it before the scan starts and let it leave the view before the scan ends";
     return m;
   }
-  m.notes = measured->notes;
+  m.notes.insert(m.notes.end(), measured->notes.begin(), measured->notes.end());
   m.frames_used = static_cast<int>(measured->observations.frames.size());
   if (m.frames_used < options.min_frames) {
     m.problems.push_back("the target was found in " + std::to_string(m.frames_used) + " of " + std::to_string(m.triggers) +
@@ -70,8 +73,7 @@ ScanMotion scan_motion(const ScanDirectory& scan, const CalibrationState& rig, c
   }
   ReportMotion rm;
   rm.scan = scan.dir;
-  rm.frame_pairing = scan.frame_pairing_text();
-  if (!rm.frame_pairing.empty()) m.notes.push_back(rm.frame_pairing);
+  rm.frame_pairing = pairing;
   rm.joint = estimates->joint;
   rm.frames_only = estimates->frames_only;
   rm.options = estimates->options;

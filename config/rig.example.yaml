@@ -96,9 +96,10 @@ min_free_mb: 256             # captures are refused below this free space
 # nearest it in time, at most max_frame_skew_ms away (0: one frame period); the scan says so and
 # gives the largest skew. Its frames are up to that skew (plus the stream's latency) off their
 # pulses' lines, a few mm at 1 m/s, so each is recorded with the scan line exposed at its own time,
-# interpolated from the line buffers' arrivals less line_latency_ms (the line camera's readout +
-# transfer: measure it as a static pose's line_buffer - trigger timestamps with the line camera on
-# the trigger), and the motion uses that. chunk_compression: 1 compresses the chunks' PNGs, 0 stores them (~2 us of CPU per
+# interpolated from the line camera's buffer timestamps (PTP-synchronised to the host), else from
+# its buffers' least-delayed arrivals less line_latency_ms (its readout + transfer: measure it as a
+# static pose's line_buffer - trigger timestamps with the line camera on the trigger), and the
+# motion uses that. chunk_compression: 1 compresses the chunks' PNGs, 0 stores them (~2 us of CPU per
 # 2048-px line instead of 13-60: for line rates the encoder cannot keep up with; docs/acquire.md
 # "Measured figures"). The defaults:
 # scan: { line_clock: free_running, lines: 600, line_rate_hz: 2000, trigger_every: 100, first_trigger: 50,

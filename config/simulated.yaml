@@ -112,7 +112,7 @@ scan:
   ring_chunks: 8
   chunk_compression: 1       # the chunks' PNGs: 1 compresses, 0 stores them (fast line rates)
   max_frame_skew_ms: 0       # a streaming frame camera (external_trigger: false): the farthest frame a pulse takes (0: a frame period)
-  line_latency_ms: 0         # the line camera's buffer arrival after its last line's exposure: a streaming frame camera's frames are placed on the scan by it
+  line_latency_ms: 0         # the line camera's buffer arrival after its last line's exposure (used only where its timestamps are not on a host clock; the fake GigE camera's are)
   board: { inner_cols: 9, inner_rows: 6, square_mm: 20 }   # the chessboard the conveyor carries
 
 simulation:

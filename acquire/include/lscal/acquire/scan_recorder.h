@@ -24,8 +24,8 @@
 // rising edge, within max_frame_skew; frames no pulse needs are dropped as they come (one is held
 // at a time). Such a frame shows the target at its own exposure, up to half a frame period from
 // line L, so it is recorded with its exposure_line too: the fractional scan line exposed at the
-// frame's timestamp, from the line buffers' arrivals (LineTimeline, line_timeline.h, with
-// line_latency). A frame exposed outside the stream (more than a buffer before its first line or
+// frame's timestamp, from the line buffers' own timestamps or their arrivals (LineTimeline,
+// line_timeline.h, with line_latency). A frame exposed outside the stream (more than a buffer before its first line or
 // after its last) has no known line and is left out, with a note.
 //
 // Line clock: the writer's scan.json says what a line is, and it must be the camera's: a free-
@@ -63,8 +63,9 @@ struct ScanRecordOptions {
   std::chrono::microseconds max_frame_skew{0};
   // The line camera's delivery latency: a buffer's arrival on the host after its last line's
   // exposure (readout + transfer; line_timeline.h). A streaming frame camera's frames get the scan
-  // line exposed at their time from the buffers' arrivals less this. lscald's static captures
-  // measure it for a line camera triggered by the pulse (pose timestamps: line_buffer - trigger).
+  // line exposed at their time from the camera's buffer timestamps, or, where those are not on a
+  // host clock, from the least-delayed arrivals less this. lscald's static captures measure it for
+  // a line camera triggered by the pulse (pose timestamps: line_buffer - trigger).
   std::chrono::microseconds line_latency{0};
 
   Status check() const;  // errors name the option

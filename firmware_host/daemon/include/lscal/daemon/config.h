@@ -114,7 +114,8 @@ struct ScanConfig {
   double max_frame_skew_ms = 0.0;
   // The line camera's delivery latency (ms): a buffer's arrival after its last line's exposure
   // (ScanRecordOptions::line_latency). A streaming frame camera's frames are placed at the scan line
-  // exposed at their time, from the buffers' arrivals less this.
+  // exposed at their time: from the camera's buffer timestamps where they are on a host clock, else
+  // from the least-delayed arrivals less this.
   double line_latency_ms = 0.0;
   ChessboardTarget board{9, 6, 0.02};  // the scanned target (square in metres; YAML: square_mm)
   int max_lines = 200000;         // --lines is refused above this

@@ -105,10 +105,16 @@ TEST(Report, MotionSectionShowsTheEstimateAgainstTheTruth) {
   LineClock clock;
   clock.line_rate_hz = 5000;
   ScanGeometry truth;
-  const ReportMotion m = simulated_motion(clock, &truth);
+  ReportMotion m = simulated_motion(clock, &truth);
+  // How the scan's frames were paired (ScanDirectory::frame_pairing_text), said in the section.
+  m.frame_pairing = "frames paired with the pulses by timestamp (the frame camera streams; largest skew 2.50 ms), each at the "
+                    "scan line exposed at its own time (up to 7.38 lines from its pulse's)";
   const auto sim = testing::simulated_session_result(false);
   const std::string html = render_report_html(sim.result, sim.poses, {m});
   ASSERT_NE(html.find("<h2>Motion: scans/&lt;belt&gt; &amp; 1</h2>"), std::string::npos);
+  EXPECT_NE(html.find("<p>Trigger frames: frames paired with the pulses by timestamp (the frame camera streams; largest skew 2.50 ms), "
+                      "each at the scan line exposed at its own time"),
+            std::string::npos);
   EXPECT_NE(html.find("out/metric.png"), std::string::npos);
   EXPECT_NE(html.find("out/sigma.tiff"), std::string::npos);
   EXPECT_NE(html.find("estimated from the joint fit's residuals"), std::string::npos);

@@ -146,6 +146,43 @@ TEST_F(SimulatedGigeRig, StereoPairsCarryTheRenderedProfileThenSurviveUnplugAndR
   RecordProperty("line_latency_ms_after_replug", std::to_string(pair->line_latency_ns / 1e6));
 }
 
+// A camera power-cycled between two buffers comes back with its registers at their defaults and
+// grants control to no one: the backend's watchdog reads the control channel privilege and reports
+// control lost (Aravis's heartbeat would say so only after its own period), and the camera reopens.
+TEST_F(SimulatedGigeRig, APowerCycleWhileStreamingIsControlLostAndTheCameraReopens) {
+  auto cam = make_line_scan_camera(config_.line_camera, ctx_);
+  ASSERT_TRUE(cam) << cam.error().message;
+  const std::shared_ptr<SimulatedGigeCamera> sim = ctx_.simulated->line_camera;
+  ASSERT_TRUE(sim);
+  const LineScanConfig c = testing::SimRig::line_config(TriggerSource::kSoftware, 8);
+  ASSERT_TRUE(bring_up(**cam, c));
+  ASSERT_TRUE((*cam)->trigger());
+  auto before = (*cam)->next_capture(milliseconds(5000));
+  ASSERT_TRUE(before && before->ok()) << (before ? before->detail : before.error().message);
+
+  ASSERT_TRUE(sim->unplug());
+  ASSERT_TRUE(sim->replug());  // at once: every register read still succeeds
+  const auto replugged = std::chrono::steady_clock::now();
+  Expected<Capture> got = Capture{};
+  do {
+    got = (*cam)->next_capture(milliseconds(200));
+  } while ((got || got.error().code == ErrorCode::kTimeout) &&
+           std::chrono::steady_clock::now() - replugged < std::chrono::seconds(10));
+  ASSERT_FALSE(got) << "no control lost 10 s after a power cycle";
+  EXPECT_EQ(got.error().code, ErrorCode::kUnavailable);
+  EXPECT_NE(got.error().message.find("no longer grants this host control"), std::string::npos) << got.error().message;
+  EXPECT_NE(got.error().message.find("close and open it again"), std::string::npos) << got.error().message;
+  std::printf("power cycle reported %.2f s after the replug\n",
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - replugged).count());
+
+  ASSERT_TRUE((*cam)->close());
+  ASSERT_TRUE(bring_up(**cam, c)) << "the backend reopens the power-cycled camera";
+  ASSERT_TRUE((*cam)->trigger());
+  auto after = (*cam)->next_capture(milliseconds(5000));
+  ASSERT_TRUE(after && after->ok()) << (after ? after->detail : after.error().message);
+  EXPECT_FALSE((*cam)->control_lost().has_value());
+}
+
 // The backend copies each buffer into a pooled image (as many as stream buffers) that is reused
 // only once the consumer has dropped it: captures a consumer keeps are never overwritten.
 TEST_F(SimulatedGigeRig, CapturesKeptByTheConsumerAreNeverOverwritten) {

@@ -210,13 +210,6 @@ AravisLineScanCamera::AravisLineScanCamera(std::string name, std::string device)
 
 AravisLineScanCamera::~AravisLineScanCamera() { (void)close(); }
 
-void AravisLineScanCamera::on_control_lost(void* /*device*/, void* self) {
-  // Runs on Aravis's heartbeat thread.
-  static_cast<AravisLineScanCamera*>(self)->report_control_lost(
-      Error(ErrorCode::kUnavailable, "the camera stopped answering its heartbeat (unplugged, powered off or "
-                                     "another host took control)"));
-}
-
 void AravisLineScanCamera::on_stream_event(void* self, int type, ArvBuffer* /*buffer*/) {
   // Runs on the Aravis stream thread: raise its priority there, once, and record what it got.
   if (type != ARV_STREAM_CALLBACK_TYPE_INIT) return;
@@ -237,8 +230,6 @@ Status AravisLineScanCamera::do_open() {
     g_clear_object(&camera_);
     return Error(ErrorCode::kInvalidArgument, "not a GigE Vision camera");
   }
-  control_lost_handler_ = g_signal_connect(arv_camera_get_device(camera_), "control-lost",
-                                           G_CALLBACK(&AravisLineScanCamera::on_control_lost), this);
   // A reopened camera (after control lost, or power-cycled) starts its frame ids again.
   have_frame_id_ = false;
   frame_id_base_ = 0;
@@ -400,10 +391,6 @@ Status AravisLineScanCamera::do_stop() {
 }
 
 Status AravisLineScanCamera::do_close() {
-  if (camera_ && control_lost_handler_ != 0) {
-    g_signal_handler_disconnect(arv_camera_get_device(camera_), control_lost_handler_);
-    control_lost_handler_ = 0;
-  }
   g_clear_object(&camera_);
   return Status::ok();
 }
@@ -489,9 +476,15 @@ Capture AravisLineScanCamera::to_capture(ArvBuffer* buffer) {
 }
 
 void AravisLineScanCamera::receive_loop() {
-  // Aravis's own heartbeat needs 6-14 s to declare control lost; when no buffer has come for
-  // watchdog_ms, read a bootstrap register ourselves (GVCP, unicast) and report a failure at once.
-  constexpr guint64 kHeartbeatTimeoutRegister = 0x0938;  // GigE Vision bootstrap register
+  // When no buffer has come for watchdog_ms, read the control channel privilege (GVCP, unicast)
+  // as Aravis's heartbeat does, and report at once a camera that does not answer or no longer
+  // grants us control (power-cycled, reset, or our heartbeat timed out on its side). Aravis's
+  // own "control-lost" signal is not used: it needs 6-14 s, and GLib holds a reference to the
+  // device while a handler runs on the heartbeat thread, so a close() during that emission left
+  // the last reference there and the device's finalize joined its own thread (GLib aborts with
+  // "Resource deadlock avoided"; seen in CI when a replugged camera was reopened at once).
+  constexpr guint64 kControlChannelPrivilegeRegister = 0x0a00;  // GigE Vision bootstrap register
+  constexpr guint32 kControlOrExclusive = (1u << 1) | (1u << 0);
   // One below the stream thread: it copies buffers out so that Aravis never runs out of them.
   const int own_priority = config_.stream_thread_priority > 0 ? std::max(1, config_.stream_thread_priority - 1) : 0;
   const std::string scheduling = raise_thread_priority(own_priority);
@@ -506,10 +499,14 @@ void AravisLineScanCamera::receive_loop() {
       if (monotonic_now_ns() - last_activity < watchdog_ns_ || control_lost()) continue;
       guint32 value = 0;
       GError* e = nullptr;
-      if (!arv_device_read_register(arv_camera_get_device(camera_), kHeartbeatTimeoutRegister, &value, &e)) {
+      if (!arv_device_read_register(arv_camera_get_device(camera_), kControlChannelPrivilegeRegister, &value, &e)) {
         report_control_lost(take(e, ErrorCode::kUnavailable, "the camera does not answer register reads"));
-      } else if (e) {
-        g_error_free(e);
+      } else {
+        if (e) g_error_free(e);
+        if ((value & kControlOrExclusive) == 0)
+          report_control_lost(Error(ErrorCode::kUnavailable,
+                                    "the camera no longer grants this host control (it was power-cycled or reset, "
+                                    "or our heartbeat timed out on its side); close and open it again"));
       }
       last_activity = monotonic_now_ns();
       continue;

@@ -4,8 +4,9 @@
 // a broadcast: only on the camera's own network or in a private namespace). A receive thread
 // pops buffers from the Aravis stream, turns each into a Capture (copying the pixels into a
 // recycled image of an ImagePool, so the Aravis buffer goes straight back to the stream and a
-// consumer may keep captures as long as it likes) and delivers it; Aravis's "control-lost" signal (its
-// heartbeat failed) is reported through CameraDevice::report_control_lost.
+// consumer may keep captures as long as it likes) and delivers it. While streaming, a camera that
+// stops answering or no longer grants this host control is reported through
+// CameraDevice::report_control_lost (the receive thread's watchdog; see receive_loop).
 #pragma once
 
 #include <atomic>
@@ -47,13 +48,11 @@ class AravisLineScanCamera final : public LineScanCameraDevice {
   Capture to_capture(ArvBuffer* buffer);
   uint64_t unwrap_frame_id(uint64_t id, bool failed);
   void update_transport_stats();  // receive thread
-  static void on_control_lost(void* device, void* self);
   static void on_stream_event(void* self, int type, ArvBuffer* buffer);
 
   const std::string device_;  // address or id
   ArvCamera* camera_ = nullptr;
   ArvStream* stream_ = nullptr;
-  unsigned long control_lost_handler_ = 0;
   LineScanConfig config_;
   size_t payload_ = 0;
   std::atomic<bool> receiving_{false};

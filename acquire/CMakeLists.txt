@@ -48,6 +48,11 @@ if(LSCAL_WITH_ARAVIS)
   target_sources(lscal_acquire PRIVATE src/aravis/aravis_line_scan_camera.cc)
   target_link_libraries(lscal_acquire PRIVATE PkgConfig::ARAVIS)
   target_compile_definitions(lscal_acquire PRIVATE LSCAL_WITH_ARAVIS)
+  # The simulated GigE camera's GenICam file: installed beside lscald's other data, found there
+  # or (a build tree) in the source tree (simulated_gige_genicam_file()).
+  target_compile_definitions(lscal_acquire PRIVATE LSCAL_GENICAM_DIR="${CMAKE_INSTALL_FULL_DATADIR}/lscal/genicam"
+    LSCAL_SOURCE_GENICAM_DIR="${CMAKE_CURRENT_SOURCE_DIR}/genicam")
+  install(FILES genicam/lscal-fake-line-scan.xml DESTINATION ${CMAKE_INSTALL_DATADIR}/lscal/genicam)
 endif()
 if(LSCAL_WITH_V4L2)
   # Raw ioctl + mmap streaming (linux/videodev2.h): no libv4l2 needed.

@@ -97,7 +97,6 @@ if(LSCAL_WITH_ARAVIS)
   add_executable(lscal_aravis_tests acquire/aravis_test.cc acquire/aravis_line_start_test.cc acquire/simulated_gige_camera_test.cc
     $<TARGET_OBJECTS:lscal_netns_main>)
   target_link_libraries(lscal_aravis_tests PRIVATE lscal::acquire PkgConfig::ARAVIS GTest::gtest lscal::compile_options)
-  target_compile_definitions(lscal_aravis_tests PRIVATE LSCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # tests/data/genicam
   gtest_discover_tests(lscal_aravis_tests PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60)
 endif()
 

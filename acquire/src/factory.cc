@@ -169,12 +169,12 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
 #ifdef LSCAL_WITH_ARAVIS
   if (spec.backend == "aravis") {
     Status known = s.check_known(keys({&kLineConfigKeys}, {"address", "id", "watchdog_ms", "simulated_camera",
-                                                           "trigger_line", "genicam_file"}));
+                                                           "trigger_line", "encoder_line", "genicam_file"}));
     if (!known) return known.error();
     auto simulated = s.boolean_or("simulated_camera", false);
     if (!simulated) return simulated.error();
     if (!*simulated) {
-      for (const char* key : {"trigger_line", "genicam_file"})
+      for (const char* key : {"trigger_line", "encoder_line", "genicam_file"})
         if (s.has(key)) return s.error(ErrorCode::kInvalidArgument, key, "only a simulated camera (simulated_camera: true) has one");
       return AravisLineScanCamera::create(spec, nullptr);
     }
@@ -186,6 +186,7 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
     SimulatedGigeCameraOptions options;
     options.address = s.string_or("address", options.address);
     options.trigger_line = s.string_or("trigger_line", options.trigger_line);
+    options.encoder_line = s.string_or("encoder_line", options.encoder_line);
     options.genicam_file = s.string_or("genicam_file", "");
     std::shared_ptr<SimulatedGigeCamera> camera = context.simulated ? context.simulated->line_camera : nullptr;
     if (camera && camera->address() != options.address) {
@@ -195,7 +196,7 @@ Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const Back
     if (camera && camera->options().genicam_file != options.genicam_file)
       return s.error(ErrorCode::kInvalidArgument, "genicam_file",
                      "the rig's simulated camera already runs with " +
-                         (camera->options().genicam_file.empty() ? std::string("Aravis's built-in GenICam file") : "'" + camera->options().genicam_file + "'"));
+                         (camera->options().genicam_file.empty() ? std::string("lscal's GenICam file") : "'" + camera->options().genicam_file + "'"));
     if (!camera) {
       auto started = SimulatedGigeCamera::start(options, context.renderer, context.scene_operator, context.gpio);
       if (!started) return started.error().with_context(s.context());

@@ -1,17 +1,18 @@
-// The Aravis backend's encoder configuration (TriggerSelector=LineStart on Line0) against Aravis's
-// fake GigE Vision camera served with lscal's own GenICam file
-// (tests/data/genicam/lscal-fake-line-scan.xml: TriggerSelector FrameStart/LineStart in a register of
-// the fake, TriggerSource Line0..2, on the fake's one trigger engine), in-process over loopback in
-// the private network namespace of netns_main.cc.
+// The Aravis backend's encoder configuration (TriggerSelector=LineStart on Line1, TriggerDivider)
+// against the simulated GigE camera: Aravis's fake GigE Vision camera served with lscal's GenICam
+// file (acquire/genicam/lscal-fake-line-scan.xml, the simulated camera's default: FrameStart and
+// LineStart each with its own mode, source and divider), in-process over loopback in the private
+// network namespace of netns_main.cc.
 //
 // What this shows, and what it cannot: the backend's LineStart configuration is resolved through a
 // GenICam file and written over GVCP, and the fake's registers hold it (read back here); a scan then
-// streams over GVSP through record_scan with one line per encoder edge. Aravis's fake sends whole
-// frames only and has no input line: the per-line exposure is lscal's simulated GigE camera
-// (simulated_gige_camera.cc), which takes each rising edge of the in-memory "encoder" line as one
-// line while TriggerSelector is LineStart and sends a frame through the fake's software trigger once
-// Height lines are in, each line rendered at its edge's time. So the test proves the configuration
-// path and the streaming of an encoder-paced scan, not a camera's own line timing.
+// streams over GVSP through record_scan with one line per TriggerDivider encoder edges on Line1,
+// while the frame trigger pulses Line0. Aravis's fake sends whole frames only and has no input
+// line: the inputs and the per-line exposure are lscal's simulated GigE camera
+// (simulated_gige_camera.cc), which takes the rising edges of the in-memory "encoder" line (Line1)
+// as lines while LineStart is On with source Line1 and sends a frame through the fake's software
+// trigger once Height lines are in, each line rendered at its edge's time. So the test proves the
+// configuration path and the streaming of an encoder-paced scan, not a camera's own line timing.
 #include <atomic>
 #include <chrono>
 #include <cstring>
@@ -33,13 +34,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const std::string kGenicam = std::string(LSCAL_SOURCE_DIR) + "/tests/data/genicam/lscal-fake-line-scan.xml";
 constexpr int kWidth = 64;
 constexpr int kLines = 8;  // per buffer
 
-// The fake's registers (tests/data/genicam/lscal-fake-line-scan.xml).
-constexpr uint32_t kRegWidth = 0x100, kRegHeight = 0x104, kRegTriggerMode = 0x300, kRegTriggerSource = 0x304,
-                   kRegTriggerActivation = 0x308, kRegTriggerSelector = 0x310;
+// The fake's registers (acquire/genicam/lscal-fake-line-scan.xml): TriggerMode one bit per trigger
+// (FrameStart 1, LineStart 2), each trigger's source, activation and divider 0x20 x selector apart.
+constexpr uint32_t kRegWidth = 0x100, kRegHeight = 0x104, kRegTriggerModes = 0x300, kRegTriggerSelector = 0x310,
+                   kRegFrameStartSource = 0x304, kRegLineStartSource = 0x344, kRegLineStartActivation = 0x348,
+                   kRegLineStartDivider = 0x354;
 
 // Every line carries the time it was exposed at (its first 8 pixels, little endian), frames are black.
 class EdgeTimeRenderer final : public SceneRenderer {
@@ -66,8 +68,8 @@ class AravisLineStart : public ::testing::Test {
     ctx_.scene_operator = std::make_shared<SimulatedOperator>(std::vector<Rigid3d>{Rigid3d()});
     ctx_.gpio = std::make_shared<InMemoryGpioChip>();
     auto line = make_line_scan_camera(testing::spec("line_camera", "aravis",
-                                                    {{"simulated_camera", "true"}, {"genicam_file", kGenicam},
-                                                     {"trigger_line", "encoder"}, {"watchdog_ms", "500"}}),
+                                                    {{"simulated_camera", "true"}, {"encoder_line", "encoder"},
+                                                     {"watchdog_ms", "500"}}),
                                       ctx_);
     ASSERT_TRUE(line) << line.error().message;
     line_ = std::move(*line);
@@ -76,12 +78,13 @@ class AravisLineStart : public ::testing::Test {
     ASSERT_TRUE(line_->open());
   }
 
-  static LineScanConfig encoder_config(TriggerSource line = TriggerSource::kLine0) {
+  static LineScanConfig encoder_config(TriggerSource line = TriggerSource::kLine1, int divider = 2) {
     LineScanConfig c;
     c.width = kWidth;
     c.lines_per_capture = kLines;
     c.trigger = line;
     c.trigger_selector = TriggerSelector::kLineStart;
+    c.encoder_divider = divider;
     c.encoder_um_per_tick = 100;
     return c;
   }
@@ -100,40 +103,38 @@ TEST_F(AravisLineStart, TheBackendsEncoderConfigurationIsTakenAndReadBack) {
   Status s = line_->configure(encoder_config());
   ASSERT_TRUE(s) << s.error().message;
   EXPECT_EQ(reg(kRegTriggerSelector), 2u) << "TriggerSelector=LineStart";
-  EXPECT_EQ(reg(kRegTriggerMode), 1u) << "TriggerMode=On";
-  EXPECT_EQ(reg(kRegTriggerSource), 0u) << "TriggerSource=Line0";
-  EXPECT_EQ(reg(kRegTriggerActivation), 0u) << "TriggerActivation=RisingEdge";
+  EXPECT_EQ(reg(kRegTriggerModes), 2u) << "LineStart TriggerMode=On, FrameStart Off";
+  EXPECT_EQ(reg(kRegLineStartSource), 2u) << "LineStart TriggerSource=Line1";
+  EXPECT_EQ(reg(kRegLineStartActivation), 0u) << "TriggerActivation=RisingEdge";
+  EXPECT_EQ(reg(kRegLineStartDivider), 2u) << "LineStart TriggerDivider=2";
   EXPECT_EQ(reg(kRegWidth), static_cast<uint32_t>(kWidth));
   EXPECT_EQ(reg(kRegHeight), static_cast<uint32_t>(kLines));
-  // Line2 is declared (value 3) though nothing is wired to it.
-  ASSERT_TRUE(line_->configure(encoder_config(TriggerSource::kLine2)));
-  EXPECT_EQ(reg(kRegTriggerSource), 3u) << "TriggerSource=Line2";
-  // Back to a software-triggered capture: FrameStart selected again, its trigger the fake's own.
+  // Line2 is declared (value 3) though nothing is wired to it; divider 1 is written too.
+  ASSERT_TRUE(line_->configure(encoder_config(TriggerSource::kLine2, 1)));
+  EXPECT_EQ(reg(kRegLineStartSource), 3u) << "TriggerSource=Line2";
+  EXPECT_EQ(reg(kRegLineStartDivider), 1u);
+  // Back to a software-triggered capture: FrameStart On (the fake's own trigger), LineStart Off.
   LineScanConfig capture = encoder_config();
   capture.trigger_selector = TriggerSelector::kFrameStart;
   capture.trigger = TriggerSource::kSoftware;
   ASSERT_TRUE(line_->configure(capture));
   EXPECT_EQ(reg(kRegTriggerSelector), 0u) << "TriggerSelector=FrameStart";
-  EXPECT_EQ(reg(kRegTriggerSource), 1u) << "TriggerSource=Software";
+  EXPECT_EQ(reg(kRegTriggerModes), 1u) << "FrameStart TriggerMode=On, LineStart Off";
+  EXPECT_EQ(reg(kRegFrameStartSource), 1u) << "TriggerSource=Software";
   ASSERT_TRUE(line_->start());
   ASSERT_TRUE(line_->trigger());
   auto one = line_->next_capture(std::chrono::milliseconds(5000));
   ASSERT_TRUE(one) << one.error().message;
   EXPECT_TRUE(one->ok()) << one->detail;
   ASSERT_TRUE(line_->stop());
-  // A divider is still refused by name (a vendor feature the backend does not set).
-  LineScanConfig divided = encoder_config();
-  divided.encoder_divider = 2;
-  Status d = line_->configure(divided);
-  ASSERT_FALSE(d);
-  EXPECT_NE(d.error().message.find("'encoder_divider'"), std::string::npos) << d.error().message;
 }
 
-// A 400-line encoder scan through record_scan: the encoder (a thread toggling the in-memory line at
-// about 2 kHz once the camera streams) drives the lines; every scan line is the line exposed at one
-// encoder edge, the i-th line at the i-th rising edge, none lost; the frames (every 100 lines over
-// the in-memory trigger) at their lines.
-TEST_F(AravisLineStart, AnEncoderScanStreamsOneLinePerEdge) {
+// A 400-line encoder scan through record_scan, a line every 2 encoder pulses: the encoder (a thread
+// toggling the in-memory "encoder" line, Line1, at about 2 kHz once the camera streams) drives the
+// lines; the i-th scan line is the line exposed at rising edge 2i (the first, then every second),
+// none lost; the frames (every 100 lines, pulsed on the in-memory "trigger" line, which is also the
+// camera's Line0) at their lines, those pulses not taken as lines.
+TEST_F(AravisLineStart, AnEncoderScanOnLine1StreamsALineEverySecondEdge) {
   const LineScanConfig lc = encoder_config();
   ASSERT_TRUE(line_->configure(lc));
   auto frame = make_frame_camera(testing::spec("frame_camera", "simulated"), ctx_);
@@ -188,11 +189,12 @@ TEST_F(AravisLineStart, AnEncoderScanStreamsOneLinePerEdge) {
   std::vector<int64_t> rising;
   for (const GpioEdge& e : encoder->edges())
     if (e.level) rising.push_back(e.timestamp_ns);
-  ASSERT_GE(rising.size(), 400u);
+  ASSERT_GE(rising.size(), 800u);
   int wrong = 0;
-  for (int i = 0; i < image->rows; ++i) wrong += EdgeTimeRenderer::time_of(image->row(i)) != rising[i];
-  EXPECT_EQ(wrong, 0) << "lines not exposed at their encoder edge";
+  for (int i = 0; i < image->rows; ++i) wrong += EdgeTimeRenderer::time_of(image->row(i)) != rising[2 * i];
+  EXPECT_EQ(wrong, 0) << "lines not exposed at every second encoder edge";
   EXPECT_GE(sim_->lines_exposed(), 400u);
+  EXPECT_GE(sim_->line_triggers_ignored(), 4u) << "the frame pulses on Line0 are no trigger of a LineStart on Line1";
   ASSERT_EQ(scan->triggers.size(), 4u);
   for (size_t k = 0; k < scan->triggers.size(); ++k) EXPECT_EQ(scan->triggers[k].line, 50 + 100 * static_cast<int>(k));
   std::printf("encoder scan from the fake: %d lines at %zu encoder edges, %llu frames fired, %d lost\n", image->rows, rising.size(),

@@ -265,11 +265,14 @@ Status AravisLineScanCamera::do_configure(const LineScanConfig& c) {
     arv_camera_set_float(camera_, "AcquisitionLineRate", *c.line_rate_hz, &e);
     if (e) return take(e, ErrorCode::kUnavailable, "setting 'line_rate_hz': the camera refused AcquisitionLineRate");
   }
-  // An encoder triggers each line (LineStart); its divider is a vendor feature (a frequency
-  // converter, an encoder module) that this backend does not set: divide there and say so here.
-  if (c.encoder_triggered() && c.encoder_divider != 1)
-    return Error(ErrorCode::kInvalidArgument, "setting 'encoder_divider': the Aravis backend sets no divider (it is a vendor feature): "
-                                              "set the camera's own divider, give encoder_um_per_tick per divided pulse and encoder_divider 1");
+  // An encoder triggers each line (LineStart), a line every encoder_divider pulses: the camera's
+  // TriggerDivider (SFNC, selected by TriggerSelector) where it has one. Elsewhere the divider is
+  // a vendor feature (a frequency converter, an encoder module) that this backend does not set.
+  const bool divides = has_feature(camera_, "TriggerDivider");
+  if (c.encoder_triggered() && c.encoder_divider != 1 && !divides)
+    return Error(ErrorCode::kInvalidArgument, "setting 'encoder_divider': the camera has no TriggerDivider feature (its divider is a "
+                                              "vendor feature the Aravis backend does not set): set the camera's own divider, give "
+                                              "encoder_um_per_tick per divided pulse and encoder_divider 1");
   // The other trigger off first: frames of an encoder scan are not triggered (FrameStart Off: the
   // camera sends a buffer every lines_per_capture lines), and a capture after a scan must not wait
   // for encoder lines (LineStart Off, where the camera has it).
@@ -277,6 +280,7 @@ Status AravisLineScanCamera::do_configure(const LineScanConfig& c) {
     s = set_feature(camera_, "TriggerSelector", "FrameStart", "trigger_selector");
     if (s) s = set_feature(camera_, "TriggerMode", "Off", "trigger_selector");
     if (s) s = set_feature(camera_, "TriggerSelector", "LineStart", "trigger_selector");
+    if (s && divides) s = set_integer(camera_, "TriggerDivider", c.encoder_divider, "encoder_divider");
   } else {
     if (offers(camera_, "TriggerSelector", "LineStart")) {
       s = set_feature(camera_, "TriggerSelector", "LineStart", "trigger");

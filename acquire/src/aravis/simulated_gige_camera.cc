@@ -32,7 +32,30 @@ Status SimulatedGigeCameraOptions::check() const {
                                                   "' is not a loopback address (use 127.0.0.1)");
   }
   if (serial.empty()) return Error(ErrorCode::kInvalidArgument, "simulated GigE camera: empty serial");
+  if (trigger_line.empty() || encoder_line.empty() || trigger_line == encoder_line)
+    return Error(ErrorCode::kInvalidArgument,
+                 "simulated GigE camera: trigger_line '" + trigger_line + "' (Line0) and encoder_line '" + encoder_line +
+                     "' (Line1) must be two different in-memory lines (e.g. trigger_line: trigger, encoder_line: encoder)");
   return Status::ok();
+}
+
+// As lscald finds its web page (config.cc, default_web_assets): installed, else the source tree.
+Expected<std::string> simulated_gige_genicam_file() {
+  constexpr const char* kName = "/lscal-fake-line-scan.xml";
+  std::vector<std::string> candidates;
+#ifdef LSCAL_GENICAM_DIR
+  candidates.push_back(std::string(LSCAL_GENICAM_DIR) + kName);
+#endif
+#ifdef LSCAL_SOURCE_GENICAM_DIR
+  candidates.push_back(std::string(LSCAL_SOURCE_GENICAM_DIR) + kName);
+#endif
+  std::string tried;
+  for (const std::string& path : candidates) {
+    if (::access(path.c_str(), R_OK) == 0) return path;
+    tried += (tried.empty() ? "" : ", ") + path;
+  }
+  return Error(ErrorCode::kNotFound, "simulated GigE camera: its GenICam file is not readable (tried " + tried +
+                                         "): install lscal, or give genicam_file");
 }
 
 Status check_private_loopback_network(const std::string& who) {
@@ -67,20 +90,32 @@ Status check_private_loopback_network(const std::string& who) {
 #ifdef LSCAL_WITH_ARAVIS
 
 namespace {
-// tests/data/genicam/lscal-fake-line-scan.xml keeps TriggerSelector in this register of the fake
-// (plain memory the fake does not act on; Aravis's own file never writes it: FrameStart).
-constexpr guint32 kTriggerSelectorRegister = 0x310;
-constexpr guint32 kLineStart = 2;
+// The trigger registers of acquire/genicam/lscal-fake-line-scan.xml (its header explains them).
+// TriggerMode: one bit per trigger in the fake's own mode register, whose engine then free-runs
+// (0), takes software triggers (1, FrameStart On) or sends nothing by itself (2, LineStart On).
+constexpr guint32 kModeRegister = ARV_FAKE_CAMERA_REGISTER_TRIGGER_MODE;
+constexpr guint32 kFrameStartOn = 1, kLineStartOn = 2;
+// Each trigger's settings at 0x20 x its TriggerSelector value; FrameStart's source is the engine's.
+constexpr guint32 kFrameStart = 0, kLineStart = 2, kSelectorStride = 0x20;
+constexpr guint32 kSourceRegister = ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOURCE, kDividerRegister = 0x314;
+constexpr guint32 kSoftware = 1;                           // TriggerSource value
+constexpr guint32 kLine0 = 0, kLine1 = 2;                  // TriggerSource values of the wired inputs
+guint32 source_register(guint32 selector) { return kSourceRegister + kSelectorStride * selector; }
+guint32 divider_register(guint32 selector) { return kDividerRegister + kSelectorStride * selector; }
 }  // namespace
 
 struct SimulatedGigeCamera::Impl {
   SimulatedGigeCameraOptions options;
+  std::string genicam;  // the file the fake serves
   std::shared_ptr<SceneRenderer> renderer;
   std::shared_ptr<SimulatedOperator> scene_operator;
-  std::shared_ptr<InMemoryGpioLine> trigger_line;
-  int listener_id = 0;
+  struct Input {
+    std::shared_ptr<InMemoryGpioLine> line;
+    int listener_id = 0;
+  };
+  std::vector<Input> inputs;
 
-  // Guards `fake`: unplug/replug against the Line0 worker. The fill callback runs on the fake's
+  // Guards `fake`: unplug/replug against the input worker. The fill callback runs on the fake's
   // own thread and must not take it (the worker holds it while waiting for that thread).
   mutable std::mutex mutex;
   ArvGvFakeCamera* fake = nullptr;
@@ -89,79 +124,53 @@ struct SimulatedGigeCamera::Impl {
   mutable std::mutex error_mutex;
   std::optional<Error> render_error;
 
-  // Line0 edges (their times) are handed from the GPIO listener (the trigger output's thread) to a worker.
+  // Input edges (the TriggerSource value of their input, their time) are handed from the GPIO
+  // listeners (the trigger output's and the belt's threads) to a worker, in the order they came.
+  struct Edge {
+    guint32 input;
+    int64_t time_ns;
+  };
   std::mutex edge_mutex;
   std::condition_variable edge_wake;
-  std::deque<int64_t> pending_edges;
+  std::deque<Edge> pending_edges;
   bool stopping = false;
   std::thread worker;
 
-  // LineStart (a GenICam file whose TriggerSelector register is kTriggerSelectorRegister, e.g.
-  // tests/data/genicam/lscal-fake-line-scan.xml): the worker's lines of the buffer being exposed,
-  // one per Line0 edge; the line times of the buffers triggered and not yet filled, in order, for
-  // the fill callback (the fake fills after acknowledging the trigger: the next may be queued).
-  std::vector<int64_t> exposing_lines;  // worker thread only
+  // Worker thread only: the trigger armed at the last edge (mode bits, selector, source; a change,
+  // or acquisition stopped, starts afresh), its source's rising edges counted for TriggerDivider,
+  // and LineStart's lines of the buffer being exposed.
+  struct Armed {
+    guint32 mode = 0, selector = 0, source = 0;
+    bool operator==(const Armed&) const = default;
+  };
+  std::optional<Armed> armed;
+  uint64_t source_edges = 0;
+  std::vector<int64_t> exposing_lines;
+  // The line times of the LineStart buffers triggered and not yet filled, in order, for the fill
+  // callback (the fake fills after acknowledging the trigger: the next may be queued).
   std::mutex line_times_mutex;
   std::deque<std::vector<int64_t>> sending_line_times;
   std::atomic<uint64_t> lines_exposed{0};
-
-  // Aravis's built-in GenICam file offers Mono8 and Mono16 only; the simulated camera serves it
-  // with Mono12 and Mono12Packed added to PixelFormat (the fake's register takes any value, and
-  // its PayloadSize formula uses the format's bits per pixel), written once to a temporary file.
-  std::string generated_genicam;
-
-  Status write_genicam() {
-    ArvFakeCamera* model = arv_fake_camera_new(options.serial.c_str());
-    size_t size = 0;
-    const char* xml = model != nullptr ? arv_fake_camera_get_genicam_xml(model, &size) : nullptr;
-    std::string text = xml != nullptr ? std::string(xml, size) : std::string();
-    g_clear_object(&model);
-    const std::string anchor = "<pValue>PixelFormatRegister</pValue>";
-    const size_t at = text.find(anchor);
-    if (at == std::string::npos)
-      return Error(ErrorCode::kInternal, "simulated GigE camera: Aravis's fake GenICam file has no PixelFormat register");
-    text.insert(at, "<EnumEntry Name=\"Mono12\" NameSpace=\"Standard\"><Value>" +
-                        std::to_string(ARV_PIXEL_FORMAT_MONO_12) +
-                        "</Value></EnumEntry>\n<EnumEntry Name=\"Mono12Packed\" NameSpace=\"Standard\"><Value>" +
-                        std::to_string(ARV_PIXEL_FORMAT_MONO_12_PACKED) + "</Value></EnumEntry>\n");
-    char path[] = "/tmp/lscal-simcam-XXXXXX.xml";
-    const int fd = mkstemps(path, 4);
-    if (fd < 0) return Error(ErrorCode::kIo, "simulated GigE camera: cannot create its GenICam file in /tmp");
-    const bool written = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
-    ::close(fd);
-    generated_genicam = path;
-    if (!written) return Error(ErrorCode::kIo, "simulated GigE camera: cannot write " + generated_genicam);
-    return Status::ok();
-  }
-
-  ~Impl() {
-    if (!generated_genicam.empty()) ::unlink(generated_genicam.c_str());
-  }
 
   Status plug() {
     std::lock_guard lock(mutex);
     if (fake != nullptr) return Status::ok();
     Status net = check_private_loopback_network("simulated GigE camera " + options.address);
     if (!net) return net;
-    if (options.genicam_file.empty() && generated_genicam.empty()) {
-      if (Status s = write_genicam(); !s) return s;
-    }
-    const std::string& genicam = options.genicam_file.empty() ? generated_genicam : options.genicam_file;
     fake = arv_gv_fake_camera_new_full(options.address.c_str(), options.serial.c_str(), genicam.c_str());
     if (fake == nullptr || !arv_gv_fake_camera_is_running(fake)) {
       g_clear_object(&fake);
-      return Error(ErrorCode::kUnavailable,
-                   "simulated GigE camera " + options.address +
-                       ": Aravis's fake camera did not start (is the address on an interface that is up, is "
-                       "port 3956 free" + std::string(options.genicam_file.empty() ? "" : ", is the GenICam file '" +
-                                                                                               options.genicam_file +
-                                                                                               "' readable") + "?)");
+      return Error(ErrorCode::kUnavailable, "simulated GigE camera " + options.address +
+                                                ": Aravis's fake camera did not start (is the address on an interface that is "
+                                                "up, is port 3956 free, is the GenICam file '" + genicam + "' readable?)");
     }
     ArvFakeCamera* regs = arv_gv_fake_camera_get_fake_camera(fake);
     arv_fake_camera_set_fill_pattern(regs, &Impl::fill, this);
     // In trigger mode the fake checks its trigger register once per 1/trigger_frequency; the
     // default 25 Hz would add up to 40 ms to every trigger.
     arv_fake_camera_set_trigger_frequency(regs, 1000.0);
+    // Power-up values the fake's plain memory cannot hold by itself (it starts at 0).
+    for (guint32 selector : {kFrameStart, kLineStart}) arv_fake_camera_write_register(regs, divider_register(selector), 1);
     return Status::ok();
   }
 
@@ -241,10 +250,10 @@ struct SimulatedGigeCamera::Impl {
     render_error = std::move(e);
   }
 
-  void on_edge(int64_t time_ns) {
+  void on_edge(guint32 input, int64_t time_ns) {
     {
       std::lock_guard lock(edge_mutex);
-      pending_edges.push_back(time_ns);
+      pending_edges.push_back({input, time_ns});
     }
     edge_wake.notify_one();
   }
@@ -254,33 +263,45 @@ struct SimulatedGigeCamera::Impl {
     while (true) {
       edge_wake.wait(edge_lock, [this] { return stopping || !pending_edges.empty(); });
       if (stopping) return;
-      const int64_t time_ns = pending_edges.front();
+      const Edge edge = pending_edges.front();
       pending_edges.pop_front();
       edge_lock.unlock();
-      fire_line0(time_ns);
+      take_edge(edge.input, edge.time_ns);
       edge_lock.lock();
     }
   }
 
-  // The electrical Line0 input the fake lacks, when the camera is set to TriggerMode=On,
-  // TriggerSource=Line0 and acquiring. FrameStart: each edge sends one frame through the fake's
-  // software-trigger register (its source register is switched to Software for that frame and
-  // back: the host reads neither while streaming). LineStart (selected in the GenICam file's
-  // TriggerSelector register): each edge is one line, and the frame goes once Height lines are in,
-  // its lines rendered at their edges' times.
-  void fire_line0(int64_t time_ns) {
+  // The electrical inputs the fake lacks. A rising edge on `input` goes to the trigger that is On
+  // with it as TriggerSource, while acquiring: LineStart (if On) or FrameStart, the first edge and
+  // then every TriggerDivider-th. FrameStart: that edge sends one frame. LineStart: it is one line,
+  // and the frame goes once Height lines are in, its lines rendered at their edges' times.
+  void take_edge(guint32 input, int64_t time_ns) {
     std::lock_guard lock(mutex);
     ArvFakeCamera* regs = fake != nullptr ? arv_gv_fake_camera_get_fake_camera(fake) : nullptr;
-    guint32 mode = 0, source = 0, selector = 0, height = 0;
-    if (regs == nullptr || !arv_fake_camera_read_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_MODE, &mode) ||
-        !arv_fake_camera_read_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOURCE, &source) || mode != 1 ||
-        source != 0 || arv_fake_camera_get_acquisition_status(regs) == 0) {
-      exposing_lines.clear();  // a stopped or reconfigured camera starts its next buffer afresh
+    Armed now;
+    if (regs == nullptr || arv_fake_camera_get_acquisition_status(regs) == 0 ||
+        !arv_fake_camera_read_register(regs, kModeRegister, &now.mode) || (now.mode & (kFrameStartOn | kLineStartOn)) == 0) {
+      armed.reset();  // a stopped or free-running camera starts its next buffer afresh
       ++ignored;
       return;
     }
-    (void)arv_fake_camera_read_register(regs, kTriggerSelectorRegister, &selector);
-    if (selector == kLineStart) {
+    now.selector = (now.mode & kLineStartOn) != 0 ? kLineStart : kFrameStart;
+    (void)arv_fake_camera_read_register(regs, source_register(now.selector), &now.source);
+    if (armed != now) {
+      armed = now;
+      source_edges = 0;
+      exposing_lines.clear();
+    }
+    if (input != now.source) {
+      ++ignored;
+      return;
+    }
+    guint32 divider = 1;
+    (void)arv_fake_camera_read_register(regs, divider_register(now.selector), &divider);
+    if (source_edges++ % std::max<guint32>(divider, 1) != 0) return;
+    const bool line_start = now.selector == kLineStart;
+    if (line_start) {
+      guint32 height = 0;
       (void)arv_fake_camera_read_register(regs, ARV_FAKE_CAMERA_REGISTER_HEIGHT, &height);
       exposing_lines.push_back(time_ns);
       ++lines_exposed;
@@ -288,27 +309,37 @@ struct SimulatedGigeCamera::Impl {
       std::lock_guard times_lock(line_times_mutex);
       sending_line_times.push_back(std::move(exposing_lines));
       exposing_lines.clear();
-    } else {
-      exposing_lines.clear();
     }
-    arv_fake_camera_write_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOURCE, 1);
-    arv_fake_camera_write_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, 1);
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-    guint32 pending = 1;
-    while (arv_fake_camera_read_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, &pending) && pending != 0 &&
-           std::chrono::steady_clock::now() < deadline && !stopping_now())
-      std::this_thread::sleep_for(std::chrono::microseconds(200));
-    arv_fake_camera_write_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOURCE, 0);
-    if (pending == 0) {
+    if (send_frame(regs, now)) {
       ++fired;
     } else {
-      arv_fake_camera_write_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, 0);
       ++ignored;  // the fake did not take it (acquisition stopped meanwhile)
-      if (selector == kLineStart) {
+      if (line_start) {
         std::lock_guard times_lock(line_times_mutex);
         if (!sending_line_times.empty()) sending_line_times.pop_back();
       }
     }
+  }
+
+  // One frame through the fake's software trigger: its engine set to FrameStart On with source
+  // Software for that frame, then back to what the host set (the host writes neither while
+  // streaming). The mode goes last: the engine fires only once all three are set.
+  bool send_frame(ArvFakeCamera* regs, const Armed& host) {
+    guint32 engine_source = kSoftware;
+    (void)arv_fake_camera_read_register(regs, kSourceRegister, &engine_source);
+    arv_fake_camera_write_register(regs, kSourceRegister, kSoftware);
+    arv_fake_camera_write_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, 1);
+    if (host.mode != kFrameStartOn) arv_fake_camera_write_register(regs, kModeRegister, kFrameStartOn);
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    guint32 pending = 1;
+    while (arv_fake_camera_read_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, &pending) && pending != 0 &&
+           arv_fake_camera_get_acquisition_status(regs) != 0 && std::chrono::steady_clock::now() < deadline && !stopping_now())
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    if (host.mode != kFrameStartOn) arv_fake_camera_write_register(regs, kModeRegister, host.mode);
+    arv_fake_camera_write_register(regs, kSourceRegister, engine_source);
+    if (pending == 0) return true;
+    arv_fake_camera_write_register(regs, ARV_FAKE_CAMERA_REGISTER_TRIGGER_SOFTWARE, 0);
+    return false;
   }
 
   bool stopping_now() {
@@ -328,16 +359,26 @@ Expected<std::shared_ptr<SimulatedGigeCamera>> SimulatedGigeCamera::start(const 
   }
   auto impl = std::make_unique<Impl>();
   impl->options = options;
+  if (options.genicam_file.empty()) {
+    auto ours = simulated_gige_genicam_file();
+    if (!ours) return ours.error();
+    impl->genicam = *ours;
+  } else {
+    impl->genicam = options.genicam_file;
+  }
   impl->renderer = std::move(renderer);
   impl->scene_operator = std::move(scene_operator);
   if (Status s = impl->plug(); !s) return s.error();
   Impl* raw = impl.get();
   impl->worker = std::thread([raw] { raw->edge_loop(); });
   if (gpio) {
-    impl->trigger_line = gpio->line(options.trigger_line);
-    impl->listener_id = impl->trigger_line->add_listener([raw](const GpioEdge& e) {
-      if (e.level) raw->on_edge(e.timestamp_ns);
-    });
+    for (auto [name, input] : {std::pair{options.trigger_line, kLine0}, std::pair{options.encoder_line, kLine1}}) {
+      Impl::Input in{gpio->line(name), 0};
+      in.listener_id = in.line->add_listener([raw, input = input](const GpioEdge& e) {
+        if (e.level) raw->on_edge(input, e.timestamp_ns);
+      });
+      impl->inputs.push_back(std::move(in));
+    }
   }
   return std::shared_ptr<SimulatedGigeCamera>(new SimulatedGigeCamera(std::move(impl)));
 }
@@ -345,7 +386,7 @@ Expected<std::shared_ptr<SimulatedGigeCamera>> SimulatedGigeCamera::start(const 
 SimulatedGigeCamera::SimulatedGigeCamera(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
 SimulatedGigeCamera::~SimulatedGigeCamera() {
-  if (impl_->trigger_line) impl_->trigger_line->remove_listener(impl_->listener_id);
+  for (const Impl::Input& in : impl_->inputs) in.line->remove_listener(in.listener_id);
   {
     std::lock_guard lock(impl_->edge_mutex);
     impl_->stopping = true;

@@ -29,16 +29,22 @@ class InMemoryGpioChip;
 struct SimulatedGigeCameraOptions {
   std::string address = "127.0.0.1";  // loopback address the fake camera listens on
   std::string serial = "LSCAL-SIM";    // device id is "Aravis-Fake-<serial>"
-  // In-memory GPIO line wired to the camera's Line0 input (the fake has no input lines: a rising
-  // edge while TriggerSource=Line0 fires one frame through the fake's trigger register).
+  // The camera's inputs, in-memory GPIO lines (the fake has no electrical input: a rising edge is
+  // taken by the trigger whose TriggerSource is that input). Line0: the capture trigger, wired to
+  // the rig's trigger output; Line1: the encoder (the simulated belt's). Line2 has nothing wired.
   std::string trigger_line = "trigger";
-  // Alternative GenICam file for the fake (empty: Aravis's built-in one with Mono12 and
-  // Mono12Packed added to PixelFormat). tests/data/genicam/lscal-fake-line-scan.xml adds
-  // TriggerSelector LineStart (an encoder on Line0: one line per rising edge of trigger_line).
+  std::string encoder_line = "encoder";
+  // GenICam file the fake serves; empty: lscal's (simulated_gige_genicam_file(): FrameStart and
+  // LineStart with their own source and TriggerDivider, Mono8/Mono12/Mono12Packed/Mono16).
   std::string genicam_file;
 
-  Status check() const;  // the address must be 127.x.x.x
+  Status check() const;  // the address must be 127.x.x.x, the two inputs different lines
 };
+
+// lscal's GenICam file for the fake (acquire/genicam/lscal-fake-line-scan.xml): the installed
+// copy (share/lscal/genicam/ under the install prefix), else the source tree's (a build tree);
+// an error naming both when neither is readable.
+Expected<std::string> simulated_gige_genicam_file();
 
 class SimulatedGigeCamera {
  public:
@@ -62,14 +68,15 @@ class SimulatedGigeCamera {
   Status replug();
   bool plugged() const;
 
-  // Diagnostics: frames rendered into the fake's buffers, Line0 frames fired from GPIO edges,
-  // edges ignored because the camera was not set to TriggerSource=Line0 (or was unplugged),
-  // and the last render failure (a render inside the camera's thread cannot return an error:
-  // that frame goes out black).
+  // Diagnostics: frames rendered into the fake's buffers; frames fired from input edges (FrameStart
+  // on Line0..2, or LineStart once Height lines are in); edges no trigger took (no trigger On
+  // with that input as its source, not acquiring, or unplugged; edges a TriggerDivider skips are
+  // not counted); the last render failure (a render inside the camera's thread cannot return an
+  // error: that frame goes out black).
   uint64_t frames_rendered() const;
   uint64_t line_triggers_fired() const;
-  // LineStart (a GenICam file with TriggerSelector LineStart, tests/data/genicam/): Line0 edges
-  // taken as lines; a frame goes once Height of them are in.
+  // LineStart: lines exposed (one per TriggerDivider rising edges of its source); a frame goes
+  // once Height of them are in, each line rendered at its edge's time.
   uint64_t lines_exposed() const;
   // One of the fake's 32-bit registers as the camera holds it (tests read back what the backend
   // set); nullopt when unplugged or outside its memory.

@@ -1,33 +1,43 @@
 <?xml version="1.0" encoding="utf-8"?>
 <!--
-  lscal's GenICam description of Aravis's fake GigE Vision camera as a line-scan camera with an
-  encoder input (tests/acquire/aravis_line_start_test.cc; docs/acquire.md, "Simulated GigE Vision
-  camera").
+  lscal's GenICam description of Aravis's fake GigE Vision camera as a line-scan camera with a
+  capture trigger and an encoder input. lscal's simulated GigE camera
+  (acquire/src/aravis/simulated_gige_camera.cc) serves it by default; installed as
+  share/lscal/genicam/lscal-fake-line-scan.xml (docs/acquire.md, "Simulated GigE Vision camera").
 
   Where it comes from: written for lscal, in the GenApi schema's format, against the register map
   of Aravis 0.8.26's fake camera (src/arvfakecamera.h and arvfakecamera.c: the register addresses,
   and which of them the fake acts on). The fake serves whatever file it is given
   (arv_gv_fake_camera_new_full, arv-fake-gv-camera-0.8 -g FILE); its behaviour is in its C code,
   which reads Width 0x100, Height 0x104, PixelFormat 0x128, acquisition 0x124, the frame period
-  0x138 (microseconds) and one trigger engine: TriggerMode 0x300, TriggerSource 0x304 (1 =
-  Software), TriggerSoftware 0x30c. Any other address below 0x10000 is plain memory that keeps
-  what is written.
+  0x138 (microseconds) and one trigger engine: TriggerMode 0x300 (0 free running, 1 triggered,
+  any other value neither), TriggerSource 0x304 (1 = Software), TriggerSoftware 0x30c. Any other
+  address below 0x10000 is plain memory that keeps what is written.
 
   What differs from Aravis's own file (src/arv-fake-camera.xml), and why:
-  * TriggerSelector offers FrameStart (0) and LineStart (2) and is kept in a register of its own,
-    0x310 (plain memory), not in a host-side integer: the device side can read which one was
-    selected. Both selectors drive the fake's one trigger engine (0x300..0x30c: no selector index),
-    so TriggerMode and TriggerSource read back the same whichever is selected. The fake itself only
-    ever sends a whole frame of Height lines per trigger; LineStart (one line per encoder edge, a
-    frame after Height of them) is done by lscal's simulated GigE camera
-    (acquire/src/aravis/simulated_gige_camera.cc), which reads 0x310.
+  * TriggerSelector offers FrameStart (0) and LineStart (2), kept in a register of its own, 0x310
+    (plain memory), so that the device side can read which one is selected.
+  * Each trigger has its own settings, as on a real line-scan camera:
+      TriggerMode      FrameStart: bit 31 (value 1) of 0x300; LineStart: bit 30 (value 2) of 0x300
+      TriggerSource    0x304 + 0x20 x selector (FrameStart 0x304, LineStart 0x344)
+      TriggerActivation 0x308 + 0x20 x selector (0x308, 0x348)
+      TriggerDivider   0x314 + 0x20 x selector (0x314, 0x354; a trigger every N rising edges)
+    FrameStart's mode and source are the fake's own engine, which then behaves as a camera would:
+    both modes Off (0) free running; FrameStart On (1) triggered; LineStart On (2) neither: no
+    frame unless lscal's simulated camera sends one. The fake itself only ever sends a whole frame
+    of Height lines per trigger; LineStart (one line per TriggerDivider rising edges of its
+    source, a frame once Height lines are in) and the electrical inputs are lscal's simulated
+    camera, which reads these registers and fires frames through the fake's software trigger.
   * TriggerSource offers Line0 (0), Software (1), Line1 (2) and Line2 (3). The fake has no
-    electrical input: with any source but Software it sends nothing by itself; the simulated
-    camera's trigger line stands in for Line0, Line1 and Line2 have nothing wired.
-  * PixelFormat offers Mono8, Mono12, Mono12Packed and Mono16 only (the fake's PayloadSize uses the
+    electrical input: the simulated camera's in-memory lines stand in for Line0 (its
+    trigger_line: the rig's trigger output) and Line1 (its encoder_line: the conveyor's encoder);
+    Line2 has nothing wired.
+  * PixelFormat offers Mono8, Mono12, Mono12Packed and Mono16 (the fake's PayloadSize uses the
     format's bits per pixel: 12-bit packed is 3 bytes per 2 pixels).
   * No AcquisitionStart trigger, no binning, offsets, gain modes or debug registers: lscal's
     backend uses none of them.
+  The registers the host writes keep their values until the fake is powered again (the simulated
+  camera's replug); at power-up the simulated camera sets both dividers to 1.
 -->
 <RegisterDescription
     ModelName="FakeLineScan"
@@ -132,6 +142,7 @@
     <pFeature>TriggerMode</pFeature>
     <pFeature>TriggerSource</pFeature>
     <pFeature>TriggerActivation</pFeature>
+    <pFeature>TriggerDivider</pFeature>
     <pFeature>TriggerSoftware</pFeature>
     <pFeature>ExposureTimeAbs</pFeature>
   </Category>
@@ -175,6 +186,7 @@
     <pSelected>TriggerMode</pSelected>
     <pSelected>TriggerSource</pSelected>
     <pSelected>TriggerActivation</pSelected>
+    <pSelected>TriggerDivider</pSelected>
     <EnumEntry Name="FrameStart" NameSpace="Standard"><Value>0</Value></EnumEntry>
     <EnumEntry Name="LineStart" NameSpace="Standard"><Value>2</Value></EnumEntry>
     <pValue>LscalTriggerSelectorReg</pValue>
@@ -183,15 +195,26 @@
     <Address>0x310</Address><Length>4</Length><AccessMode>RW</AccessMode><pPort>Device</pPort>
     <Sign>Unsigned</Sign><Endianess>BigEndian</Endianess>
   </IntReg>
+  <!-- Both modes in the fake's TriggerMode register, one bit each (its engine: 0 free running,
+       1 FrameStart triggered, 2 LineStart: neither). -->
   <Enumeration Name="TriggerMode" NameSpace="Standard">
     <EnumEntry Name="Off" NameSpace="Standard"><Value>0</Value></EnumEntry>
     <EnumEntry Name="On" NameSpace="Standard"><Value>1</Value></EnumEntry>
-    <pValue>LscalTriggerModeReg</pValue>
+    <pValue>LscalTriggerMode</pValue>
   </Enumeration>
-  <IntReg Name="LscalTriggerModeReg" NameSpace="Custom">
+  <Integer Name="LscalTriggerMode" NameSpace="Custom">
+    <pIndex>LscalTriggerSelectorReg</pIndex>
+    <pValueIndexed Index="2">LscalLineStartModeBit</pValueIndexed>
+    <pValueDefault>LscalFrameStartModeBit</pValueDefault>
+  </Integer>
+  <MaskedIntReg Name="LscalFrameStartModeBit" NameSpace="Custom">
     <Address>0x300</Address><Length>4</Length><AccessMode>RW</AccessMode><pPort>Device</pPort>
-    <Sign>Unsigned</Sign><Endianess>BigEndian</Endianess>
-  </IntReg>
+    <Bit>31</Bit><Sign>Unsigned</Sign><Endianess>BigEndian</Endianess>
+  </MaskedIntReg>
+  <MaskedIntReg Name="LscalLineStartModeBit" NameSpace="Custom">
+    <Address>0x300</Address><Length>4</Length><AccessMode>RW</AccessMode><pPort>Device</pPort>
+    <Bit>30</Bit><Sign>Unsigned</Sign><Endianess>BigEndian</Endianess>
+  </MaskedIntReg>
   <Enumeration Name="TriggerSource" NameSpace="Standard">
     <EnumEntry Name="Line0" NameSpace="Standard"><Value>0</Value></EnumEntry>
     <EnumEntry Name="Software" NameSpace="Standard"><Value>1</Value></EnumEntry>
@@ -200,7 +223,8 @@
     <pValue>LscalTriggerSourceReg</pValue>
   </Enumeration>
   <IntReg Name="LscalTriggerSourceReg" NameSpace="Custom">
-    <Address>0x304</Address><Length>4</Length><AccessMode>RW</AccessMode><pPort>Device</pPort>
+    <Address>0x304</Address><pIndex Offset="0x20">LscalTriggerSelectorReg</pIndex>
+    <Length>4</Length><AccessMode>RW</AccessMode><pPort>Device</pPort>
     <Sign>Unsigned</Sign><Endianess>BigEndian</Endianess>
   </IntReg>
   <Enumeration Name="TriggerActivation" NameSpace="Standard">
@@ -208,7 +232,21 @@
     <pValue>LscalTriggerActivationReg</pValue>
   </Enumeration>
   <IntReg Name="LscalTriggerActivationReg" NameSpace="Custom">
-    <Address>0x308</Address><Length>4</Length><AccessMode>RW</AccessMode><pPort>Device</pPort>
+    <Address>0x308</Address><pIndex Offset="0x20">LscalTriggerSelectorReg</pIndex>
+    <Length>4</Length><AccessMode>RW</AccessMode><pPort>Device</pPort>
+    <Sign>Unsigned</Sign><Endianess>BigEndian</Endianess>
+  </IntReg>
+  <!-- SFNC TriggerDivider: the selected trigger fires on the first rising edge, then every N-th. -->
+  <Integer Name="TriggerDivider" NameSpace="Standard">
+    <ToolTip>Rising edges of the trigger source per trigger</ToolTip>
+    <pValue>LscalTriggerDividerReg</pValue>
+    <Min>1</Min>
+    <Max>65535</Max>
+    <Inc>1</Inc>
+  </Integer>
+  <IntReg Name="LscalTriggerDividerReg" NameSpace="Custom">
+    <Address>0x314</Address><pIndex Offset="0x20">LscalTriggerSelectorReg</pIndex>
+    <Length>4</Length><AccessMode>RW</AccessMode><pPort>Device</pPort>
     <Sign>Unsigned</Sign><Endianess>BigEndian</Endianess>
   </IntReg>
   <Command Name="TriggerSoftware" NameSpace="Standard">

@@ -108,5 +108,5 @@ min_free_mb: 256             # captures are refused below this free space
 # line camera's own trigger above; a scan switches it to LineStart on the encoder's input:
 # scan: { line_clock: encoder, encoder: { trigger: Line1, divider: 1, um_per_tick: 50 } }
 # (trigger: the camera input the encoder is wired to; divider: pulses per line; um_per_tick: belt
-# travel per pulse. The Aravis backend sets no divider: divide in the camera, give the travel per
-# divided pulse and divider 1.)
+# travel per pulse. The Aravis backend writes the divider to the camera's TriggerDivider; a camera
+# without that feature needs divider 1: divide in the camera, give the travel per divided pulse.)

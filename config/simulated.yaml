@@ -45,6 +45,7 @@ devices:
     pixel_format: Mono8
     trigger: Line0          # fired by the trigger output below
     trigger_line: trigger   # the in-memory line that plays the Line0 wire
+    encoder_line: encoder   # ... and the Line1 wire: the simulated belt's encoder (encoder scans)
     watchdog_ms: 500
   frame_camera:
     backend: simulated
@@ -99,10 +100,10 @@ min_free_mb: 64
 # An encoder instead of the line rate (docs/daemon.md, "Encoder scans"):
 #   line_clock: encoder
 #   encoder: { trigger: Line1, divider: 2, um_per_tick: 200 }   # input, pulses per line, travel per pulse
-# switches the line camera to LineStart on that input for the scan (static poses keep Line0). It
-# needs the simulated line camera -- devices.line_camera: { backend: simulated, ...,
-# encoder_line: encoder } (the fake GigE camera's one input carries the trigger pulses) -- whose encoder input the
-# simulated belt drives at simulation.conveyor's speed, varying by speed_variation.
+# switches the line camera to LineStart on that input for the scan, a line every `divider` pulses
+# (the camera's TriggerDivider; static poses keep FrameStart on Line0). On this rig the simulated
+# belt's encoder drives the line camera's Line1 (encoder_line) at simulation.conveyor's speed,
+# varying by speed_variation.
 scan:
   lines: 600
   line_rate_hz: 2000

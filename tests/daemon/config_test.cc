@@ -180,8 +180,8 @@ TEST(DaemonConfig, ReaderAndTheOptionsCheckAgreeOnEveryRange) {
 
 // --- Encoder scans (scan: { line_clock: encoder, encoder: {...} }) ----------------------------
 //
-// The base: the simulated rig with its simulated line camera (the fake GigE camera has no
-// LineStart), the encoder's in-memory line, and an encoder on Line1, 2 pulses per line of 200 um.
+// The base: the simulated rig with acquire's simulated line camera, the encoder's in-memory line,
+// and an encoder on Line1, 2 pulses per line of 200 um (OnTheSimulatedGigeCamera: the shipped one).
 // Each mistake below is one edit of it; the error names the file, the field and what to do, as the
 // line camera's own rules (LineScanConfig::check(), scan_line_clock()) refuse it.
 class EncoderScanConfig : public ::testing::Test {
@@ -261,13 +261,36 @@ TEST_F(EncoderScanConfig, SimulatedRigWithoutTheEncodersLine) {
   expect_error([](YAML::Node& n) { n["devices"]["line_camera"]["encoder_line"] = "trigger"; },
                {"devices.line_camera.encoder_line: 'trigger' is the trigger_line"});
 }
+// The shipped line camera, the simulated GigE camera: the encoder on its Line1 (encoder_line)
+// loads; Line0 (trigger_line, the trigger output's wire), Line2 (nothing wired) and an
+// encoder_line that is the trigger_line cannot work and are refused by name, with the fix.
 TEST_F(EncoderScanConfig, OnTheSimulatedGigeCamera) {
+  const auto shipped = [](YAML::Node& n) {
+    YAML::Node file = YAML::LoadFile((testing::source_dir() / "config/simulated.yaml").string());
+    n["devices"]["line_camera"] = file["devices"]["line_camera"];
+  };
+  auto c = load(shipped);
+  ASSERT_TRUE(c) << c.error().message;
+  EXPECT_EQ(c->devices.line_camera.backend, "aravis");
+  EXPECT_EQ(c->scan.encoder.trigger, acquire::TriggerSource::kLine1);
   expect_error(
-      [](YAML::Node& n) {
-        YAML::Node shipped = YAML::LoadFile((testing::source_dir() / "config/simulated.yaml").string());
-        n["devices"]["line_camera"] = shipped["devices"]["line_camera"];
+      [&](YAML::Node& n) {
+        shipped(n);
+        n["scan"]["encoder"]["trigger"] = "Line0";
       },
-      {"scan.line_clock: encoder", "which the trigger output pulses", "use backend: simulated"});
+      {"scan.encoder.trigger: Line0", "trigger_line 'trigger', which the trigger output pulses", "set trigger: Line1"});
+  expect_error(
+      [&](YAML::Node& n) {
+        shipped(n);
+        n["scan"]["encoder"]["trigger"] = "Line2";
+      },
+      {"scan.encoder.trigger: Line2", "nothing is wired", "encoder_line 'encoder'", "set trigger: Line1"});
+  expect_error(
+      [&](YAML::Node& n) {
+        shipped(n);
+        n["devices"]["line_camera"]["encoder_line"] = "trigger";
+      },
+      {"devices.line_camera.encoder_line: 'trigger' is the trigger_line"});
 }
 
 TEST(DaemonConfig, UnreadableYamlIsAParseError) {

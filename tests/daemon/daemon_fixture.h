@@ -60,15 +60,20 @@ inline void use_simulated_line_camera(YAML::Node& root) {
   line.remove("watchdog_ms");
 }
 
-// Encoder scans on the simulated rig: the simulated line camera's encoder input driven by the
-// conveyor's belt, LineStart on Line1, a line every 2 pulses of 200 um.
-inline void use_encoder_scans(YAML::Node& root) {
-  use_simulated_line_camera(root);
-  root["devices"]["line_camera"]["encoder_line"] = "encoder";
+// Encoder scans: LineStart on Line1 (the input the simulated belt's encoder drives: the shipped
+// simulated GigE camera's encoder_line), a line every 2 pulses of 200 um.
+inline void use_encoder_scan_clock(YAML::Node& root) {
   root["scan"]["line_clock"] = "encoder";
   root["scan"]["encoder"]["trigger"] = "Line1";
   root["scan"]["encoder"]["divider"] = 2;
   root["scan"]["encoder"]["um_per_tick"] = 200;
+}
+
+// Encoder scans on acquire's simulated line camera, its encoder_line driven by the belt.
+inline void use_encoder_scans(YAML::Node& root) {
+  use_simulated_line_camera(root);
+  root["devices"]["line_camera"]["encoder_line"] = "encoder";
+  use_encoder_scan_clock(root);
 }
 
 inline void use_simulated_line_camera_unless_usable(YAML::Node& root) {

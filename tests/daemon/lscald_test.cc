@@ -190,6 +190,21 @@ TEST(Lscald, LostTriggerFailsOneCaptureAndTheDaemonStaysArmed) {
   EXPECT_EQ(d.stop(), 0);
 }
 
+// The rig file of `config` with the simulated truth as its calibration (no static poses: the scan
+// alone is under test), so lscald's check after a scan computes the motion at once.
+void write_truth_rig_file(const std::filesystem::path& config) {
+  auto c = load_daemon_config(config);
+  ASSERT_TRUE(c) << c.error().message;
+  auto pattern = load_pattern(c->pattern_file.string());
+  ASSERT_TRUE(pattern) << pattern.error().message;
+  const SimulatedRig truth = simulated_truth(c->simulation, *pattern);
+  RigFile rig = simulated_rig_file(truth, c->rig_id);
+  rig.calibration = RigCalibration{};
+  rig.calibration->camera = truth.line_camera;
+  rig.calibration->session = "simulated-truth";
+  std::ofstream(c->rig_file) << rig_to_yaml(rig);
+}
+
 // An encoder scan (scan.line_clock encoder) on the simulated rig: the simulated line camera set to
 // LineStart on Line1 for the scan, its encoder input driven by the simulated belt under the
 // conveyor, whose speed varies by +-20 % over the scan (0.8 m/s mean, period 0.3 s: one period in
@@ -207,18 +222,7 @@ TEST(Lscald, EncoderScanOnAVaryingBeltRecordsTheEncoderClockAndItsTravelPerPulse
     n["simulation"]["conveyor"]["variation_period_s"] = 0.3;
     n["calibration"]["auto"] = false;
   });
-  {
-    auto c = load_daemon_config(config);
-    ASSERT_TRUE(c) << c.error().message;
-    auto pattern = load_pattern(c->pattern_file.string());
-    ASSERT_TRUE(pattern) << pattern.error().message;
-    const SimulatedRig truth = simulated_truth(c->simulation, *pattern);
-    RigFile rig = simulated_rig_file(truth, c->rig_id);
-    rig.calibration = RigCalibration{};
-    rig.calibration->camera = truth.line_camera;
-    rig.calibration->session = "simulated-truth";
-    std::ofstream(c->rig_file) << rig_to_yaml(rig);
-  }
+  ASSERT_NO_FATAL_FAILURE(write_truth_rig_file(config));
   DaemonProcess d(config, dir.path() / "d.log");
   const auto socket = dir.path() / "lscald.sock";
   ASSERT_TRUE(d.wait_ready(socket)) << testing::read_text(dir.path() / "d.log");
@@ -287,6 +291,59 @@ TEST(Lscald, EncoderScanOnAVaryingBeltRecordsTheEncoderClockAndItsTravelPerPulse
   const std::string report = testing::read_text(html);
   EXPECT_NE(report.find("along-track travel per encoder pulse (2 per line)"), std::string::npos);
   EXPECT_NE(report.find("Set the encoder divider to"), std::string::npos);
+  EXPECT_EQ(d.stop(), 0);
+}
+
+// An encoder scan with the shipped line camera: the real Aravis backend on the simulated GigE
+// camera, set for the scan to LineStart on its Line1 (encoder_line, driven by the simulated belt's
+// encoder) with TriggerDivider 2, while the trigger output pulses its Line0 for the frames. No line
+// is lost, scan.json holds the encoder's clock, and the along-track travel per encoder pulse is
+// within 3 sigma of the belt's truth.
+TEST(Lscald, EncoderScanWithTheShippedGigeCameraRecordsItsTravelPerPulse) {
+  if (!testing::fake_gige_camera_usable()) GTEST_SKIP() << "the shipped line camera needs Aravis and a private network namespace";
+  ScratchDir dir("gigeenc");
+  const auto config = write_simulated_config(dir.path(), [](YAML::Node& n) {
+    testing::use_encoder_scan_clock(n);
+    n["calibration"]["auto"] = false;
+  });
+  {
+    auto c = load_daemon_config(config);
+    ASSERT_TRUE(c) << c.error().message;
+    ASSERT_EQ(c->devices.line_camera.backend, "aravis") << "not the shipped line camera";
+    ASSERT_EQ(c->devices.line_camera.settings.string_or("simulated_camera", ""), "true");
+  }
+  ASSERT_NO_FATAL_FAILURE(write_truth_rig_file(config));
+  DaemonProcess d(config, dir.path() / "d.log");
+  const auto socket = dir.path() / "lscald.sock";
+  ASSERT_TRUE(d.wait_ready(socket)) << testing::read_text(dir.path() / "d.log");
+  ASSERT_EQ(run(ctl(socket) + "new-session gige").exit_code, 0);
+  ProcessRun r = run(ctl(socket) + "scan");
+  ASSERT_EQ(r.exit_code, 0) << r.output << testing::read_text(dir.path() / "d.log");
+  const auto scan = reply_of(r)["result"];
+  EXPECT_EQ(scan["status"], "complete") << scan.dump();
+  EXPECT_EQ(scan["lines"], 600);
+  EXPECT_EQ(scan["lost_lines"], 0) << scan["losses"].dump();
+  EXPECT_EQ(scan["frames"], 6);
+  EXPECT_EQ(scan["frames_missing"], 0);
+
+  auto recorded = load_scan_directory((dir.path() / "sessions/gige/scans/s001").string());
+  ASSERT_TRUE(recorded) << recorded.error().message;
+  EXPECT_EQ(recorded->clock.kind, LineClock::Kind::kEncoder);
+  EXPECT_EQ(recorded->clock.encoder_divider, 2);
+  EXPECT_DOUBLE_EQ(recorded->clock.metres_per_tick, 200e-6);
+  EXPECT_EQ(recorded->lost_lines(), 0);
+
+  const auto motion = scan["motion"];
+  ASSERT_TRUE(motion["usable"].get<bool>()) << motion.dump();
+  EXPECT_EQ(motion["line_clock"]["kind"], "encoder");
+  const auto truth = reply_of(run(ctl(socket) + "status"))["result"]["truth"]["conveyor"];
+  ASSERT_TRUE(truth.contains("along_track_mm_per_tick")) << truth.dump();
+  const double per_tick = motion["along_track_mm_per_tick"]["value"], sigma = motion["along_track_mm_per_tick"]["sigma"];
+  const double true_per_tick = truth["along_track_mm_per_tick"];
+  EXPECT_GT(sigma, 0.0);
+  EXPECT_LT(std::abs(per_tick - true_per_tick), 3 * sigma) << per_tick << " +- " << sigma << " mm per pulse, truth " << true_per_tick;
+  std::printf("encoder scan on the simulated GigE camera: along-track %.6f +- %.6f mm per pulse (truth %.6f, %.2f sigma)\n", per_tick,
+              sigma, true_per_tick, std::abs(per_tick - true_per_tick) / sigma);
   EXPECT_EQ(d.stop(), 0);
 }
 

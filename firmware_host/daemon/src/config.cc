@@ -344,24 +344,29 @@ Status parse_scan(const Block& b, ScanConfig& scan) {
   return Status::ok();
 }
 
-// An encoder scan on the simulated rig: the simulated line camera (the simulated GigE camera's one
-// input carries the trigger output's pulses), its encoder input an in-memory line of its own,
-// driven by the simulated belt.
+// An encoder scan on the simulated rig: the simulated belt's encoder drives an in-memory line of
+// its own, counted by acquire's simulated line camera (encoder_line) or wired to the simulated
+// GigE camera's Line1 (encoder_line, default encoder; its Line0 is trigger_line, which the trigger
+// output pulses for the frames, and nothing is wired to its Line2).
 Status check_simulated_encoder(const Block& top, const DaemonConfig& c) {
   if (c.scan.line_clock != ScanConfig::LineClock::kEncoder) return Status::ok();
   const acquire::BackendSpec& line = c.devices.line_camera;
   auto on_fake = line.settings.boolean_or("simulated_camera", false);
-  if (line.backend == "aravis" && on_fake && *on_fake)
-    return top.error("scan.line_clock", "encoder: the simulated GigE camera (devices.line_camera simulated_camera: true) has one input, "
-                                        "Line0 on trigger_line, which the trigger output pulses; the simulated belt's encoder drives the "
-                                        "simulated line camera's encoder_line: use backend: simulated for encoder scans");
-  if (line.backend != "simulated") return Status::ok();
+  const bool gige = line.backend == "aravis" && on_fake && *on_fake;
+  if (!gige && line.backend != "simulated") return Status::ok();
   const std::string trigger_line = line.settings.string_or("trigger_line", "trigger");
-  const std::string encoder_line = line.settings.string_or("encoder_line", "");
+  const std::string encoder_line = line.settings.string_or("encoder_line", gige ? "encoder" : "");
   if (encoder_line.empty() || encoder_line == trigger_line)
     return top.error("devices.line_camera.encoder_line", (encoder_line.empty() ? std::string("missing") : "'" + encoder_line + "' is the trigger_line") +
                                                           ": an encoder scan on the simulated rig needs the in-memory line the simulated "
                                                           "belt's encoder drives, other than trigger_line (e.g. encoder_line: encoder)");
+  if (gige && c.scan.encoder.trigger != acquire::TriggerSource::kLine1)
+    return top.error("scan.encoder.trigger",
+                     std::string(acquire::to_string(c.scan.encoder.trigger)) +
+                         (c.scan.encoder.trigger == acquire::TriggerSource::kLine0
+                              ? ": the simulated GigE camera's Line0 is its trigger_line '" + trigger_line + "', which the trigger output pulses"
+                              : std::string(": nothing is wired to the simulated GigE camera's Line2")) +
+                         "; the simulated belt's encoder is wired to its Line1 (encoder_line '" + encoder_line + "'): set trigger: Line1");
   return Status::ok();
 }
 

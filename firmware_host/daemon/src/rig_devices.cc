@@ -77,8 +77,12 @@ std::shared_ptr<acquire::ConveyorRenderer> simulated_conveyor(const DaemonConfig
   ScanRenderOptions scan_render;
   scan_render.image = config.simulation.render;
   acquire::ConveyorRenderer::BeltFactory belt;
+  // The belt's encoder drives the in-memory line the simulated line camera counts: acquire's
+  // simulated camera's encoder_line, or the simulated GigE camera's Line1 (encoder_line).
   const acquire::BackendSpec& line = config.devices.line_camera;
-  if (config.scan.line_clock == ScanConfig::LineClock::kEncoder && line.backend == "simulated" && gpio) {
+  auto on_fake = line.settings.boolean_or("simulated_camera", false);
+  const bool simulated_line = line.backend == "simulated" || (line.backend == "aravis" && on_fake && *on_fake);
+  if (config.scan.line_clock == ScanConfig::LineClock::kEncoder && simulated_line && gpio) {
     acquire::BeltMotion motion;
     motion.speed_m_per_s = config.simulation.conveyor_speed_mm_per_s * 1e-3;
     motion.variation = config.simulation.conveyor_speed_variation;

@@ -163,6 +163,12 @@ std::vector<std::string> available_backends(const std::string& role) {
   return out;
 }
 
+bool is_simulated_gige_camera(const BackendSpec& spec) {
+  if (spec.backend != "aravis") return false;
+  auto simulated = spec.settings.boolean_or("simulated_camera", false);
+  return simulated && *simulated;
+}
+
 Expected<std::unique_ptr<LineScanCameraDevice>> make_line_scan_camera(const BackendSpec& spec,
                                                                       const BackendContext& context) {
   const Settings& s = spec.settings;

@@ -351,8 +351,7 @@ Status parse_scan(const Block& b, ScanConfig& scan) {
 Status check_simulated_encoder(const Block& top, const DaemonConfig& c) {
   if (c.scan.line_clock != ScanConfig::LineClock::kEncoder) return Status::ok();
   const acquire::BackendSpec& line = c.devices.line_camera;
-  auto on_fake = line.settings.boolean_or("simulated_camera", false);
-  const bool gige = line.backend == "aravis" && on_fake && *on_fake;
+  const bool gige = acquire::is_simulated_gige_camera(line);
   if (!gige && line.backend != "simulated") return Status::ok();
   const std::string trigger_line = line.settings.string_or("trigger_line", "trigger");
   const std::string encoder_line = line.settings.string_or("encoder_line", gige ? "encoder" : "");

@@ -80,8 +80,7 @@ std::shared_ptr<acquire::ConveyorRenderer> simulated_conveyor(const DaemonConfig
   // The belt's encoder drives the in-memory line the simulated line camera counts: acquire's
   // simulated camera's encoder_line, or the simulated GigE camera's Line1 (encoder_line).
   const acquire::BackendSpec& line = config.devices.line_camera;
-  auto on_fake = line.settings.boolean_or("simulated_camera", false);
-  const bool simulated_line = line.backend == "simulated" || (line.backend == "aravis" && on_fake && *on_fake);
+  const bool simulated_line = line.backend == "simulated" || acquire::is_simulated_gige_camera(line);
   if (config.scan.line_clock == ScanConfig::LineClock::kEncoder && simulated_line && gpio) {
     acquire::BeltMotion motion;
     motion.speed_m_per_s = config.simulation.conveyor_speed_mm_per_s * 1e-3;
@@ -120,8 +119,7 @@ Expected<std::unique_ptr<RigDevices>> RigDevices::open(const acquire::RigConfig&
   if (config.trigger.backend != "in_memory" && context.gpio) {
     std::set<std::string> lines;
     for (const acquire::BackendSpec* camera : {&config.line_camera, &config.frame_camera}) {
-      auto on_fake = camera->settings.boolean_or("simulated_camera", false);  // aravis on the fake camera
-      if (camera->backend == "simulated" || (camera->backend == "aravis" && on_fake && *on_fake))
+      if (camera->backend == "simulated" || acquire::is_simulated_gige_camera(*camera))
         lines.insert(camera->settings.string_or("trigger_line", "trigger"));
     }
     std::vector<std::shared_ptr<acquire::InMemoryGpioLine>> wires;

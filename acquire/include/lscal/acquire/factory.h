@@ -71,6 +71,11 @@ struct BackendContext {
   std::shared_ptr<Simulated> simulated = std::make_shared<Simulated>();
 };
 
+// `backend: aravis` with `simulated_camera: true`: the simulated GigE camera, which listens to the
+// in-memory GPIO chip (trigger_line on its Line0, encoder_line on its Line1) as `backend:
+// simulated` does. A malformed simulated_camera is not one (the factory reports it).
+bool is_simulated_gige_camera(const BackendSpec& spec);
+
 // The backends this build has, e.g. {"aravis", "simulated", "replay"} for line cameras.
 std::vector<std::string> available_backends(const std::string& role);
 

@@ -3,8 +3,8 @@
 // the chessboard past at 0.8 m/s; each pulse is paired with the frame nearest it in time
 // (scan.max_frame_skew_ms), each frame is recorded at its pulse's line with the scan line exposed at
 // its own time (exposure_line), and the scan's motion is checked at once through a rig file holding
-// the simulated truth's static calibration: usable, V within 3 sigma of the conveyor's, the notes
-// saying how the frames were paired. The same scan stores its chunks uncompressed (scan.chunk_compression 0) and they load; the
+// the simulated truth's static calibration: usable, V within 3 sigma plus 0.1 % of |V| of the
+// conveyor's (the simulator's warped frames, below), the notes saying how the frames were paired. The same scan stores its chunks uncompressed (scan.chunk_compression 0) and they load; the
 // reply and the journal line carry the line camera's transport counters.
 #include <sys/stat.h>
 

@@ -205,6 +205,43 @@ void write_truth_rig_file(const std::filesystem::path& config) {
   std::ofstream(c->rig_file) << rig_to_yaml(rig);
 }
 
+// Records one scan of the simulated belt into a new session `session` of the lscald at
+// `dir`/lscald.sock and checks what every encoder scan there gives: complete, 600 lines, none lost,
+// 6 frames, scan.json's encoder clock (2 pulses of 200 um per line).
+void record_encoder_scan(const std::filesystem::path& dir, const std::string& session, nlohmann::json& reply,
+                         ScanDirectory& recorded) {
+  const auto socket = dir / "lscald.sock";
+  ASSERT_EQ(run(ctl(socket) + "new-session " + session).exit_code, 0);
+  ProcessRun r = run(ctl(socket) + "scan");
+  ASSERT_EQ(r.exit_code, 0) << r.output << testing::read_text(dir / "d.log");
+  reply = reply_of(r)["result"];
+  EXPECT_EQ(reply["status"], "complete") << reply.dump();
+  EXPECT_EQ(reply["lines"], 600);
+  EXPECT_EQ(reply["lost_lines"], 0) << reply["losses"].dump();
+  EXPECT_EQ(reply["frames"], 6);
+  EXPECT_EQ(reply["frames_missing"], 0);
+  auto loaded = load_scan_directory((dir / "sessions" / session / "scans/s001").string());
+  ASSERT_TRUE(loaded) << loaded.error().message;
+  recorded = std::move(*loaded);
+  EXPECT_EQ(recorded.clock.kind, LineClock::Kind::kEncoder);
+  EXPECT_EQ(recorded.clock.encoder_divider, 2);
+  EXPECT_DOUBLE_EQ(recorded.clock.metres_per_tick, 200e-6);
+  EXPECT_EQ(recorded.lost_lines(), 0);
+}
+
+// The scan's along-track travel per encoder pulse against the belt's truth (lscalctl status):
+// within 3 sigma. Returns {value, sigma, truth} for the test's figure.
+std::array<double, 3> expect_travel_per_pulse_within_three_sigma(const std::filesystem::path& socket, const nlohmann::json& motion) {
+  const auto truth = reply_of(run(ctl(socket) + "status"))["result"]["truth"]["conveyor"];
+  EXPECT_TRUE(truth.contains("along_track_mm_per_tick")) << truth.dump();
+  if (!truth.contains("along_track_mm_per_tick")) return {0, 0, 0};
+  const double per_tick = motion["along_track_mm_per_tick"]["value"], sigma = motion["along_track_mm_per_tick"]["sigma"];
+  const double true_per_tick = truth["along_track_mm_per_tick"];
+  EXPECT_GT(sigma, 0.0);
+  EXPECT_LT(std::abs(per_tick - true_per_tick), 3 * sigma) << per_tick << " +- " << sigma << " mm per pulse, truth " << true_per_tick;
+  return {per_tick, sigma, true_per_tick};
+}
+
 // An encoder scan (scan.line_clock encoder) on the simulated rig: the simulated line camera set to
 // LineStart on Line1 for the scan, its encoder input driven by the simulated belt under the
 // conveyor, whose speed varies by +-20 % over the scan (0.8 m/s mean, period 0.3 s: one period in
@@ -226,29 +263,16 @@ TEST(Lscald, EncoderScanOnAVaryingBeltRecordsTheEncoderClockAndItsTravelPerPulse
   DaemonProcess d(config, dir.path() / "d.log");
   const auto socket = dir.path() / "lscald.sock";
   ASSERT_TRUE(d.wait_ready(socket)) << testing::read_text(dir.path() / "d.log");
-  ASSERT_EQ(run(ctl(socket) + "new-session enc1").exit_code, 0);
-  ProcessRun r = run(ctl(socket) + "scan");
-  ASSERT_EQ(r.exit_code, 0) << r.output << testing::read_text(dir.path() / "d.log");
-  const auto scan = reply_of(r)["result"];
-  EXPECT_EQ(scan["status"], "complete") << scan.dump();
-  EXPECT_EQ(scan["lines"], 600);
-  EXPECT_EQ(scan["lost_lines"], 0) << scan["losses"].dump();
-  EXPECT_EQ(scan["frames"], 6);
-  EXPECT_EQ(scan["frames_missing"], 0);
-
   // scan.json: the encoder's clock, not a line rate; the frames at their trigger lines.
-  auto recorded = load_scan_directory((dir.path() / "sessions/enc1/scans/s001").string());
-  ASSERT_TRUE(recorded) << recorded.error().message;
-  EXPECT_EQ(recorded->clock.kind, LineClock::Kind::kEncoder);
-  EXPECT_EQ(recorded->clock.encoder_divider, 2);
-  EXPECT_DOUBLE_EQ(recorded->clock.metres_per_tick, 200e-6);
-  EXPECT_EQ(recorded->lost_lines(), 0);
-  ASSERT_EQ(recorded->triggers.size(), 6u);
-  for (size_t k = 0; k < recorded->triggers.size(); ++k) EXPECT_EQ(recorded->triggers[k].line, 50 + 100 * static_cast<int>(k));
+  nlohmann::json scan;
+  ScanDirectory recorded;
+  ASSERT_NO_FATAL_FAILURE(record_encoder_scan(dir.path(), "enc1", scan, recorded));
+  ASSERT_EQ(recorded.triggers.size(), 6u);
+  for (size_t k = 0; k < recorded.triggers.size(); ++k) EXPECT_EQ(recorded.triggers[k].line, 50 + 100 * static_cast<int>(k));
   // Every 100 lines took a varying time: the belt's speed varied, the lines followed its travel.
   double shortest = 1e300, longest = 0;
-  for (size_t k = 1; k < recorded->triggers.size(); ++k) {
-    const double dt = (recorded->triggers[k].timestamp_ns - recorded->triggers[k - 1].timestamp_ns) * 1e-9;
+  for (size_t k = 1; k < recorded.triggers.size(); ++k) {
+    const double dt = (recorded.triggers[k].timestamp_ns - recorded.triggers[k - 1].timestamp_ns) * 1e-9;
     shortest = std::min(shortest, dt);
     longest = std::max(longest, dt);
   }
@@ -259,12 +283,8 @@ TEST(Lscald, EncoderScanOnAVaryingBeltRecordsTheEncoderClockAndItsTravelPerPulse
   ASSERT_TRUE(motion["usable"].get<bool>()) << motion.dump();
   EXPECT_EQ(motion["line_clock"]["kind"], "encoder");
   EXPECT_FALSE(motion.contains("square_pixel_line_rate_hz")) << "an encoder scan has no line rate to recommend";
+  const auto [per_tick, sigma, true_per_tick] = expect_travel_per_pulse_within_three_sigma(socket, motion);
   const auto truth = reply_of(run(ctl(socket) + "status"))["result"]["truth"]["conveyor"];
-  ASSERT_TRUE(truth.contains("along_track_mm_per_tick")) << truth.dump();
-  const double per_tick = motion["along_track_mm_per_tick"]["value"], sigma = motion["along_track_mm_per_tick"]["sigma"];
-  const double true_per_tick = truth["along_track_mm_per_tick"];
-  EXPECT_GT(sigma, 0.0);
-  EXPECT_LT(std::abs(per_tick - true_per_tick), 3 * sigma) << per_tick << " +- " << sigma << " mm per pulse, truth " << true_per_tick;
   EXPECT_NEAR(motion["along_track_mm_per_line"]["value"].get<double>(), 2 * per_tick, 1e-12);
   for (int i = 0; i < 3; ++i) {
     const double v = motion["velocity_mm_per_line"][i]["value"], sigma_v = motion["velocity_mm_per_line"][i]["sigma"];
@@ -316,32 +336,14 @@ TEST(Lscald, EncoderScanWithTheShippedGigeCameraRecordsItsTravelPerPulse) {
   DaemonProcess d(config, dir.path() / "d.log");
   const auto socket = dir.path() / "lscald.sock";
   ASSERT_TRUE(d.wait_ready(socket)) << testing::read_text(dir.path() / "d.log");
-  ASSERT_EQ(run(ctl(socket) + "new-session gige").exit_code, 0);
-  ProcessRun r = run(ctl(socket) + "scan");
-  ASSERT_EQ(r.exit_code, 0) << r.output << testing::read_text(dir.path() / "d.log");
-  const auto scan = reply_of(r)["result"];
-  EXPECT_EQ(scan["status"], "complete") << scan.dump();
-  EXPECT_EQ(scan["lines"], 600);
-  EXPECT_EQ(scan["lost_lines"], 0) << scan["losses"].dump();
-  EXPECT_EQ(scan["frames"], 6);
-  EXPECT_EQ(scan["frames_missing"], 0);
-
-  auto recorded = load_scan_directory((dir.path() / "sessions/gige/scans/s001").string());
-  ASSERT_TRUE(recorded) << recorded.error().message;
-  EXPECT_EQ(recorded->clock.kind, LineClock::Kind::kEncoder);
-  EXPECT_EQ(recorded->clock.encoder_divider, 2);
-  EXPECT_DOUBLE_EQ(recorded->clock.metres_per_tick, 200e-6);
-  EXPECT_EQ(recorded->lost_lines(), 0);
+  nlohmann::json scan;
+  ScanDirectory recorded;
+  ASSERT_NO_FATAL_FAILURE(record_encoder_scan(dir.path(), "gige", scan, recorded));
 
   const auto motion = scan["motion"];
   ASSERT_TRUE(motion["usable"].get<bool>()) << motion.dump();
   EXPECT_EQ(motion["line_clock"]["kind"], "encoder");
-  const auto truth = reply_of(run(ctl(socket) + "status"))["result"]["truth"]["conveyor"];
-  ASSERT_TRUE(truth.contains("along_track_mm_per_tick")) << truth.dump();
-  const double per_tick = motion["along_track_mm_per_tick"]["value"], sigma = motion["along_track_mm_per_tick"]["sigma"];
-  const double true_per_tick = truth["along_track_mm_per_tick"];
-  EXPECT_GT(sigma, 0.0);
-  EXPECT_LT(std::abs(per_tick - true_per_tick), 3 * sigma) << per_tick << " +- " << sigma << " mm per pulse, truth " << true_per_tick;
+  const auto [per_tick, sigma, true_per_tick] = expect_travel_per_pulse_within_three_sigma(socket, motion);
   std::printf("encoder scan on the simulated GigE camera: along-track %.6f +- %.6f mm per pulse (truth %.6f, %.2f sigma)\n", per_tick,
               sigma, true_per_tick, std::abs(per_tick - true_per_tick) / sigma);
   EXPECT_EQ(d.stop(), 0);

@@ -205,12 +205,25 @@ void write_truth_rig_file(const std::filesystem::path& config) {
   std::ofstream(c->rig_file) << rig_to_yaml(rig);
 }
 
-// Records one scan of the simulated belt into a new session `session` of the lscald at
-// `dir`/lscald.sock and checks what every encoder scan there gives: complete, 600 lines, none lost,
-// 6 frames, scan.json's encoder clock (2 pulses of 200 um per line).
-void record_encoder_scan(const std::filesystem::path& dir, const std::string& session, nlohmann::json& reply,
-                         ScanDirectory& recorded) {
+// An lscald and the encoder scan it recorded.
+struct RecordedEncoderScan {
+  std::unique_ptr<DaemonProcess> daemon;  // still running: the test queries it
+  nlohmann::json reply;
+  ScanDirectory recorded;
+};
+
+// Starts lscald on `config` (in `dir`) with the simulated truth as its rig file's calibration, so
+// that its check after a scan computes the motion at once, records one scan of the simulated belt
+// into a new session `session` and checks what every encoder scan there gives: complete, 600 lines,
+// none lost, 6 frames, scan.json's encoder clock (2 pulses of 200 um per line).
+void record_encoder_scan(const std::filesystem::path& config, const std::filesystem::path& dir, const std::string& session,
+                         RecordedEncoderScan& out) {
+  ASSERT_NO_FATAL_FAILURE(write_truth_rig_file(config));
+  out.daemon = std::make_unique<DaemonProcess>(config, dir / "d.log");
   const auto socket = dir / "lscald.sock";
+  ASSERT_TRUE(out.daemon->wait_ready(socket)) << testing::read_text(dir / "d.log");
+  nlohmann::json& reply = out.reply;
+  ScanDirectory& recorded = out.recorded;
   ASSERT_EQ(run(ctl(socket) + "new-session " + session).exit_code, 0);
   ProcessRun r = run(ctl(socket) + "scan");
   ASSERT_EQ(r.exit_code, 0) << r.output << testing::read_text(dir / "d.log");
@@ -259,14 +272,12 @@ TEST(Lscald, EncoderScanOnAVaryingBeltRecordsTheEncoderClockAndItsTravelPerPulse
     n["simulation"]["conveyor"]["variation_period_s"] = 0.3;
     n["calibration"]["auto"] = false;
   });
-  ASSERT_NO_FATAL_FAILURE(write_truth_rig_file(config));
-  DaemonProcess d(config, dir.path() / "d.log");
-  const auto socket = dir.path() / "lscald.sock";
-  ASSERT_TRUE(d.wait_ready(socket)) << testing::read_text(dir.path() / "d.log");
   // scan.json: the encoder's clock, not a line rate; the frames at their trigger lines.
-  nlohmann::json scan;
-  ScanDirectory recorded;
-  ASSERT_NO_FATAL_FAILURE(record_encoder_scan(dir.path(), "enc1", scan, recorded));
+  RecordedEncoderScan e;
+  ASSERT_NO_FATAL_FAILURE(record_encoder_scan(config, dir.path(), "enc1", e));
+  const auto socket = dir.path() / "lscald.sock";
+  const nlohmann::json& scan = e.reply;
+  const ScanDirectory& recorded = e.recorded;
   ASSERT_EQ(recorded.triggers.size(), 6u);
   for (size_t k = 0; k < recorded.triggers.size(); ++k) EXPECT_EQ(recorded.triggers[k].line, 50 + 100 * static_cast<int>(k));
   // Every 100 lines took a varying time: the belt's speed varied, the lines followed its travel.
@@ -311,7 +322,7 @@ TEST(Lscald, EncoderScanOnAVaryingBeltRecordsTheEncoderClockAndItsTravelPerPulse
   const std::string report = testing::read_text(html);
   EXPECT_NE(report.find("along-track travel per encoder pulse (2 per line)"), std::string::npos);
   EXPECT_NE(report.find("Set the encoder divider to"), std::string::npos);
-  EXPECT_EQ(d.stop(), 0);
+  EXPECT_EQ(e.daemon->stop(), 0);
 }
 
 // An encoder scan with the shipped line camera: the real Aravis backend on the simulated GigE
@@ -332,13 +343,10 @@ TEST(Lscald, EncoderScanWithTheShippedGigeCameraRecordsItsTravelPerPulse) {
     ASSERT_EQ(c->devices.line_camera.backend, "aravis") << "not the shipped line camera";
     ASSERT_EQ(c->devices.line_camera.settings.string_or("simulated_camera", ""), "true");
   }
-  ASSERT_NO_FATAL_FAILURE(write_truth_rig_file(config));
-  DaemonProcess d(config, dir.path() / "d.log");
+  RecordedEncoderScan e;
+  ASSERT_NO_FATAL_FAILURE(record_encoder_scan(config, dir.path(), "gige", e));
   const auto socket = dir.path() / "lscald.sock";
-  ASSERT_TRUE(d.wait_ready(socket)) << testing::read_text(dir.path() / "d.log");
-  nlohmann::json scan;
-  ScanDirectory recorded;
-  ASSERT_NO_FATAL_FAILURE(record_encoder_scan(dir.path(), "gige", scan, recorded));
+  const nlohmann::json& scan = e.reply;
 
   const auto motion = scan["motion"];
   ASSERT_TRUE(motion["usable"].get<bool>()) << motion.dump();
@@ -346,7 +354,7 @@ TEST(Lscald, EncoderScanWithTheShippedGigeCameraRecordsItsTravelPerPulse) {
   const auto [per_tick, sigma, true_per_tick] = expect_travel_per_pulse_within_three_sigma(socket, motion);
   std::printf("encoder scan on the simulated GigE camera: along-track %.6f +- %.6f mm per pulse (truth %.6f, %.2f sigma)\n", per_tick,
               sigma, true_per_tick, std::abs(per_tick - true_per_tick) / sigma);
-  EXPECT_EQ(d.stop(), 0);
+  EXPECT_EQ(e.daemon->stop(), 0);
 }
 
 TEST(Lscald, GuidedSessionCalibratesWithinThreeSigmaAndReplaysToTheSameResult) {
